@@ -1,0 +1,85 @@
+"""Frame conventions, physical constants and unit conversions: the one place they live.
+
+Body frame {0} (the paper's "whole body" frame, Kong et al. 2016, section 2.1):
+
+* ``x`` forward (anterior-posterior axis),
+* ``y`` to the subject's right (medial-lateral axis),
+* ``z`` down (vertical axis).
+
+It is right-handed: ``x × y = z``.
+
+Sensor frame {i}: the axes the IMU reports its data in, as recorded.
+
+Accelerometers report **specific force** ``f = R^T (a - g)`` in m/s^2, where ``g`` is
+the gravity vector (pointing down).  A sensor at rest therefore reads about +9.81 m/s^2
+pointing *up*, i.e. along ``-z`` of the body frame.  The paper's equation 2 takes the
+vertical as the normalised median of the accelerometer, which is correct for a sensor
+convention where gravity reads +9.81 *down*; with specific force the down axis is the
+*negated* normalised median (see :func:`analysis.calibration.estimate_vertical`).
+
+Gyroscopes report angular velocity in rad/s; time is in seconds.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+#: Standard gravity, m/s^2 (CGPM 1901).  Used to convert accelerometer data in g.
+STANDARD_GRAVITY_M_S2: float = 9.80665
+
+#: Names of the body-frame axes, in row order of a calibration matrix.
+BODY_AXES: tuple[str, str, str] = ("x_forward", "y_right", "z_down")
+
+#: Unit vectors of the body frame expressed in the body frame.
+BODY_X_FORWARD = np.array([1.0, 0.0, 0.0])
+BODY_Y_RIGHT = np.array([0.0, 1.0, 0.0])
+BODY_Z_DOWN = np.array([0.0, 0.0, 1.0])
+
+#: Sensor axis names used in column names: ``<sensor_id>.acc_x`` ... ``<sensor_id>.gyr_z``.
+SENSOR_AXES: tuple[str, str, str] = ("x", "y", "z")
+
+#: Multiply an accelerometer value in the given unit by this to get m/s^2.
+ACC_UNIT_TO_M_S2: dict[str, float] = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_M_S2}
+
+#: Multiply a gyroscope value in the given unit by this to get rad/s.
+GYR_UNIT_TO_RAD_S: dict[str, float] = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
+
+_AXIS_RE = re.compile(r"^\s*([+-]?)\s*([xyzXYZ])\s*$")
+
+
+def parse_axis(spec: str) -> np.ndarray:
+    """Turn an axis name such as ``"+y"``, ``"-z"`` or ``"x"`` into a unit 3-vector.
+
+    Parameters
+    ----------
+    spec
+        An optional sign followed by one of ``x``, ``y``, ``z`` (case-insensitive).
+
+    Returns
+    -------
+    numpy.ndarray
+        The signed unit vector, shape (3,).
+
+    Raises
+    ------
+    ValueError
+        If ``spec`` is not of that form.
+    """
+    match = _AXIS_RE.match(str(spec))
+    if match is None:
+        raise ValueError(f"axis {spec!r} is not of the form '+x', '-y', 'z' ...")
+    sign = -1.0 if match.group(1) == "-" else 1.0
+    vector = np.zeros(3)
+    vector["xyz".index(match.group(2).lower())] = sign
+    return vector
+
+
+def format_axis(vector: np.ndarray) -> str:
+    """Inverse of :func:`parse_axis` for signed unit axis vectors (e.g. ``"-z"``)."""
+    vector = np.asarray(vector, dtype=float)
+    index = int(np.argmax(np.abs(vector)))
+    if not np.allclose(np.delete(vector, index), 0.0) or not np.isclose(abs(vector[index]), 1.0):
+        raise ValueError(f"{vector!r} is not a signed unit axis vector")
+    return ("+" if vector[index] > 0 else "-") + "xyz"[index]
