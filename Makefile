@@ -1,0 +1,46 @@
+# Anatomical calibration of body-worn IMUs: reproducible study.
+# Every target builds the pinned environment first; a fresh clone needs only `make <target>`.
+
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+UV_VERSION := 0.13.14
+PYTEST_ARGS ?=
+
+.DEFAULT_GOAL := help
+.PHONY: help env lock test paper data lab clean distclean
+
+help: ## List the targets
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+
+$(STAMP): environment.lock pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@touch $@
+
+env: $(STAMP) ## Build .venv from environment.lock (hashes checked) and install `analysis` editable
+
+lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with uv
+	@test -x .tools/bin/uv || ($(PYTHON) -m venv .tools && .tools/bin/python -m pip install --quiet uv==$(UV_VERSION))
+	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 --upgrade \
+		-o environment.lock requirements.in
+
+test: $(STAMP) ## Run the whole test suite (unit tests, and notebooks with nbval once they exist)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/
+	@echo "make paper: the paper's notebooks are not built yet (issue 4); nothing to run." >&2; exit 2
+
+data: $(STAMP) ## Generate the default simulated study into data/ if it is missing
+	@echo "make data: the simulated cohort generator is not built yet (issue 3); nothing to run." >&2; exit 2
+
+lab: $(STAMP) ## Open JupyterLab on notebooks/ with the project's kernel
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+
+clean: ## Remove build outputs (keeps .venv, data and figures)
+	rm -rf build .pytest_cache .hypothesis
+
+distclean: clean ## Also remove .venv and the locking tools
+	rm -rf $(VENV) .tools
