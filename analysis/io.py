@@ -84,6 +84,8 @@ __all__ = [
     "StudyError",
     "load_study",
     "read_recording",
+    "write_recording",
+    "write_table",
 ]
 
 # --------------------------------------------------------------------------------------
@@ -1151,3 +1153,52 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
         return study
     loaded = {key: study.load_recording(*key) for key in study.recording_keys}
     return replace(study, loaded_recordings=MappingProxyType(loaded))
+
+
+# --------------------------------------------------------------------------------------
+# Writing (atomic: a failed write leaves any previous file intact)
+# --------------------------------------------------------------------------------------
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        write(tmp)
+        tmp.replace(path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_table(path: str | Path, frame: pd.DataFrame) -> None:
+    """Write a metadata table as CSV (no index, ``\\n`` line ends), atomically."""
+    _atomic_write(Path(path), lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n"))
+
+
+def write_recording(path: str | Path, columns: Mapping[str, np.ndarray]) -> None:
+    """Write one recording file (``.parquet`` or ``.csv``) in the layout, atomically.
+
+    Parameters
+    ----------
+    path
+        Destination; the extension chooses the format.
+    columns
+        ``time_s`` and ``<sensor_id>.<channel>`` columns, in the sensor's declared units,
+        in the order to write.  Parquet is written without statistics and with zstd
+        compression, so equal inputs give byte-identical files for a given pyarrow.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUPPORTED_EXTENSIONS:
+        raise StudyError(f"{path}: unsupported extension {path.suffix!r}")
+    if TIME_COLUMN not in columns:
+        raise StudyError(f"{path}: no {TIME_COLUMN!r} column to write")
+    if suffix == ".parquet":
+        table = pa.table({name: pa.array(np.asarray(v, dtype=float), pa.float64()) for name, v in columns.items()})
+        _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd", write_statistics=False))
+    else:
+        frame = pd.DataFrame({name: np.asarray(v, dtype=float) for name, v in columns.items()})
+        _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n", float_format="%.9g"))

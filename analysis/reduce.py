@@ -1,0 +1,229 @@
+"""The per-recording reduction: raw samples to verticals and per-repetition moments.
+
+This is the only step that touches raw samples (the paper's "common processing",
+section 2.4.1).  For each recording it
+
+* for the static test (``T0``): estimates every sensor's vertical ``i_z0`` (eq. 2) from the
+  whole recording;
+* for a motion test: segments the repetition with the paper's driver sensors (Figure 5,
+  :mod:`analysis.segmentation`) and reduces each sensor's active samples to
+  :class:`analysis.calibration.MotionMoments`.
+
+The result is a small :class:`ReducedStudy`: a vertical per (subject, sensor) and moments
+per (subject, sensor, test, repetition).  Every comparison (subsets, tests, sets) is then
+a sum of 3x3 matrices.  :func:`reduce_recording` works on one recording at a time, so a
+large cohort can be streamed recording by recording (or mapped over workers) and the
+pieces joined with :meth:`ReducedStudy.concat`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
+from .io import Recording, Study
+from .segmentation import (
+    DEFAULT_CLOSING_S,
+    DEFAULT_THRESHOLD,
+    DEFAULT_WINDOW_S,
+    PAPER_SEGMENTATION_DRIVERS,
+    activity_mask,
+    segmentation_drivers,
+)
+
+#: Name of the quiet-stance test in the paper's protocol.
+STATIC_TEST = "T0"
+
+MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetition
+
+
+@dataclass(frozen=True)
+class SegmentationSettings:
+    """Parameters of the Figure 5 trimming (the paper's values by default)."""
+
+    window_s: float = DEFAULT_WINDOW_S
+    threshold: float = DEFAULT_THRESHOLD
+    closing_s: float = DEFAULT_CLOSING_S
+    combine: str = "or"
+    rules: Mapping = field(default_factory=lambda: PAPER_SEGMENTATION_DRIVERS)
+
+
+@dataclass(frozen=True)
+class ReducedStudy:
+    """Verticals and per-repetition moments of a study (or of a part of one).
+
+    Attributes
+    ----------
+    verticals
+        ``(subject_id, sensor_id) -> i_z0`` from the static test.
+    moments
+        ``(subject_id, sensor_id, test, repetition) -> MotionMoments``.
+    active_fraction
+        ``(subject_id, sensor_id, test, repetition) -> share of samples kept by the
+        segmentation``.
+    """
+
+    verticals: Mapping[tuple[str, str], np.ndarray]
+    moments: Mapping[MomentsKey, MotionMoments]
+    active_fraction: Mapping[MomentsKey, float]
+
+    @classmethod
+    def concat(cls, parts: Iterable["ReducedStudy"]) -> "ReducedStudy":
+        """The union of reductions of disjoint recordings (e.g. from parallel workers)."""
+        verticals: dict = {}
+        moments: dict = {}
+        fractions: dict = {}
+        for part in parts:
+            for mine, theirs in ((verticals, part.verticals), (moments, part.moments)):
+                overlap = mine.keys() & theirs.keys()
+                if overlap:
+                    raise ValueError(f"reductions overlap on {sorted(overlap)[:3]}")
+                mine.update(theirs)
+            fractions.update(part.active_fraction)
+        return cls(verticals=verticals, moments=moments, active_fraction=fractions)
+
+    def repetitions(self, subject_id: str, sensor_id: str, test: str) -> dict[Hashable, MotionMoments]:
+        """``repetition -> moments`` of one sensor in one test (input of ``SubsetCalibrations``)."""
+        return {
+            rep: m
+            for (subj, sens, tst, rep), m in self.moments.items()
+            if subj == subject_id and sens == sensor_id and tst == test
+        }
+
+    def summary(self) -> pd.DataFrame:
+        """One row per (subject, sensor, test, repetition): samples kept and their share."""
+        rows = [
+            {
+                "subject_id": key[0],
+                "sensor_id": key[1],
+                "test": key[2],
+                "repetition": key[3],
+                "n_samples": m.n_samples,
+                "active_fraction": self.active_fraction[key],
+            }
+            for key, m in self.moments.items()
+        ]
+        return pd.DataFrame(rows).sort_values(["subject_id", "sensor_id", "test", "repetition"],
+                                              ignore_index=True)
+
+
+def _driver_gyros(recording: Recording, sensors: pd.DataFrame, drivers) -> list[np.ndarray]:
+    """Gyroscope arrays of the driver sensors (all sets) of a recording."""
+    gyros = []
+    for segment, side in drivers:
+        ids = sensors.loc[(sensors["segment"] == segment) & (sensors["side"] == side), "sensor_id"]
+        gyros.extend(recording.gyr[sensor_id] for sensor_id in ids)
+    if not gyros:
+        raise CalibrationError(
+            f"{recording.file}: no sensor on {list(drivers)} to segment test {recording.test!r}"
+        )
+    return gyros
+
+
+def reduce_recording(
+    recording: Recording,
+    sensors: pd.DataFrame,
+    *,
+    settings: SegmentationSettings = SegmentationSettings(),
+    static_test: str = STATIC_TEST,
+) -> ReducedStudy:
+    """Reduce one recording to verticals (static test) or per-sensor moments (motion test).
+
+    Parameters
+    ----------
+    recording
+        A validated recording (:func:`analysis.io.read_recording`).
+    sensors
+        The study's ``sensors`` table (segment and side decide the driver sensors).
+    settings
+        Segmentation parameters and driver rules.
+    static_test
+        Name of the quiet-stance test.
+
+    Raises
+    ------
+    CalibrationError
+        A vertical cannot be estimated, no driver sensor exists, or a sensor has no active
+        sample; the message names the file and sensor.
+    """
+    subject = recording.subject_id
+    if recording.test == static_test:
+        verticals = {}
+        for sensor_id in recording.sensor_ids:
+            try:
+                verticals[(subject, sensor_id)] = estimate_vertical(recording.acc[sensor_id])
+            except CalibrationError as error:
+                raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+        return ReducedStudy(verticals=verticals, moments={}, active_fraction={})
+
+    masks: dict[tuple, np.ndarray] = {}
+    moments: dict[MomentsKey, MotionMoments] = {}
+    fractions: dict[MomentsKey, float] = {}
+    for row in sensors.itertuples(index=False):
+        drivers = segmentation_drivers(recording.test, row.side, rules=settings.rules)
+        if drivers not in masks:
+            masks[drivers] = activity_mask(
+                _driver_gyros(recording, sensors, drivers),
+                recording.sampling_rate_hz,
+                window_s=settings.window_s,
+                threshold=settings.threshold,
+                closing_s=settings.closing_s,
+                combine=settings.combine,
+            )
+        mask = masks[drivers]
+        if not mask.any():
+            raise CalibrationError(
+                f"{recording.file}: sensor {row.sensor_id!r}: no movement found by the segmentation "
+                f"(drivers {list(drivers)})"
+            )
+        key = (subject, row.sensor_id, recording.test, int(recording.repetition))
+        moments[key] = reduce_repetition(
+            recording.acc[row.sensor_id][mask],
+            recording.gyr[row.sensor_id][mask],
+            sampling_rate_hz=recording.sampling_rate_hz,
+        )
+        fractions[key] = float(mask.mean())
+    return ReducedStudy(verticals={}, moments=moments, active_fraction=fractions)
+
+
+def reduce_study(
+    study: Study,
+    *,
+    tests: Iterable[str] | None = None,
+    settings: SegmentationSettings = SegmentationSettings(),
+    static_test: str = STATIC_TEST,
+    progress: bool = False,
+) -> ReducedStudy:
+    """Reduce every recording of a study, one recording at a time.
+
+    Parameters
+    ----------
+    study
+        A study from :func:`analysis.io.load_study` (lazy or not).
+    tests
+        Motion tests to reduce (the static test is always reduced); all by default.
+    progress
+        Show a progress bar (tqdm).
+    """
+    keys = study.recordings
+    if tests is not None:
+        wanted = set(tests) | {static_test}
+        keys = keys[keys["test"].isin(wanted)]
+    iterator = keys.itertuples(index=False)
+    if progress:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(iterator, total=len(keys), desc=f"reduce {study.name}")
+    return ReducedStudy.concat(
+        reduce_recording(
+            study.load_recording(row.subject_id, row.test, row.repetition),
+            study.sensors,
+            settings=settings,
+            static_test=static_test,
+        )
+        for row in iterator
+    )
