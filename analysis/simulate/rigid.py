@@ -42,7 +42,10 @@ class SegmentMotion:
     angular_acceleration_rad_s2
         (N, 3) in the world frame.
     pivot_acceleration_m_s2
-        (N, 3) linear acceleration of the pivot in the world frame.
+        (N, 3) linear acceleration of the pivot (the segment's origin) in the world frame.
+    pivot_position_m, pivot_velocity_m_s
+        (N, 3) position and velocity of the pivot in the world frame, or ``None`` where
+        only the signals are needed.
     """
 
     time_s: np.ndarray
@@ -50,6 +53,8 @@ class SegmentMotion:
     angular_velocity_rad_s: np.ndarray
     angular_acceleration_rad_s2: np.ndarray
     pivot_acceleration_m_s2: np.ndarray
+    pivot_position_m: np.ndarray | None = None
+    pivot_velocity_m_s: np.ndarray | None = None
 
 
 def hinge_swing(
