@@ -28,7 +28,8 @@ implementation.  Design decisions:
 * Saturation: a sample of a sensor is saturated if any axis reaches
   :data:`SATURATION_LEVEL_FRACTION` of the declared range.  Saturated samples are
   counted and flagged per sensor and recording (:attr:`Recording.saturation`); more than
-  :data:`MAX_SATURATED_FRACTION` of the samples saturated is an error.
+  :data:`MAX_SATURATED_FRACTION` of the samples saturated is an error for the
+  accelerometer, more than :data:`MAX_GYR_SATURATED_FRACTION` for the gyroscope.
 * Loading never modifies anything on disk: files are only opened read-only.  Converted
   arrays are new float64 arrays marked read-only, so data cached in a :class:`Study`
   cannot be corrupted by a caller.
@@ -65,6 +66,7 @@ __all__ = [
     "CHANNELS",
     "GYR_RAD_S_MAX_PERCENTILE_RAD_S",
     "GYR_RAD_S_PERCENTILE",
+    "MAX_GYR_SATURATED_FRACTION",
     "MAX_SATURATED_FRACTION",
     "MIN_SAMPLES",
     "RANGE_TOLERANCE_FRACTION",
@@ -183,9 +185,17 @@ RANGE_TOLERANCE_FRACTION: float = 0.05
 
 #: An axis value is saturated if ``|value| >= SATURATION_LEVEL_FRACTION * range``.
 SATURATION_LEVEL_FRACTION: float = 0.995
-#: A sensor with a larger fraction of saturated samples in a recording is an error
-#: (0.01 = 1 %; a fraction equal to it is only flagged).
+#: A sensor whose *accelerometer* is saturated in a larger fraction of a recording's
+#: samples is an error (0.01 = 1 %; a fraction equal to it is only flagged): the
+#: accelerometer is what the calibration is computed from.
 MAX_SATURATED_FRACTION: float = 0.01
+#: The same for the *gyroscope* (0.25 = 25 %).  It is larger because gyroscopes at the
+#: paper's ±400 deg/s saturate on the feet in every stride of ordinary walking (the foot
+#: swings at 500-800 deg/s): the real foot recordings of ../shared/datasets/gaitmap_example
+#: exceed 400 deg/s on some axis in 5-6 % of all samples of a 2 x 20 m walk, and the
+#: walking part alone far more.  The gyroscope only drives the segmentation (shanks and
+#: chest) and the pitch quality figure, which flag their own problems.
+MAX_GYR_SATURATED_FRACTION: float = 0.25
 
 #: ``(subject_id, test, repetition)``: the key of a recording in a study.
 RecordingKey = tuple[str, str, int]
@@ -984,7 +994,8 @@ def read_recording(
         (:data:`ACC_MEDIAN_NORM_MIN_G`, :data:`ACC_MEDIAN_NORM_MAX_G`,
         :data:`ACC_WRONG_UNIT_BAND_G`, :data:`GYR_RAD_S_MAX_PERCENTILE_RAD_S`); values
         beyond the declared range by more than :data:`RANGE_TOLERANCE_FRACTION`;
-        more than :data:`MAX_SATURATED_FRACTION` of a sensor's samples saturated.
+        more than :data:`MAX_SATURATED_FRACTION` of a sensor's accelerometer samples, or
+        :data:`MAX_GYR_SATURATED_FRACTION` of its gyroscope samples, saturated.
     """
     path = Path(path)
     where = str(path)
@@ -1042,15 +1053,15 @@ def read_recording(
             )
         acc_saturated = _saturated_rows(acc_g, sensor.acc_range_g)
         gyr_saturated = _saturated_rows(gyr_dps, sensor.gyr_range_dps)
-        for quantity, count, unit_problems in (
-            ("accelerometer", acc_saturated, acc_problems),
-            ("gyroscope", gyr_saturated, gyr_problems),
+        for quantity, count, unit_problems, limit in (
+            ("accelerometer", acc_saturated, acc_problems, MAX_SATURATED_FRACTION),
+            ("gyroscope", gyr_saturated, gyr_problems, MAX_GYR_SATURATED_FRACTION),
         ):
             fraction = count / n_samples
-            if not unit_problems and fraction > MAX_SATURATED_FRACTION:
+            if not unit_problems and fraction > limit:
                 unit_problems.append(
                     f"sensor {sensor.sensor_id!r}: {quantity} saturated in {count} of "
-                    f"{n_samples} samples ({fraction:.2%} > {MAX_SATURATED_FRACTION:.0%} "
+                    f"{n_samples} samples ({fraction:.2%} > {limit:.0%} "
                     f"allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x declared range)"
                 )
         problems += acc_problems + gyr_problems

@@ -17,6 +17,7 @@ import pytest
 
 from analysis.frames import GYR_UNIT_TO_RAD_S, STANDARD_GRAVITY_M_S2
 from analysis.io import (
+    MAX_GYR_SATURATED_FRACTION,
     MAX_SATURATED_FRACTION,
     Recording,
     Study,
@@ -292,6 +293,14 @@ def test_saturation_below_fraction_is_flagged(study_dir: Path) -> None:
     assert flagged.values.tolist() == [["T0", 1, "chest_b"], ["T1", 1, "shank_l"]]
 
 
+def test_gyro_saturation_of_a_walking_foot_is_flagged_not_refused(study_dir: Path) -> None:
+    set_values(T0, "chest_b.gyr_y", slice(0, 20), np.radians(400.0))(study_dir)  # 20 of 101
+    table = load_study(study_dir).load_recording("S1", "T0", 1).saturation.set_index("sensor_id")
+    assert table.loc["chest_b", "gyr_saturated_fraction"] == pytest.approx(20 / 101)
+    assert MAX_SATURATED_FRACTION < 20 / 101 < MAX_GYR_SATURATED_FRACTION
+    assert table.loc["chest_b", "flagged"]
+
+
 # --------------------------------------------------------------------------------------
 # every StudyError
 # --------------------------------------------------------------------------------------
@@ -361,6 +370,10 @@ ERROR_CASES = {
     "saturation above fraction": (
         set_values(T0, "chest_b.acc_x", slice(0, 5), FOUR_G),
         r"S1_T0_r1\.csv.*sensor 'chest_b': accelerometer saturated in 5 of 101 .*4\.95%",
+    ),
+    "gyro saturation above its fraction": (
+        set_values(T0, "chest_b.gyr_y", slice(0, 30), np.radians(400.0)),
+        r"S1_T0_r1\.csv.*sensor 'chest_b': gyroscope saturated in 30 of 101 .*29\.70% > 25%",
     ),
     "empty file": (
         write_bytes(T0, b""),

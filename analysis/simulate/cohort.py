@@ -1,0 +1,394 @@
+"""Generate the default study: a simulated cohort that follows the paper's protocol.
+
+``generate_study(out_dir, options)`` writes, in the layout of ``data/README.md``::
+
+    <out_dir>/subjects.csv, sensors.csv, recordings.csv
+    <out_dir>/recordings/<subject>/<test>_r<k>.parquet
+    <out_dir>/truth/                 ground truth, never read by the analysis
+        sensors.csv                  true 0_iR at quiet stance (rows x0, y0, z0; r11..r33)
+        segments.csv                 true segment-to-body rotations at quiet stance
+        mountings.csv                the sensor-on-segment mounting M, and its misalignment
+        clock_offsets.csv            the lateral set's clock offset per recording
+        trials.json                  every trial's random choices
+        parameters.json              every simulation parameter, with the seed
+
+Everything is drawn from ``numpy.random.default_rng([seed, subject, stream, ...])``, so a
+seed gives byte-identical files and adding subjects leaves the earlier ones unchanged.
+The study is written to a temporary folder and renamed into place: a failed run leaves
+a previous study intact.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.spatial.transform import Rotation
+
+from ..frames import STANDARD_GRAVITY_M_S2
+from ..io import write_recording, write_table
+from .body import Anthropometry, CoordinateTrajectories, forward_kinematics
+from .imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
+from .protocol import (
+    SubjectStyle,
+    TrialPlan,
+    quiet_stance,
+    seated_bow,
+    seated_shank_lift,
+    sit_to_stand,
+    standing_bow,
+    standing_leg_swing,
+    walking,
+)
+from .sensors import (
+    MisalignmentModel,
+    SensorSpec,
+    lever_arm_m,
+    nominal_mounting,
+    outward_normal,
+    paper_layout,
+    right_axis_label,
+)
+from .soft_tissue import SoftTissueParameters, soft_tissue_motion
+
+#: The five subjects of the paper's Table 1.
+PAPER_SUBJECTS = (
+    {"subject_id": "S1", "age": 27, "height_cm": 174.0, "weight_kg": 90.0},
+    {"subject_id": "S2", "age": 23, "height_cm": 173.0, "weight_kg": 80.0},
+    {"subject_id": "S3", "age": 23, "height_cm": 166.0, "weight_kg": 68.0},
+    {"subject_id": "S4", "age": 22, "height_cm": 169.0, "weight_kg": 56.0},
+    {"subject_id": "S5", "age": 26, "height_cm": 187.0, "weight_kg": 84.0},
+)
+
+DEFAULT_SEED = 2016
+DEFAULT_STUDY_NAME = "kong2016-sim"
+REPETITIONS = 5
+TEST_BUILDERS = {
+    "T1": standing_bow,
+    "T2": seated_bow,
+    "T3": sit_to_stand,
+    "T4": seated_shank_lift,
+    "T5": standing_leg_swing,
+    "T6": walking,
+}
+_STREAM_SUBJECT, _STREAM_TRIAL, _STREAM_NOISE, _STREAM_EXTRA_SUBJECTS = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class DeviceNoise:
+    """Residual errors of factory-calibrated MEMS IMUs (the paper calibrated offset, gain
+    and misalignment before the experiment), per axis.
+
+    White noise of about 150 µg/√Hz and 0.01 (deg/s)/√Hz at 50 Hz bandwidth (typical of
+    consumer MEMS datasheets, e.g. Bosch BMI160); biases after calibration of a few
+    hundredths of m/s^2 and a few tenths of deg/s.
+    """
+
+    acc_noise_m_s2: float = 0.012
+    gyr_noise_rad_s: float = float(np.radians(0.1))
+    acc_bias_sd_m_s2: float = 0.03
+    gyr_bias_sd_rad_s: float = float(np.radians(0.3))
+    adc_bits: int = 16
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Every knob of the simulated cohort (all recorded in ``truth/parameters.json``)."""
+
+    seed: int = DEFAULT_SEED
+    n_subjects: int = 5
+    repetitions: int = REPETITIONS
+    sampling_rate_hz: float = 100.0
+    tests: tuple[str, ...] = tuple(TEST_BUILDERS)
+    soft_tissue: bool = True
+    device_errors: bool = True
+    misalignment: bool = True
+    clock_offset_max_s: float = 0.05
+    noise: DeviceNoise = field(default_factory=DeviceNoise)
+    misalignment_model: MisalignmentModel = field(default_factory=MisalignmentModel)
+    soft_tissue_parameters: SoftTissueParameters = field(default_factory=SoftTissueParameters)
+    soft_tissue_scale_sd: float = 0.3
+
+    def rigid(self) -> "SimulationOptions":
+        """The same cohort without artefacts, device errors or clock offsets (for tests)."""
+        return replace(self, soft_tissue=False, device_errors=False, clock_offset_max_s=0.0)
+
+
+@dataclass(frozen=True)
+class SimulatedSensor:
+    spec: SensorSpec
+    mounting: np.ndarray
+    misalignment_deg: np.ndarray
+    device: DeviceModel
+    soft_tissue_scale: float
+
+
+@dataclass(frozen=True)
+class SimulatedSubject:
+    subject_id: str
+    age: float
+    height_cm: float
+    weight_kg: float
+    index: int
+    anthropometry: Anthropometry
+    style: SubjectStyle
+    sensors: tuple[SimulatedSensor, ...]
+
+
+def subject_table(options: SimulationOptions) -> list[dict]:
+    """Table 1 for the first five subjects; further subjects drawn like them."""
+    rows = [dict(row) for row in PAPER_SUBJECTS[: options.n_subjects]]
+    rng = np.random.default_rng([options.seed, _STREAM_EXTRA_SUBJECTS])
+    for index in range(len(rows), options.n_subjects):
+        height = float(np.clip(rng.normal(173.8, 8.0), 150.0, 200.0))
+        bmi = float(np.clip(rng.normal(25.0, 3.7), 17.0, 35.0))
+        rows.append({
+            "subject_id": f"S{index + 1}",
+            "age": int(rng.integers(20, 31)),
+            "height_cm": round(height, 1),
+            "weight_kg": round(bmi * (height / 100.0) ** 2, 1),
+        })
+    return rows
+
+
+def make_subject(row: dict, index: int, options: SimulationOptions) -> SimulatedSubject:
+    rng = np.random.default_rng([options.seed, index, _STREAM_SUBJECT])
+    style = SubjectStyle.draw(rng)
+    sensors = []
+    for spec in paper_layout():
+        drawn = options.misalignment_model.draw(spec, rng)  # always drawn: same stream either way
+        mounting = drawn if options.misalignment else nominal_mounting(spec)
+        misalignment = _misalignment_deg(spec, mounting)
+        noise = options.noise
+        device = DeviceModel(
+            acc_range_g=spec.acc_range_g,
+            gyr_range_dps=spec.gyr_range_dps,
+            acc_noise_m_s2=noise.acc_noise_m_s2 if options.device_errors else 0.0,
+            gyr_noise_rad_s=noise.gyr_noise_rad_s if options.device_errors else 0.0,
+            acc_bias_m_s2=rng.normal(0.0, noise.acc_bias_sd_m_s2, 3) * (1.0 if options.device_errors else 0.0),
+            gyr_bias_rad_s=rng.normal(0.0, noise.gyr_bias_sd_rad_s, 3) * (1.0 if options.device_errors else 0.0),
+            adc_bits=noise.adc_bits,
+        )
+        scale = float(np.exp(rng.normal(0.0, options.soft_tissue_scale_sd)))
+        sensors.append(SimulatedSensor(spec, mounting, misalignment, device, scale))
+    return SimulatedSubject(
+        subject_id=row["subject_id"], age=row["age"], height_cm=row["height_cm"], weight_kg=row["weight_kg"],
+        index=index, anthropometry=Anthropometry.from_height(row["height_cm"] / 100.0), style=style,
+        sensors=tuple(sensors),
+    )
+
+
+def _misalignment_deg(spec: SensorSpec, mounting: np.ndarray) -> np.ndarray:
+    return Rotation.from_matrix(nominal_mounting(spec).T @ mounting).as_euler("XYZ", degrees=True)
+
+
+def _test_index(test: str) -> int:
+    return 0 if test == "T0" else list(TEST_BUILDERS).index(test) + 1
+
+
+def _hip_height_m(subject: SimulatedSubject) -> float:
+    a = subject.anthropometry
+    return a.ankle_height_m + a.shank_length_m + a.thigh_length_m
+
+
+def trial_plan(subject: SimulatedSubject, test: str, repetition: int, options: SimulationOptions) -> TrialPlan:
+    """The plan of one repetition (T0 is repetition 1 only)."""
+    rng = np.random.default_rng([options.seed, subject.index, _STREAM_TRIAL, _test_index(test), repetition])
+    if test == "T0":
+        return quiet_stance(subject.style, rng, hip_height_m=_hip_height_m(subject))
+    builder = TEST_BUILDERS[test]
+    if builder is standing_bow:
+        return builder(subject.style, rng, hip_height_m=_hip_height_m(subject))
+    return builder(subject.style, rng)
+
+
+def _trajectories(plan: TrialPlan, time_s: np.ndarray):
+    coords, context = plan.coordinates(time_s)
+    trajectories = CoordinateTrajectories.from_dict(time_s, {k: v.as_tuple() for k, v in coords.items()})
+    return trajectories, context
+
+
+def _sensor_signals(subject, sensor, kinematics, context, sampling_rate_hz, options, *, with_orientation=False):
+    spec = sensor.spec
+    motion = kinematics[spec.model_segment]
+    lever = lever_arm_m(spec, subject.anthropometry)
+    sta = None
+    if options.soft_tissue:
+        sta = soft_tissue_motion(
+            model_segment=spec.model_segment, side=spec.side if spec.side != "none" else "right",
+            placement=spec.placement, outward_normal=outward_normal(spec),
+            drive_m_s2=specific_force_in_segment(motion, lever), sampling_rate_hz=sampling_rate_hz,
+            context=context, parameters=options.soft_tissue_parameters, scale=sensor.soft_tissue_scale,
+        )
+    acc, gyr = skin_imu_signals(motion, lever_arm_m=lever, mounting=sensor.mounting, soft_tissue=sta)
+    if with_orientation:
+        return acc, gyr, sensor_orientation(motion, mounting=sensor.mounting, soft_tissue=sta)
+    return acc, gyr
+
+
+def clock_offset_s(subject: SimulatedSubject, test: str, repetition: int, options: SimulationOptions) -> float:
+    """Lateral-set clock offset of one recording: its sample k was taken at ``time_s[k] + offset``."""
+    if options.clock_offset_max_s == 0:
+        return 0.0
+    rng = np.random.default_rng([options.seed, subject.index, _STREAM_NOISE, _test_index(test), repetition, 1])
+    return float(rng.uniform(-options.clock_offset_max_s, options.clock_offset_max_s))
+
+
+def simulate_recording(subject: SimulatedSubject, test: str, repetition: int, options: SimulationOptions):
+    """One recording: ``(columns, plan, lateral_offset_s)``; columns in m/s^2 and rad/s."""
+    plan = trial_plan(subject, test, repetition, options)
+    fs = options.sampling_rate_hz
+    n = int(round(plan.duration_s * fs))
+    time_s = np.arange(n) / fs
+    offset = clock_offset_s(subject, test, repetition, options)
+    noise_rng = np.random.default_rng([options.seed, subject.index, _STREAM_NOISE, _test_index(test), repetition, 0])
+    columns: dict[str, np.ndarray] = {"time_s": time_s}
+    signals = {}
+    for set_name, set_offset in (("frontal", 0.0), ("lateral", offset)):
+        trajectories, context = _trajectories(plan, time_s + set_offset)
+        kinematics = forward_kinematics(subject.anthropometry, trajectories)
+        for sensor in subject.sensors:
+            if sensor.spec.set == set_name:
+                signals[sensor.spec.sensor_id] = _sensor_signals(subject, sensor, kinematics, context, fs, options)
+    for sensor in subject.sensors:  # noise drawn in layout order, independent of the sets
+        acc, gyr = signals[sensor.spec.sensor_id]
+        if options.device_errors:
+            acc, gyr = device_readings(acc, gyr, sensor.device, noise_rng)
+        else:
+            acc, gyr = device_readings(acc, gyr, replace(sensor.device, adc_bits=64), noise_rng)
+        sid = sensor.spec.sensor_id
+        for k, axis in enumerate("xyz"):
+            columns[f"{sid}.acc_{axis}"] = acc[:, k]
+        for k, axis in enumerate("xyz"):
+            columns[f"{sid}.gyr_{axis}"] = gyr[:, k]
+    return columns, plan, offset
+
+
+def true_calibrations(subject: SimulatedSubject, options: SimulationOptions) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """True 0_iR of every sensor and true segment orientations at quiet stance (no sway)."""
+    style = replace(subject.style, sway_scale=0.0)
+    plan = quiet_stance(style, np.random.default_rng(0), hip_height_m=_hip_height_m(subject), duration_s=1.0)
+    time_s = np.arange(int(round(options.sampling_rate_hz))) / options.sampling_rate_hz
+    trajectories, context = _trajectories(plan, time_s)
+    kinematics = forward_kinematics(subject.anthropometry, trajectories)
+    sensor_rows, segment_rows = [], []
+    for sensor in subject.sensors:
+        *_, orientation = _sensor_signals(subject, sensor, kinematics, context, options.sampling_rate_hz,
+                                          options, with_orientation=True)
+        calibration = orientation[-1].as_matrix()  # sensor -> body: d_body = R d_sensor
+        sensor_rows.append({"subject_id": subject.subject_id, "sensor_id": sensor.spec.sensor_id,
+                            **_matrix_columns(calibration)})
+    for name, motion in kinematics.items():
+        segment_rows.append({"subject_id": subject.subject_id, "segment": name,
+                             **_matrix_columns(motion.orientation[-1].as_matrix())})
+    return pd.DataFrame(sensor_rows), pd.DataFrame(segment_rows)
+
+
+def _matrix_columns(matrix: np.ndarray) -> dict[str, float]:
+    return {f"r{i + 1}{j + 1}": float(matrix[i, j]) for i in range(3) for j in range(3)}
+
+
+def sensors_table() -> pd.DataFrame:
+    rows = []
+    for spec in paper_layout():
+        rows.append({
+            "sensor_id": spec.sensor_id, "set": spec.set, "segment": spec.segment, "side": spec.side,
+            "right_axis": right_axis_label(spec), "acc_unit": "m/s^2", "gyr_unit": "rad/s",
+            "acc_range_g": spec.acc_range_g, "gyr_range_dps": spec.gyr_range_dps,
+            "imu": spec.imu, "model_segment": spec.model_segment, "placement": spec.placement,
+        })
+    return pd.DataFrame(rows)
+
+
+def _json(value) -> str:
+    def default(obj):
+        if isinstance(obj, np.ndarray):
+            return obj.tolist()
+        if isinstance(obj, (np.floating, np.integer)):
+            return obj.item()
+        raise TypeError(f"not JSON serialisable: {type(obj)}")
+
+    return json.dumps(value, indent=1, sort_keys=True, default=default) + "\n"
+
+
+def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationOptions(), *,
+                   progress: bool = False) -> Path:
+    """Write the simulated study (see the module docstring); returns its folder."""
+    out_dir = Path(out_dir)
+    tmp = out_dir.with_name(f".{out_dir.name}.tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    (tmp / "truth").mkdir(parents=True)
+    subjects = [make_subject(row, index, options) for index, row in enumerate(subject_table(options))]
+    write_table(tmp / "subjects.csv", pd.DataFrame(subject_table(options)))
+    write_table(tmp / "sensors.csv", sensors_table())
+
+    recordings, offsets, trials, truth_sensors, truth_segments, mountings = [], [], {}, [], [], []
+    jobs = [(s, "T0", 1) for s in subjects] + [
+        (s, test, rep) for s in subjects for test in options.tests for rep in range(1, options.repetitions + 1)
+    ]
+    iterator = jobs
+    if progress:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(jobs, desc=f"simulate {out_dir.name}")
+    for subject, test, rep in iterator:
+        columns, plan, offset = simulate_recording(subject, test, rep, options)
+        relative = f"recordings/{subject.subject_id}/{test}_r{rep}.parquet"
+        write_recording(tmp / relative, columns)
+        recordings.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,
+                           "file": relative, "sampling_rate_hz": options.sampling_rate_hz})
+        offsets.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,
+                        "lateral_clock_offset_s": offset})
+        trials[f"{subject.subject_id}/{test}/r{rep}"] = {"duration_s": plan.duration_s, **plan.description}
+    for subject in subjects:
+        sensors_truth, segments_truth = true_calibrations(subject, options)
+        truth_sensors.append(sensors_truth)
+        truth_segments.append(segments_truth)
+        for sensor in subject.sensors:
+            mountings.append({"subject_id": subject.subject_id, "sensor_id": sensor.spec.sensor_id,
+                              **{f"m{i + 1}{j + 1}": float(sensor.mounting[i, j]) for i in range(3) for j in range(3)},
+                              "misalignment_x_deg": sensor.misalignment_deg[0],
+                              "misalignment_y_deg": sensor.misalignment_deg[1],
+                              "misalignment_z_deg": sensor.misalignment_deg[2],
+                              "soft_tissue_scale": sensor.soft_tissue_scale,
+                              "acc_bias_x_m_s2": sensor.device.acc_bias_m_s2[0],
+                              "acc_bias_y_m_s2": sensor.device.acc_bias_m_s2[1],
+                              "acc_bias_z_m_s2": sensor.device.acc_bias_m_s2[2]})
+    write_table(tmp / "recordings.csv", pd.DataFrame(recordings))
+    write_table(tmp / "truth" / "sensors.csv", pd.concat(truth_sensors, ignore_index=True))
+    write_table(tmp / "truth" / "segments.csv", pd.concat(truth_segments, ignore_index=True))
+    write_table(tmp / "truth" / "mountings.csv", pd.DataFrame(mountings))
+    write_table(tmp / "truth" / "clock_offsets.csv", pd.DataFrame(offsets))
+    (tmp / "truth" / "trials.json").write_text(_json(trials), encoding="utf-8")
+    parameters = {
+        "generator": "analysis.simulate.cohort.generate_study",
+        "options": asdict(options),
+        "gravity_m_s2": STANDARD_GRAVITY_M_S2,
+        "subjects": {s.subject_id: {"style": asdict(s.style), "anthropometry": {
+            f.name: getattr(s.anthropometry, f.name) for f in fields(s.anthropometry) if f.name != "sections"}}
+            for s in subjects},
+        "conventions": {
+            "truth/sensors.csv": "r_ij of 0_iR: rows x0 (forward), y0 (right), z0 (down) in the sensor frame; "
+                                 "d_body = R d_sensor; the body frame is the subject's at quiet stance (T0)",
+            "truth/clock_offsets.csv": "lateral-set sample k was taken at time_s[k] + lateral_clock_offset_s",
+        },
+    }
+    (tmp / "truth" / "parameters.json").write_text(_json(parameters), encoding="utf-8")
+    _replace_folder(tmp, out_dir)
+    return out_dir
+
+
+def _replace_folder(tmp: Path, out_dir: Path) -> None:
+    old = out_dir.with_name(f".{out_dir.name}.old")
+    if old.exists():
+        shutil.rmtree(old)
+    if out_dir.exists():
+        out_dir.rename(old)
+    tmp.rename(out_dir)
+    if old.exists():
+        shutil.rmtree(old)
