@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper data lab clean distclean
+.PHONY: help env lock test paper data templates lab clean distclean
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -33,8 +33,16 @@ test: $(STAMP) ## Run the whole test suite (unit tests, and notebooks with nbval
 paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/
 	@echo "make paper: the paper's notebooks are not built yet (issue 4); nothing to run." >&2; exit 2
 
-data: $(STAMP) ## Generate the default simulated study into data/ if it is missing
-	@echo "make data: the simulated cohort generator is not built yet (issue 3); nothing to run." >&2; exit 2
+STUDY      := data/kong2016-sim
+SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/io.py analysis/frames.py
+
+data: $(STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
+
+$(STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
+	$(PY) -m analysis.simulate --out $(STUDY) --box-out $(STUDY)-box --progress
+
+templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
+	$(PY) -m analysis.simulate.fit_templates
 
 lab: $(STAMP) ## Open JupyterLab on notebooks/ with the project's kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks

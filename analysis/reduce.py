@@ -30,7 +30,7 @@ from .segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
     DEFAULT_WINDOW_S,
-    PAPER_SEGMENTATION_DRIVERS,
+    DEFAULT_SEGMENTATION_DRIVERS,
     activity_mask,
     segmentation_drivers,
 )
@@ -43,13 +43,14 @@ MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetitio
 
 @dataclass(frozen=True)
 class SegmentationSettings:
-    """Parameters of the Figure 5 trimming (the paper's values by default)."""
+    """Parameters of the Figure 5 trimming (the paper's values and drivers by default,
+    plus the box experiment's drivers)."""
 
     window_s: float = DEFAULT_WINDOW_S
     threshold: float = DEFAULT_THRESHOLD
     closing_s: float = DEFAULT_CLOSING_S
     combine: str = "or"
-    rules: Mapping = field(default_factory=lambda: PAPER_SEGMENTATION_DRIVERS)
+    rules: Mapping = field(default_factory=lambda: DEFAULT_SEGMENTATION_DRIVERS)
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,9 @@ __all__ = [
     "DEFAULT_CLOSING_S",
     "COMBINE_MODES",
     "PAPER_SEGMENTATION_DRIVERS",
+    "BOX_SEGMENTATION_DRIVERS",
+    "BOX_TESTS",
+    "DEFAULT_SEGMENTATION_DRIVERS",
     "ActivityCurves",
     "moving_std",
     "activity_curves",
@@ -98,6 +101,23 @@ PAPER_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...
         },
         "T6": {"left": _BOTH_SHANKS, "right": _BOTH_SHANKS, "none": _BOTH_SHANKS},
     }
+)
+
+
+#: Tests of the rigid-box experiment (paper, Tables 4-5): ``B1`` rotations about one edge,
+#: ``B2`` random rotations.
+BOX_TESTS: tuple[str, ...] = ("B1", "B2")
+
+#: Drivers of the box experiment: every sensor is on the box (segment ``box``, side
+#: ``none``), so all of them drive the segmentation together, averaged.
+BOX_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...]]] = _frozen_rules(
+    {test: {"none": (("box", "none"),)} for test in BOX_TESTS}
+)
+
+#: The paper's human protocol and the box experiment together (their test names differ).
+DEFAULT_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...]]] = _frozen_rules(
+    {**{k: dict(v) for k, v in PAPER_SEGMENTATION_DRIVERS.items()},
+     **{k: dict(v) for k, v in BOX_SEGMENTATION_DRIVERS.items()}}
 )
 
 

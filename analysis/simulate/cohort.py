@@ -77,6 +77,14 @@ TEST_BUILDERS = {
 }
 _STREAM_SUBJECT, _STREAM_TRIAL, _STREAM_NOISE, _STREAM_EXTRA_SUBJECTS = 0, 1, 2, 3
 
+#: Coordinates that move a segment out of the body's sagittal plane (or rotate a joint
+#: axis out of it); zeroed in the ``sagittal_only`` variant.
+OUT_OF_PLANE_COORDINATES = (
+    "pelvis_tz", "pelvis_list", "pelvis_rotation", "lumbar_bending", "lumbar_rotation",
+    "neck_bending", "neck_rotation", "hip_adduction_r", "hip_rotation_r", "subtalar_angle_r",
+    "hip_adduction_l", "hip_rotation_l", "subtalar_angle_l",
+)
+
 
 @dataclass(frozen=True)
 class DeviceNoise:
@@ -112,10 +120,17 @@ class SimulationOptions:
     misalignment_model: MisalignmentModel = field(default_factory=MisalignmentModel)
     soft_tissue_parameters: SoftTissueParameters = field(default_factory=SoftTissueParameters)
     soft_tissue_scale_sd: float = 0.3
+    sagittal_only: bool = False
 
     def rigid(self) -> "SimulationOptions":
         """The same cohort without artefacts, device errors or clock offsets (for tests)."""
         return replace(self, soft_tissue=False, device_errors=False, clock_offset_max_s=0.0)
+
+    def sagittal(self) -> "SimulationOptions":
+        """Rigid, and every out-of-plane coordinate held at zero (:data:`OUT_OF_PLANE_COORDINATES`):
+        every segment then moves in planes parallel to the body's sagittal plane, so the
+        paper's method must recover the true calibration exactly (a test of the pipeline)."""
+        return replace(self.rigid(), sagittal_only=True)
 
 
 @dataclass(frozen=True)
@@ -206,8 +221,10 @@ def trial_plan(subject: SimulatedSubject, test: str, repetition: int, options: S
     return builder(subject.style, rng)
 
 
-def _trajectories(plan: TrialPlan, time_s: np.ndarray):
+def _trajectories(plan: TrialPlan, time_s: np.ndarray, options: SimulationOptions):
     coords, context = plan.coordinates(time_s)
+    if options.sagittal_only:
+        coords = {name: q for name, q in coords.items() if name not in OUT_OF_PLANE_COORDINATES}
     trajectories = CoordinateTrajectories.from_dict(time_s, {k: v.as_tuple() for k, v in coords.items()})
     return trajectories, context
 
@@ -249,7 +266,7 @@ def simulate_recording(subject: SimulatedSubject, test: str, repetition: int, op
     columns: dict[str, np.ndarray] = {"time_s": time_s}
     signals = {}
     for set_name, set_offset in (("frontal", 0.0), ("lateral", offset)):
-        trajectories, context = _trajectories(plan, time_s + set_offset)
+        trajectories, context = _trajectories(plan, time_s + set_offset, options)
         kinematics = forward_kinematics(subject.anthropometry, trajectories)
         for sensor in subject.sensors:
             if sensor.spec.set == set_name:
@@ -273,7 +290,7 @@ def true_calibrations(subject: SimulatedSubject, options: SimulationOptions) -> 
     style = replace(subject.style, sway_scale=0.0)
     plan = quiet_stance(style, np.random.default_rng(0), hip_height_m=_hip_height_m(subject), duration_s=1.0)
     time_s = np.arange(int(round(options.sampling_rate_hz))) / options.sampling_rate_hz
-    trajectories, context = _trajectories(plan, time_s)
+    trajectories, context = _trajectories(plan, time_s, options)
     kinematics = forward_kinematics(subject.anthropometry, trajectories)
     sensor_rows, segment_rows = [], []
     for sensor in subject.sensors:
