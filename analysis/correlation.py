@@ -55,12 +55,19 @@ class CorrelationResult:
         Lag applied before correlating: ``a[t]`` was paired with ``b[t + lag_samples]``.
     n_samples
         Number of overlapping samples the coefficients were computed on.
+    flattened
+        Pearson coefficient of the two flattened ``k n``-vectors centred on their single
+        global mean (what MATLAB's ``corr2`` gives for two ``n x k`` matrices).  Not the
+        recommended measure (see :func:`correlate_calibrated`), but the likely definition
+        behind the paper's Table 3: it explains why segments that barely move in a test
+        (feet in T2, head in T4) still correlate at 0.99 there.
     """
 
     pooled: float
     per_axis: np.ndarray
     lag_samples: int
     n_samples: int
+    flattened: float = float("nan")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -275,7 +282,8 @@ def correlate_calibrated(a: np.ndarray, b: np.ndarray, *, max_lag_samples: int =
     Per-axis centring removes every constant, so only the movement is compared.
 
     ``per_axis[j]`` is the ordinary Pearson coefficient of axis ``j`` (NaN if the axis is
-    constant in either signal).
+    constant in either signal).  ``flattened`` is the globally centred coefficient of the
+    flattened vectors (gravity offsets included), given for comparison with the paper.
 
     Parameters
     ----------
@@ -317,4 +325,8 @@ def correlate_calibrated(a: np.ndarray, b: np.ndarray, *, max_lag_samples: int =
     per_axis = np.full(a2.shape[1], np.nan)
     per_axis[valid] = np.clip(cross[valid] / np.sqrt(ss_a[valid] * ss_b[valid]), -1.0, 1.0)
     per_axis.setflags(write=False)
-    return CorrelationResult(pooled=pooled, per_axis=per_axis, lag_samples=int(lag), n_samples=int(n_samples))
+    flat_a = a_al.ravel() - a_al.mean()
+    flat_b = b_al.ravel() - b_al.mean()
+    flattened = float(np.clip(flat_a @ flat_b / np.sqrt((flat_a @ flat_a) * (flat_b @ flat_b)), -1.0, 1.0))
+    return CorrelationResult(pooled=pooled, per_axis=per_axis, lag_samples=int(lag), n_samples=int(n_samples),
+                             flattened=flattened)

@@ -125,6 +125,41 @@ def _driver_gyros(recording: Recording, sensors: pd.DataFrame, drivers) -> list[
     return gyros
 
 
+def sensor_masks(
+    recording: Recording, sensors: pd.DataFrame, *, settings: SegmentationSettings = SegmentationSettings()
+) -> dict[str, np.ndarray]:
+    """The Figure 5 activity mask of every sensor of a motion recording (by its drivers).
+
+    Sensors with the same drivers share one mask (computed once).
+
+    Raises
+    ------
+    CalibrationError
+        No driver sensor exists, or the segmentation finds no movement for a sensor.
+    """
+    by_drivers: dict[tuple, np.ndarray] = {}
+    masks: dict[str, np.ndarray] = {}
+    for row in sensors.itertuples(index=False):
+        drivers = segmentation_drivers(recording.test, row.side, rules=settings.rules)
+        if drivers not in by_drivers:
+            by_drivers[drivers] = activity_mask(
+                _driver_gyros(recording, sensors, drivers),
+                recording.sampling_rate_hz,
+                window_s=settings.window_s,
+                threshold=settings.threshold,
+                closing_s=settings.closing_s,
+                combine=settings.combine,
+            )
+        mask = by_drivers[drivers]
+        if not mask.any():
+            raise CalibrationError(
+                f"{recording.file}: sensor {row.sensor_id!r}: no movement found by the segmentation "
+                f"(drivers {list(drivers)})"
+            )
+        masks[row.sensor_id] = mask
+    return masks
+
+
 def reduce_recording(
     recording: Recording,
     sensors: pd.DataFrame,
@@ -161,30 +196,13 @@ def reduce_recording(
                 raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
         return ReducedStudy(verticals=verticals, moments={}, active_fraction={})
 
-    masks: dict[tuple, np.ndarray] = {}
     moments: dict[MomentsKey, MotionMoments] = {}
     fractions: dict[MomentsKey, float] = {}
-    for row in sensors.itertuples(index=False):
-        drivers = segmentation_drivers(recording.test, row.side, rules=settings.rules)
-        if drivers not in masks:
-            masks[drivers] = activity_mask(
-                _driver_gyros(recording, sensors, drivers),
-                recording.sampling_rate_hz,
-                window_s=settings.window_s,
-                threshold=settings.threshold,
-                closing_s=settings.closing_s,
-                combine=settings.combine,
-            )
-        mask = masks[drivers]
-        if not mask.any():
-            raise CalibrationError(
-                f"{recording.file}: sensor {row.sensor_id!r}: no movement found by the segmentation "
-                f"(drivers {list(drivers)})"
-            )
-        key = (subject, row.sensor_id, recording.test, int(recording.repetition))
+    for sensor_id, mask in sensor_masks(recording, sensors, settings=settings).items():
+        key = (subject, sensor_id, recording.test, int(recording.repetition))
         moments[key] = reduce_repetition(
-            recording.acc[row.sensor_id][mask],
-            recording.gyr[row.sensor_id][mask],
+            recording.acc[sensor_id][mask],
+            recording.gyr[sensor_id][mask],
             sampling_rate_hz=recording.sampling_rate_hz,
         )
         fractions[key] = float(mask.mean())

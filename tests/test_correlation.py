@@ -347,3 +347,14 @@ def test_normalised_lag_is_exact_where_raw_is_off_by_one():
     a, b = shifted_pair(400, 2, seed=452)  # found by hypothesis with the raw score
     assert estimate_lag(a, b, max_lag_samples=30) == 2
     assert estimate_lag(a, b, max_lag_samples=30, normalise=False) == 1
+
+
+def test_flattened_coefficient_is_corr2_and_rewards_gravity_offsets():
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(400, 3)) + [0.0, 0.0, -9.81]
+    b = rng.normal(size=(400, 3)) + [0.0, 0.0, -9.81]  # unrelated motion, same gravity
+    result = correlate_calibrated(a, b)
+    fa, fb = a.ravel() - a.mean(), b.ravel() - b.mean()
+    assert result.flattened == pytest.approx(fa @ fb / np.sqrt((fa @ fa) * (fb @ fb)))
+    assert result.flattened > 0.9  # the offset between axes, not the motion
+    assert abs(result.pooled) < 0.15

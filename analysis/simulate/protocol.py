@@ -52,6 +52,10 @@ WALK_DISTANCE_M = 7.0
 STS_RAMP_S = 0.3
 #: Duration of quiet standing, s (paper, T0).
 QUIET_STANCE_S = 20.0
+#: Weight borne by the feet while seated (fraction of standing), the ``load`` of the seated tests.
+SEATED_LOAD = 0.2
+#: Phase width (cycles) of the seated → standing transition at seat-off and back at seat-on (T3).
+STS_SEAT_TRANSITION = 0.1
 
 
 def _rad(deg):
@@ -293,7 +297,7 @@ def seated_bow(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
         _add(coords, "lumbar_rotation", bow * out_of_plane[1])
         _add(coords, "pelvis_rotation", bow * out_of_plane[2])
         seated = Signal.constant(1.0, n)
-        load = {side: Signal.constant(0.2, n) for side in SIDES}
+        load = {side: Signal.constant(SEATED_LOAD, n) for side in SIDES}
         return coords, _context(coords, n, load=load, seated=seated)
 
     return TrialPlan("T2", duration, build, {"amplitude_deg": float(np.degrees(amplitude)),
@@ -324,6 +328,11 @@ def sit_to_stand(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
     duration_cycle = template.cycle_duration_s / style.sts_speed
     offsets = {side: (_rad(rng.normal(0.0, 3.0)), _rad(rng.normal(0.0, 4.0))) for side in SIDES}
     duration = STILL_BEFORE_S + duration_cycle + STS_RAMP_S + STILL_AFTER_S
+    # On the chair from the seated rest until seat-off and again from seat-on (template
+    # events, cycles): the seated state follows the phase, not the hip angle, because the
+    # seated rest (about 57-77 deg mean hip flexion between sampled cycles) straddles the
+    # hip-flexion ramp of the default context, and seat-off is the hip-flexion maximum.
+    seat_off, seat_on = float(template.events["seat_off"]), float(template.events["seat_on"])
 
     def build(t):
         n = t.size
@@ -336,7 +345,11 @@ def sit_to_stand(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
             add_deg, rot_deg = offsets[side]
             _add(coords, f"hip_adduction{_SUFFIX[side]}", Signal.constant(add_deg, n))
             _add(coords, f"hip_rotation{_SUFFIX[side]}", Signal.constant(rot_deg, n))
-        return coords, _context(coords, n)
+        half = 0.5 * STS_SEAT_TRANSITION
+        seated = (1.0 - _smooth_indicator(phase, seat_off - half, seat_off + half)
+                  + _smooth_indicator(phase, seat_on - half, seat_on + half))
+        load = {side: 1.0 - seated * (1.0 - SEATED_LOAD) for side in SIDES}
+        return coords, _context(coords, n, load=load, seated=seated)
 
     return TrialPlan("T3", duration, build, {
         "cycle_duration_s": float(duration_cycle),
@@ -376,7 +389,7 @@ def seated_shank_lift(style: SubjectStyle, rng: np.random.Generator) -> TrialPla
             _add(coords, f"hip_rotation{s}", lift * p["hip_rotation"])
             _add(coords, f"hip_adduction{s}", lift * p["hip_adduction"])
         seated = Signal.constant(1.0, n)
-        load = {side: Signal.constant(0.2, n) for side in SIDES}
+        load = {side: Signal.constant(SEATED_LOAD, n) for side in SIDES}
         return coords, _context(coords, n, load=load, seated=seated)
 
     return TrialPlan("T4", duration, build, {

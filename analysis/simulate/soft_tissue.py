@@ -161,6 +161,11 @@ def soft_tissue_motion(
 
     lateral = placement == "lateral"
     factor = scale * (parameters.lateral_factor if lateral else 1.0)
+    # Segment frames are parallel on both sides (x forward, y right, z down), so a rotation
+    # about x or z of the left side mirrors the right one with the opposite sign (a
+    # pseudo-vector reflected in the sagittal plane, as the left joint axes of the body
+    # model): twists and tilts about x or z carry ``mirror``, tilts about y do not.
+    mirror = -1.0 if side == "left" else 1.0
     long_axis_down = np.array([0.0, 0.0, 1.0])
     is_thigh = model_segment.startswith("thigh")
     is_shank = model_segment.startswith("shank")
@@ -169,7 +174,7 @@ def soft_tissue_motion(
         slide = (parameters.thigh_slide_m_per_rad if is_thigh else parameters.shank_slide_m_per_rad) * factor
         twist = (parameters.thigh_twist_per_rad if is_thigh else parameters.shank_twist_per_rad) * factor
         d, dd, ddd = _translation(n, long_axis_down, knee * slide)
-        angles, rates = _angles(n, z=knee * twist)
+        angles, rates = _angles(n, z=knee * (mirror * twist))
         total = total + SoftTissueMotion(d, dd, ddd, angles, rates)
     if model_segment == "pelvis" and lateral:
         hip = context.hip_flexion["right"] * 0.5 + context.hip_flexion["left"] * 0.5
@@ -181,14 +186,13 @@ def soft_tissue_motion(
         activation = context.load[side] * knee * (1.0 / (np.pi / 2.0))
         d, dd, ddd = _translation(n, normal, activation * (parameters.muscle_bulge_m * scale))
         angles, rates = _angles(n, y=activation * (parameters.muscle_tilt_rad * scale),
-                                z=activation * (parameters.muscle_twist_rad * scale))
+                                z=activation * (mirror * parameters.muscle_twist_rad * scale))
         total = total + SoftTissueMotion(d, dd, ddd, angles, rates)
     if lateral and (is_thigh or model_segment == "pelvis"):
         seated = context.seated
-        sign = 1.0 if side != "left" else -1.0
         z3 = np.zeros((n, 3))
-        angles, rates = _angles(n, x=seated * (sign * parameters.seated_tilt_rad * scale),
-                                z=seated * (sign * parameters.seated_twist_rad * scale))
+        angles, rates = _angles(n, x=seated * (mirror * parameters.seated_tilt_rad * scale),
+                                z=seated * (mirror * parameters.seated_twist_rad * scale))
         total = total + SoftTissueMotion(z3, z3, z3, angles, rates)
     return total
 
