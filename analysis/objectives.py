@@ -187,8 +187,12 @@ def resettable_table(quality: pd.DataFrame) -> pd.DataFrame:
 # --- Objectives 1 and 2: correlations of calibrated signals ------------------------------
 
 
-def _pairs(study: Study, kind: str) -> list[dict]:
-    """Sensor pairs: ``sets`` (same site, frontal vs lateral) or ``segments`` (Objective 2)."""
+def _pairs(study: Study, kind: str, pair_key: tuple[str, ...] = ("segment", "side")) -> list[dict]:
+    """Sensor pairs: ``sets`` (same site, frontal vs lateral) or ``segments`` (Objective 2).
+
+    ``pair_key`` are the ``sensors.csv`` columns that identify "the same place" across sets
+    (``("imu",)`` for the box experiment, where every sensor is on one segment).
+    """
     sensors = study.sensors
     pairs = []
     if kind == "sets":
@@ -196,11 +200,14 @@ def _pairs(study: Study, kind: str) -> list[dict]:
         if len(sets) < 2:
             return []
         first, second = ("frontal", "lateral") if {"frontal", "lateral"} <= set(sets) else sets[:2]
-        for (segment, side), group in sensors.groupby(["segment", "side"], sort=True):
+        for key, group in sensors.groupby(list(pair_key), sort=True):
+            key = key if isinstance(key, tuple) else (key,)
             a = group[group["set"] == first]
             b = group[group["set"] == second]
             if len(a) and len(b):
-                pairs.append({"name": segment, "segment": segment, "side": side, "set": f"{first}-{second}",
+                name = a.segment.iloc[0] if tuple(pair_key) == ("segment", "side") else \
+                    "-".join(f"{k}{v}" for k, v in zip(pair_key, key))
+                pairs.append({"name": name, "segment": name, "side": a.side.iloc[0], "set": f"{first}-{second}",
                               "a": a.sensor_id.iloc[0], "b": b.sensor_id.iloc[0], "taps": None})
     elif kind == "segments":
         for name, (seg_a, seg_b, taps) in SEGMENT_PAIRS.items():
@@ -223,7 +230,8 @@ def _site_of(study: Study, sensor_id: str) -> tuple[str, str]:
 def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
                       quantities: Iterable[str] = ("acc",),
                       settings: SegmentationSettings = SegmentationSettings(),
-                      tex_tests: Iterable[str] | None = None) -> pd.DataFrame:
+                      tex_tests: Iterable[str] | None = None,
+                      pair_key: tuple[str, ...] = ("segment", "side")) -> pd.DataFrame:
     """Correlation of two calibrated sensors for every subject, Tex, Tap and repetition.
 
     Each sensor is rotated by its own calibration from ``Tex`` (eq. 7 / 9); the two signals
@@ -240,6 +248,8 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
         ``"acc"`` and/or ``"gyr"``.
     tex_tests
         Restrict the extraction tests (e.g. ``["B1"]`` for the box).
+    pair_key
+        Columns identifying the same place across the two sets (``kind="sets"``).
 
     Returns
     -------
@@ -249,7 +259,7 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
         style, for comparison with the paper), lag_samples, n_samples.
     """
     study = calibrations.study
-    pairs = _pairs(study, kind)
+    pairs = _pairs(study, kind, tuple(pair_key))
     wanted_tex = None if tex_tests is None else set(tex_tests)
     rows = []
     for rec_row in study.recordings.itertuples(index=False):

@@ -246,3 +246,17 @@ def reduce_study(
         )
         for row in iterator
     )
+
+
+def segmentation_example(study: Study, subject_id: str, test: str, repetition: int, side: str, *,
+                         settings: SegmentationSettings = SegmentationSettings()) -> dict:
+    """What Figure 5 shows for one recording: the driver gyroscopes of a side and its mask."""
+    recording = study.load_recording(subject_id, test, repetition)
+    drivers = segmentation_drivers(test, side, rules=settings.rules)
+    gyros = _driver_gyros(recording, study.sensors, drivers)
+    mask = activity_mask(gyros, recording.sampling_rate_hz, window_s=settings.window_s,
+                         threshold=settings.threshold, closing_s=settings.closing_s, combine=settings.combine)
+    names = ", ".join(f"{segment} ({s})" if s != "none" else segment for segment, s in drivers)
+    return {"title": f"{test}, {subject_id} repetition {repetition}: driven by {names}",
+            "time_s": recording.time_s, "gyr": gyros, "sampling_rate_hz": recording.sampling_rate_hz,
+            "mask": mask}

@@ -498,7 +498,11 @@ def walking(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
     envelope.
     """
     posture = standing_posture()
-    template = load_template("gait").sample(rng, spread_scale=1.0)
+    # one mean cycle per walk: the mean of its ~5 strides varies between walks by the
+    # stride-to-stride spread / sqrt(strides) (strides of one walk are not simulated apart)
+    mean_template = load_template("gait")
+    strides = WALK_DISTANCE_M / float(mean_template.drift_per_cycle[mean_template.index("pelvis_tx")])
+    template = mean_template.sample(rng, spread_scale=1.0 / np.sqrt(strides))
     period = template.cycle_duration_s / style.gait_speed
     stride = float(template.drift_per_cycle[template.index("pelvis_tx")]) * style.gait_speed ** 0.5
     ramp = period

@@ -163,7 +163,7 @@ def test_ramped_phase_is_the_integral_of_its_rate(start, ramp, steady, period):
     np.testing.assert_array_equal(phase.value[before], 0.0)
     np.testing.assert_allclose(phase.value[after], (ramp + steady) / period, rtol=1e-12)
     np.testing.assert_array_equal(phase.rate[before | after], 0.0)
-    assert np.all(np.diff(phase.value) >= 0.0)
+    assert np.all(np.diff(phase.value) >= -1e-12)  # non-decreasing (up to rounding)
     steady_part = (t >= start + ramp) & (t <= start + ramp + steady)
     np.testing.assert_allclose(envelope.value[steady_part], 1.0)
     np.testing.assert_allclose(phase.rate[steady_part], 1.0 / period)
