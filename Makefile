@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper data templates lab clean distclean
+.PHONY: help env lock test paper notebooks data templates lab clean distclean
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -27,11 +27,27 @@ lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with 
 	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 --upgrade \
 		-o environment.lock requirements.in
 
-test: $(STAMP) ## Run the whole test suite (unit tests, and notebooks with nbval once they exist)
-	$(PY) -m pytest $(PYTEST_ARGS)
+# The paper's notebooks (notebooks/README.md); nbval re-runs them and compares with their stored outputs.
+NOTEBOOKS  := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
+NBVAL_ARGS ?=
+NBVAL      := $(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg \
+	-p no:cacheprovider $(NBVAL_ARGS) $(NOTEBOOKS)
+JOBS       ?= 2
+RUN_NOTEBOOKS := $(PY) -m analysis.notebook_runner --jobs $(JOBS)
 
-paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/
-	@echo "make paper: the paper's notebooks are not built yet (issue 4); nothing to run." >&2; exit 2
+test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
+	$(PY) -m pytest $(PYTEST_ARGS)
+ifeq ($(NOTEBOOKS),)
+	@echo "make test: no notebooks/[0-9][0-9]_*.ipynb yet; skipping nbval."
+else
+	$(NBVAL)
+endif
+
+paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/ (executed notebooks in build/notebooks/)
+	$(RUN_NOTEBOOKS)
+
+notebooks: $(STAMP) data ## Re-execute the notebooks and store their outputs in notebooks/ (for nbval)
+	$(RUN_NOTEBOOKS) --inplace
 
 STUDY      := data/kong2016-sim
 SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/io.py analysis/frames.py

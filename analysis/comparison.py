@@ -114,13 +114,15 @@ def _check(rows: list, finding: str, reproduced: bool | None, evidence: str) -> 
     rows.append({"id": finding, "finding": text, "reproduced": reproduced, "evidence": evidence})
 
 
-def findings_check(figures_dir: str | Path) -> pd.DataFrame:
+def findings_check(figures_dir: str | Path, results_dir: str | Path | None = None) -> pd.DataFrame:
     """The paper's checkable findings evaluated on the reproduced tables.
 
     ``reproduced`` is True/False where the reproduced tables decide the finding, ``None``
     where a table it needs is missing.  ``evidence`` gives the deciding numbers.
+    ``results_dir`` holds the tidy per-comparison results (default: ``figures_dir``).
     """
     d = Path(figures_dir)
+    results = Path(results_dir) if results_dir is not None else d
     rows: list[dict] = []
     t3 = _read(d, "table03_frontal_lateral_correlation_flattened")
     if t3 is not None:
@@ -136,7 +138,7 @@ def findings_check(figures_dir: str | Path) -> pd.DataFrame:
                "test-averaged mean by segment: " + ", ".join(
                    f"{k} {v:.3f}" for k, v in t3.groupby("segment")["mean"].mean().sort_values().items())
                + f"; head in T6 {head.get('T6', np.nan):.3f}")
-    correlations = _read(d, "objective1_correlations")
+    correlations = _read(results, "objective1_correlations")
     if correlations is not None:
         data = correlations.dropna(subset=["r_flattened"])
         by_tex = data.groupby(["tap", "segment", "tex"])["r_flattened"].mean()

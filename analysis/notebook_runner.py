@@ -145,7 +145,7 @@ class NotebookResult:
 
 @dataclass
 class RunSummary:
-    """The results of a run, in execution order."""
+    """The results of a run, in the order the notebooks were (or would have been) started."""
 
     results: dict[str, NotebookResult] = field(default_factory=dict)
     elapsed_s: float = 0.0
@@ -309,18 +309,15 @@ def _deterministic_ids(nb, name: str) -> None:
         seen.add(cell_id)
 
 
-def _prepare_source(nb, name: str) -> tuple[object, bool]:
-    """The notebook as it should be executed: no stale injected cell, stable cell ids.
-
-    Returns the notebook and whether a stale injected-parameters cell was removed (left
-    by running papermill over a source notebook by hand: it would otherwise override the
-    notebook's defaults on every later run).
+def _prepare_source(nb, name: str):
+    """A copy of ``nb`` as it should be executed: stable cell ids, and no stale
+    injected-parameters cell (left by running papermill over a source notebook by hand: it
+    would override the notebook's defaults on every later run) nor papermill error marker.
     """
     nb = copy.deepcopy(nb)
-    before = len(nb.cells)
     nb.cells = [c for c in nb.cells if _INJECTED_TAG not in _tags(c) and _ERROR_TAG not in _tags(c)]
     _deterministic_ids(nb, name)
-    return nb, len(nb.cells) != before
+    return nb
 
 
 def strip_volatile(nb):
@@ -402,8 +399,11 @@ class _Job:
     timeout: float | None
 
 
-#: Kernel stderr lines that say nothing about the notebook (ipykernel 7 on every start).
-_KERNEL_NOISE = ("Kernel is running over TCP without encryption",)
+#: Kernel stderr lines that say nothing about the notebook (ipykernel 7 / jupyter_client 8).
+_KERNEL_NOISE = (
+    "Kernel is running over TCP without encryption",
+    "KeyboardInterrupt caught in kernel",  # jupyter_client interrupts the kernel when shutting it down
+)
 
 
 @contextlib.contextmanager
@@ -481,7 +481,7 @@ def _execute_notebook(job: _Job) -> NotebookResult:
     scratch: Path | None = None
     try:
         source_bytes = job.source.read_bytes()
-        nb, _ = _prepare_source(nbformat.reads(source_bytes.decode("utf-8"), as_version=4), job.name)
+        nb = _prepare_source(nbformat.reads(source_bytes.decode("utf-8"), as_version=4), job.name)
         injected_at = _first_tagged(nb, _PARAMETERS_TAG) + 1 if job.parameters else -1
         fd, scratch_name = tempfile.mkstemp(prefix=f".{job.name}.", suffix=".running.ipynb", dir=job.scratch_dir)
         os.close(fd)
@@ -543,15 +543,26 @@ def _execute_notebook(job: _Job) -> NotebookResult:
 # ---------------------------------------------------------------------------------------
 
 
-def _preflight(notebooks: Sequence[Notebook], parameters: Mapping[str, object], echo) -> None:
-    """Refuse parameters a notebook would silently ignore (before any kernel starts)."""
+def _preflight(
+    notebooks: Sequence[Notebook], parameters: Mapping[str, object], echo
+) -> dict[str, dict[str, object]]:
+    """The parameters each notebook gets, checked before any kernel starts.
+
+    A notebook gets the parameters its ``parameters`` cell declares.  A parameter no
+    notebook of the run declares (a typo) is an error, as is a notebook without a
+    ``parameters`` cell when parameters are given (papermill would inject them at the top,
+    where the notebook's own assignments would override them).
+    """
     from papermill import inspect_notebook
 
+    given: dict[str, dict[str, object]] = {}
+    declared: dict[str, list[str]] = {}
     for nb in notebooks:
         source = nbformat.read(nb.path, as_version=4)
         if _first_tagged(source, _INJECTED_TAG) >= 0:
             echo(f"note: {nb.name} contains a stale 'injected-parameters' cell (papermill run over the "
                  "source?); it is ignored")
+        given[nb.name] = {}
         if not parameters:
             continue
         if _first_tagged(source, _PARAMETERS_TAG) < 0:
@@ -559,13 +570,36 @@ def _preflight(notebooks: Sequence[Notebook], parameters: Mapping[str, object], 
                 f"{nb.name} has no cell tagged 'parameters': papermill would inject the "
                 "parameters above the notebook's own assignments, which would override them"
             )
-        known = inspect_notebook(str(nb.path))
-        unknown = [key for key in parameters if key not in known]
+        declared[nb.name] = list(inspect_notebook(str(nb.path)))
+        given[nb.name] = {k: v for k, v in parameters.items() if k in declared[nb.name]}
+    if parameters:
+        unknown = [k for k in parameters if not any(k in names for names in declared.values())]
         if unknown:
-            raise NotebookRunnerError(
-                f"{nb.name} has no parameter {', '.join(map(repr, unknown))} "
-                f"(its parameters: {', '.join(known) or 'none'})"
-            )
+            keys = ", ".join(map(repr, unknown))
+            if len(declared) == 1:
+                name, names = next(iter(declared.items()))
+                raise NotebookRunnerError(f"{name} has no parameter {keys} (its parameters: {', '.join(names) or 'none'})")
+            union = ", ".join(dict.fromkeys(k for names in declared.values() for k in names)) or "none"
+            raise NotebookRunnerError(f"no notebook of this run has a parameter {keys} (their parameters: {union})")
+        for key in parameters:
+            without = [name for name, names in declared.items() if key not in names]
+            if without:
+                echo(f"note: {key} is not a parameter of {', '.join(without)}; not passed there")
+    return given
+
+
+def _check_kernel(echo) -> None:
+    """Note when ``python3`` would not start this interpreter (a stray user kernelspec)."""
+    try:
+        from jupyter_client.kernelspec import KernelSpecManager
+
+        argv0 = KernelSpecManager().get_kernel_spec(KERNEL_NAME).argv[0]
+    except Exception as exc:
+        raise NotebookRunnerError(f"no {KERNEL_NAME!r} kernel: {exc}") from exc
+    # jupyter_client replaces python / python3 / python3.X by the running interpreter.
+    version = "python%d.%d" % sys.version_info[:2]
+    if argv0 not in ("python", "python3", version) and Path(argv0).resolve() != Path(sys.executable).resolve():
+        echo(f"warning: the {KERNEL_NAME!r} kernelspec starts {argv0}, not {sys.executable}")
 
 
 def _executor(jobs: int) -> cf.Executor:
@@ -599,7 +633,7 @@ def run_notebooks(
 
     ``only`` restricts the run to those notebooks (their dependencies outside the run are
     assumed to be up to date, unless ``with_deps``).  ``parameters`` go to every notebook
-    run (each must declare them in its ``parameters`` cell).  ``inplace`` writes each
+    run that declares them in its ``parameters`` cell (one no notebook declares is an error).  ``inplace`` writes each
     executed notebook over its source instead of into ``output_dir`` (failures still go
     to ``output_dir/<name>.failed.ipynb``); it cannot be combined with ``parameters``.
     ``echo`` receives the progress lines (default: print); ``progress`` shows a tqdm bar
@@ -625,7 +659,8 @@ def run_notebooks(
     if echo is None:
         def echo(line: str) -> None:
             print(line, flush=True)
-    _preflight(order, parameters, echo)
+    given = _preflight(order, parameters, echo)
+    _check_kernel(echo)
     if progress is None:
         progress = sys.stderr.isatty()
 
@@ -646,7 +681,7 @@ def run_notebooks(
             failed_target=output_dir / f"{nb.name}.failed.ipynb",
             scratch_dir=output_dir,
             cwd=notebooks_dir,
-            parameters=parameters,
+            parameters=given[nb.name],
             timeout=timeout,
         )
 
@@ -807,7 +842,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("notebook_runner: interrupted", file=sys.stderr)
         return 130
     for result in summary.failed:
-        print(f"notebook_runner: {result.name} failed at {result.failure.describe()}", file=sys.stderr)
+        print(f"notebook_runner: {result.name} failed: {result.failure.describe()}", file=sys.stderr)
     return summary.exit_code
 
 

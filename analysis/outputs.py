@@ -30,7 +30,8 @@ def _atomic(path: Path, write) -> Path:
 
 
 def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, markdown: pd.DataFrame | None = None,
-                title: str | None = None, decimals: int = CSV_DECIMALS) -> tuple[Path, Path]:
+                title: str | None = None, decimals: int = CSV_DECIMALS,
+                with_markdown: bool = True) -> tuple[Path, Path | None]:
     """Write ``<figures_dir>/<name>.csv`` (values) and ``<name>.md`` (formatted for reading).
 
     Parameters
@@ -42,6 +43,8 @@ def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, mark
         defaults to ``frame``.
     title
         A heading for the Markdown file.
+    with_markdown
+        Also write the Markdown file (not for large tidy result tables).
     """
     figures_dir = Path(figures_dir)
     rounded = frame.copy()
@@ -50,6 +53,8 @@ def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, mark
             rounded[column] = rounded[column].round(decimals)
     csv_path = _atomic(figures_dir / f"{name}.csv",
                        lambda tmp: rounded.to_csv(tmp, index=False, lineterminator="\n"))
+    if not with_markdown:
+        return csv_path, None
     text = (f"# {title}\n\n" if title else "") + to_markdown(rounded if markdown is None else markdown)
     md_path = _atomic(figures_dir / f"{name}.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return csv_path, md_path
