@@ -86,6 +86,7 @@ __all__ = [
     "StudyError",
     "load_study",
     "read_recording",
+    "atomic_write",
     "write_recording",
     "write_table",
 ]
@@ -1171,7 +1172,7 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
 # --------------------------------------------------------------------------------------
 
 
-def _atomic_write(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> Path:
     """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -1182,11 +1183,12 @@ def _atomic_write(path: Path, write) -> None:
     finally:
         if tmp.exists():
             tmp.unlink()
+    return path
 
 
 def write_table(path: str | Path, frame: pd.DataFrame) -> None:
     """Write a metadata table as CSV (no index, ``\\n`` line ends), atomically."""
-    _atomic_write(Path(path), lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n"))
+    atomic_write(Path(path), lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n"))
 
 
 def write_recording(path: str | Path, columns: Mapping[str, np.ndarray]) -> None:
@@ -1209,7 +1211,7 @@ def write_recording(path: str | Path, columns: Mapping[str, np.ndarray]) -> None
         raise StudyError(f"{path}: no {TIME_COLUMN!r} column to write")
     if suffix == ".parquet":
         table = pa.table({name: pa.array(np.asarray(v, dtype=float), pa.float64()) for name, v in columns.items()})
-        _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd", write_statistics=False))
+        atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd", write_statistics=False))
     else:
         frame = pd.DataFrame({name: np.asarray(v, dtype=float) for name, v in columns.items()})
-        _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n", float_format="%.9g"))
+        atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n", float_format="%.9g"))

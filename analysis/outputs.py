@@ -11,22 +11,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from .io import atomic_write
 from .stats import to_markdown
 
 #: Decimals kept in CSV tables (the paper prints 2-3).
 CSV_DECIMALS = 6
-
-
-def _atomic(path: Path, write) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, markdown: pd.DataFrame | None = None,
@@ -51,21 +40,21 @@ def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, mark
     for column in rounded.columns:
         if pd.api.types.is_float_dtype(rounded[column]):
             rounded[column] = rounded[column].round(decimals)
-    csv_path = _atomic(figures_dir / f"{name}.csv",
+    csv_path = atomic_write(figures_dir / f"{name}.csv",
                        lambda tmp: rounded.to_csv(tmp, index=False, lineterminator="\n"))
     if not with_markdown:
         return csv_path, None
     text = (f"# {title}\n\n" if title else "") + to_markdown(rounded if markdown is None else markdown)
-    md_path = _atomic(figures_dir / f"{name}.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    md_path = atomic_write(figures_dir / f"{name}.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return csv_path, md_path
 
 
 def save_figure(figure, name: str, figures_dir: str | Path, *, dpi: int = 150) -> tuple[Path, Path]:
     """Save ``<name>.png`` and ``<name>.pdf`` without volatile metadata."""
     figures_dir = Path(figures_dir)
-    png = _atomic(figures_dir / f"{name}.png",
+    png = atomic_write(figures_dir / f"{name}.png",
                   lambda tmp: figure.savefig(tmp, format="png", dpi=dpi, metadata={"Software": None}))
-    pdf = _atomic(figures_dir / f"{name}.pdf",
+    pdf = atomic_write(figures_dir / f"{name}.pdf",
                   lambda tmp: figure.savefig(tmp, format="pdf", metadata={"CreationDate": None, "Producer": None,
                                                                           "Creator": None}))
     return png, pdf

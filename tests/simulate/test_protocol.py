@@ -30,31 +30,12 @@ from analysis.simulate.protocol import (
 )
 from analysis.simulate.trajectory import Signal, phase_warp, smoothstep, sum_of_sines
 
-FS = 2000.0
-DT = 1.0 / FS
-EDGE = 2
+from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+
 SIDES = ("right", "left")
 SUFFIX = {"right": "_r", "left": "_l"}
 MOVEMENT_TESTS = ("T1", "T2", "T3", "T4", "T5", "T6")
 CASES = [("T0", 1)] + [(test, rep) for test in MOVEMENT_TESTS for rep in (1, 2)]
-
-
-def assert_derivative(value, derivative, dt=DT, *, rtol, name="", kinks=False, integral_rtol=1e-3):
-    """``derivative`` is d(value)/dt, by central differences and by cumulative integration."""
-    value = np.asarray(value, dtype=float)
-    derivative = np.asarray(derivative, dtype=float)
-    scale = float(np.abs(derivative).max())
-    numeric = np.gradient(value, dt, axis=0)
-    error = float(np.abs(numeric - derivative)[EDGE:-EDGE].max())
-    tolerance = rtol * scale + 1e-12 * (1.0 + np.abs(value).max()) / dt
-    if kinks:  # O(dt) where the derivative's own derivative jumps (a quintic's join)
-        tolerance += 0.5 * dt * float(np.abs(np.gradient(derivative, dt, axis=0)).max())
-    assert error <= tolerance, f"{name}: |numerical - analytic| = {error:.3e} > {tolerance:.3e} (scale {scale:.3e})"
-    integral = cumulative_trapezoid(derivative, dx=dt, axis=0, initial=0.0)
-    span = float(np.abs(value - value[0]).max())
-    ierror = float(np.abs(integral - (value - value[0])).max())
-    itolerance = integral_rtol * max(span, scale * dt) + 1e-12 * (1.0 + np.abs(value).max())
-    assert ierror <= itolerance, f"{name}: |∫derivative - Δvalue| = {ierror:.3e} > {itolerance:.3e}"
 
 
 def assert_exact_signal(signal: Signal, *, name=""):

@@ -12,7 +12,6 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
-from scipy.integrate import cumulative_trapezoid
 
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.simulate.body import CoordinateTrajectories, forward_kinematics
@@ -22,9 +21,8 @@ from analysis.simulate.sensors import lever_arm_m, outward_normal
 from analysis.simulate.soft_tissue import SoftTissueParameters, TissueContext, soft_tissue_motion
 from analysis.simulate.trajectory import Signal, pulse, smoothstep, sum_of_sines
 
-FS = 2000.0
-DT = 1.0 / FS
-EDGE = 2
+from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+
 SIDES = ("right", "left")
 OPTIONS = SimulationOptions()
 PARAMETERS: SoftTissueParameters = OPTIONS.soft_tissue_parameters
@@ -33,25 +31,6 @@ SEATED_SENSORS = {"lat_waist", "lat_thigh_r", "lat_thigh_l"}
 MUSCLE_SENSORS = {"fb_thigh_r", "fb_thigh_l"}
 BONE_SENSORS = ("fb_head", "fb_chest", "fb_waist", "fb_shank_r", "fb_shank_l", "fb_foot_r", "fb_foot_l",
                 "lat_head", "lat_chest", "lat_foot_r", "lat_foot_l")
-
-
-def assert_derivative(value, derivative, dt=DT, *, rtol, name="", kinks=False, integral_rtol=1e-3):
-    """``derivative`` is d(value)/dt (central differences; optionally cumulative integration)."""
-    value = np.asarray(value, dtype=float)
-    derivative = np.asarray(derivative, dtype=float)
-    scale = float(np.abs(derivative).max())
-    numeric = np.gradient(value, dt, axis=0)
-    error = float(np.abs(numeric - derivative)[EDGE:-EDGE].max())
-    tolerance = rtol * scale + 1e-12 * (1.0 + np.abs(value).max()) / dt
-    if kinks:  # O(dt) where the derivative's own derivative jumps (a quintic's join)
-        tolerance += 0.5 * dt * float(np.abs(np.gradient(derivative, dt, axis=0)).max())
-    assert error <= tolerance, f"{name}: |numerical - analytic| = {error:.3e} > {tolerance:.3e} (scale {scale:.3e})"
-    if integral_rtol is not None:
-        integral = cumulative_trapezoid(derivative, dx=dt, axis=0, initial=0.0)
-        span = float(np.abs(value - value[0]).max())
-        ierror = float(np.abs(integral - (value - value[0])).max())
-        itolerance = integral_rtol * max(span, scale * dt) + 1e-12 * (1.0 + np.abs(value).max())
-        assert ierror <= itolerance, f"{name}: |∫derivative - Δvalue| = {ierror:.3e} > {itolerance:.3e}"
 
 
 def assert_exact_motion(sta, name=""):
