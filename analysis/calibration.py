@@ -83,7 +83,13 @@ MAX_DIRECTIONS_PER_REPETITION = 256
 #: Percentiles of the in-plane inclination that define the range of motion.
 RANGE_OF_MOTION_PERCENTILES = (2.5, 97.5)
 
-STATIC_ESTIMATORS = ("median", "mean")
+STATIC_ESTIMATORS = ("median", "mean", "geometric_median")
+#: Plane sources: the paper's accelerometer plane, or the gyroscope's principal rotation axis.
+PLANE_SOURCES = ("acc", "gyr")
+#: Sign rules without a right-axis hint (see :func:`calibrate_from_moments`).
+SIGN_RULES = ("forward_lean", "forward_swing")
+#: Above this ratio λ2/λ1 of the gyroscope's second moment there is no dominant rotation axis.
+MAX_GYR_AXIS_RATIO = 0.5
 
 
 class CalibrationError(ValueError):
@@ -121,7 +127,12 @@ def estimate_vertical(
     static_acc
         (N, 3) specific force during quiet stance, sensor frame, m/s^2.
     estimator
-        ``"median"`` (the paper's coordinate-wise median) or ``"mean"``.
+        ``"median"`` (the paper's coordinate-wise median, the default), ``"mean"`` or
+        ``"geometric_median"`` (the point minimising the sum of Euclidean distances,
+        Weiszfeld's iteration).  The coordinate-wise median depends on the sensor's axes: it
+        is not rotation-equivariant (rotating the data does not rotate the estimate exactly);
+        the mean and the geometric median are, and the geometric median keeps the median's
+        robustness to a few moving samples.
     min_samples
         Fewest samples accepted.
 
@@ -140,6 +151,8 @@ def estimate_vertical(
         centre = np.median(samples, axis=0)
     elif estimator == "mean":
         centre = samples.mean(axis=0)
+    elif estimator == "geometric_median":
+        centre = geometric_median(samples)
     else:
         raise ValueError(f"estimator must be one of {STATIC_ESTIMATORS}, got {estimator!r}")
     norm = float(np.linalg.norm(centre))
@@ -150,6 +163,33 @@ def estimate_vertical(
             f"[{low:.3g}, {high:.3g}]; not quiet stance in m/s^2 (wrong unit or moving?)"
         )
     return -centre / norm
+
+
+def geometric_median(samples: np.ndarray, *, tolerance: float = 1e-10, max_iterations: int = 200) -> np.ndarray:
+    """Geometric median of (N, 3) points by Weiszfeld's iteration (vectorised over points).
+
+    Starts from the mean; a point coinciding with the iterate is handled by the
+    Vardi-Zhang modification (its weight is dropped and the step is damped).
+    """
+    points = np.asarray(samples, dtype=float)
+    estimate = points.mean(axis=0)
+    for _ in range(max_iterations):
+        distances = np.linalg.norm(points - estimate, axis=1)
+        coincident = distances < 1e-12
+        weights = 1.0 / np.where(coincident, 1.0, distances)
+        weights[coincident] = 0.0
+        if weights.sum() == 0:
+            return estimate
+        target = (weights[:, None] * points).sum(axis=0) / weights.sum()
+        if coincident.any():
+            pull = np.linalg.norm((weights[:, None] * (points - estimate)).sum(axis=0))
+            share = min(1.0, coincident.sum() / pull) if pull > 0 else 1.0
+            target = (1.0 - share) * target + share * estimate
+        step = np.linalg.norm(target - estimate)
+        estimate = target
+        if step <= tolerance * max(1.0, np.linalg.norm(estimate)):
+            break
+    return estimate
 
 
 @dataclass(frozen=True)
@@ -176,6 +216,10 @@ class MotionMoments:
         empty without gyroscope and sampling rate.
     n_repetitions
         Number of repetitions summed.
+    acc_sum
+        ``sum(a)``, m/s^2 (the "forward lean" sign rule), or ``None``.
+    gyr_third_moment
+        ``sum(w ⊗ w ⊗ w)``, (3, 3, 3), (rad/s)^3 (the "forward swing" sign rule), or ``None``.
     """
 
     acc_second_moment: np.ndarray
@@ -184,6 +228,8 @@ class MotionMoments:
     gyr_second_moment: np.ndarray | None = None
     rotation_paths: tuple = ()
     n_repetitions: int = 1
+    acc_sum: np.ndarray | None = None
+    gyr_third_moment: np.ndarray | None = None
 
     def __add__(self, other: "MotionMoments") -> "MotionMoments":
         if not isinstance(other, MotionMoments):
@@ -201,6 +247,8 @@ class MotionMoments:
             gyr_second_moment=gyr,
             rotation_paths=(self.rotation_paths + other.rotation_paths) if gyr is not None else (),
             n_repetitions=self.n_repetitions + other.n_repetitions,
+            acc_sum=_add_optional(self.acc_sum, other.acc_sum),
+            gyr_third_moment=_add_optional(self.gyr_third_moment, other.gyr_third_moment) if gyr is not None else None,
         )
 
     def rotated(self, rotation: np.ndarray) -> "MotionMoments":
@@ -216,7 +264,14 @@ class MotionMoments:
             gyr_second_moment=gyr,
             rotation_paths=tuple(path @ rotation.T for path in self.rotation_paths),
             n_repetitions=self.n_repetitions,
+            acc_sum=None if self.acc_sum is None else rotation @ self.acc_sum,
+            gyr_third_moment=None if self.gyr_third_moment is None else np.einsum(
+                "ai,bj,ck,ijk->abc", rotation, rotation, rotation, self.gyr_third_moment),
         )
+
+
+def _add_optional(a, b):
+    return None if a is None or b is None else a + b
 
 
 def _block_means(samples: np.ndarray, max_blocks: int) -> np.ndarray:
@@ -258,10 +313,12 @@ def reduce_repetition(
     """
     acc = _as_samples(motion_acc, "motion_acc", max(min_samples, 1))
     gyr_moment = None
+    gyr_third = None
     paths: tuple = ()
     if motion_gyr is not None:
         gyr = _as_samples(motion_gyr, "motion_gyr", 1)
         gyr_moment = gyr.T @ gyr
+        gyr_third = np.einsum("ni,nj,nk->ijk", gyr, gyr, gyr)
         if sampling_rate_hz is not None:
             if not sampling_rate_hz > 0:
                 raise CalibrationError(f"sampling_rate_hz must be positive, got {sampling_rate_hz}")
@@ -272,6 +329,8 @@ def reduce_repetition(
         directions=_block_directions(acc, max_directions),
         gyr_second_moment=gyr_moment,
         rotation_paths=paths,
+        acc_sum=acc.sum(axis=0),
+        gyr_third_moment=gyr_third,
     )
 
 
@@ -342,9 +401,20 @@ class Calibration:
     n_samples, n_repetitions
         What went into the plane fit.
     sign_resolved
-        ``True`` when a right-axis hint fixed the sign of ``i_y0``.  ``False`` means the
-        sign is the arbitrary one of :func:`fit_plane` and ``i_x0``/``i_y0`` may both be
-        reversed.
+        ``True`` when a right-axis hint or a sign rule fixed the sign of ``i_y0``.
+        ``False`` means the sign is the arbitrary one of :func:`fit_plane` and
+        ``i_x0``/``i_y0`` may both be reversed.
+    plane_source
+        ``"acc"`` (the paper: normal of the accelerations' plane) or ``"gyr"`` (the
+        gyroscope's principal rotation axis).
+    sign_rule, sign_confidence
+        What fixed the sign (``"right_axis"``, ``"forward_lean"``, ``"forward_swing"`` or
+        ``"none"``) and, for the rules, how clearly (see :func:`calibrate_from_moments`).
+    gyr_axis_ratio
+        ``λ2/λ1`` of the gyroscope's second moment: near 0 for rotation about one axis.
+    plane_agreement_deg
+        Angle between the accelerometer plane's normal and the gyroscope's principal axis
+        (0 when both agree that the motion is a rotation in the fitted plane).
     meets_sagittal, meets_pitch, meets_range_of_motion
         The paper's three requirements; ``meets_pitch`` is ``None`` where the data do not
         allow judging it.
@@ -363,6 +433,11 @@ class Calibration:
     n_samples: int
     n_repetitions: int
     sign_resolved: bool
+    plane_source: str = "acc"
+    sign_rule: str = "none"
+    sign_confidence: float | None = None
+    gyr_axis_ratio: float | None = None
+    plane_agreement_deg: float | None = None
     meets_sagittal: bool = field(init=False)
     meets_pitch: bool | None = field(init=False)
     meets_range_of_motion: bool = field(init=False)
@@ -406,6 +481,11 @@ class Calibration:
             "n_samples": self.n_samples,
             "n_repetitions": self.n_repetitions,
             "sign_resolved": self.sign_resolved,
+            "plane_source": self.plane_source,
+            "sign_rule": self.sign_rule,
+            "sign_confidence": self.sign_confidence,
+            "gyr_axis_ratio": self.gyr_axis_ratio,
+            "plane_agreement_deg": self.plane_agreement_deg,
             "meets_sagittal": self.meets_sagittal,
             "meets_pitch": self.meets_pitch,
             "meets_range_of_motion": self.meets_range_of_motion,
@@ -437,6 +517,9 @@ def calibrate_from_moments(
     *,
     right_axis=None,
     min_samples: int = MIN_MOTION_SAMPLES,
+    plane_source: str = "acc",
+    sign_rule: str | None = None,
+    require_requirements: bool = False,
 ) -> Calibration:
     """Calibration from a quiet-stance vertical and motion moments (eqs. 1, 3-5).
 
@@ -452,13 +535,39 @@ def calibrate_from_moments(
         plane normal (or its opposite).
     min_samples
         Fewest motion samples accepted.
+    plane_source
+        ``"acc"`` (the paper) or ``"gyr"``: the normal is the gyroscope's principal rotation
+        axis (eigenvector of the largest eigenvalue of ``sum(w w^T)``), refused when there
+        is no dominant axis (``λ2/λ1 >`` :data:`MAX_GYR_AXIS_RATIO`).  Both planes' quality
+        figures are reported either way.
+    sign_rule
+        Without ``right_axis``, a rule that fixes the sign from the motion itself:
+
+        * ``"forward_lean"`` — the segment leans *forward* (bows, the trunk in
+          sit-to-stand): the mean specific force then tilts *backward* in the segment
+          frame, so ``mean(a) · x0 < 0``.  Confidence ``|mean(a) · x0| / |mean(a)|`` (the
+          sine of the mean lean).
+        * ``"forward_swing"`` — the fastest rotations are forward swings (shanks and feet
+          in walking, the leg in a forward swing): the skewness of ``w · y0`` is positive
+          (rotation about +y moves the distal end forward).  Confidence: the skewness,
+          from the additive third moment.
+
+        Below :data:`MIN_SIGN_CONFIDENCE` the sign is refused as ambiguous.
+    require_requirements
+        Refuse (``CalibrationError``) a calibration that fails any of the paper's
+        requirements the data allow judging, instead of returning it flagged.
 
     Raises
     ------
     CalibrationError
         Too few samples, no motion, no predominant plane, a plane normal near the
-        vertical, or an ambiguous right-axis hint.
+        vertical, an ambiguous right-axis hint or sign rule, no dominant rotation axis
+        (gyroscope plane), or a failed requirement with ``require_requirements``.
     """
+    if plane_source not in PLANE_SOURCES:
+        raise ValueError(f"plane_source must be one of {PLANE_SOURCES}, got {plane_source!r}")
+    if sign_rule is not None and sign_rule not in SIGN_RULES:
+        raise ValueError(f"sign_rule must be one of {SIGN_RULES} or None, got {sign_rule!r}")
     vertical = np.asarray(vertical, dtype=float)
     if vertical.shape != (3,) or not np.all(np.isfinite(vertical)) or np.linalg.norm(vertical) == 0:
         raise CalibrationError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
@@ -471,18 +580,34 @@ def calibrate_from_moments(
         )
     eigenvalues, eigenvectors = fit_plane(moments.acc_second_moment / moments.n_samples)
     lam1, lam2, lam3 = eigenvalues
-    if lam1 <= 0 or lam2 <= MIN_IN_PLANE_SPREAD_RATIO * lam1:
-        raise CalibrationError(
-            f"motion: too little motion to define a plane (eigenvalue ratio λ2/λ1 = "
-            f"{lam2 / lam1 if lam1 > 0 else 0.0:.2e} <= {MIN_IN_PLANE_SPREAD_RATIO:g})"
-        )
-    planarity = float(lam3 / lam2)
-    if planarity > MAX_PLANARITY_RATIO:
-        raise CalibrationError(
-            f"motion: no predominant plane (planarity ratio λ3/λ2 = {planarity:.3f} > "
-            f"{MAX_PLANARITY_RATIO}); the motion is not confined to a plane"
-        )
-    normal = eigenvectors[:, 2]
+    acc_normal = eigenvectors[:, 2]
+    gyr_axis = gyr_ratio = agreement = None
+    if moments.gyr_second_moment is not None and np.trace(moments.gyr_second_moment) > 0:
+        gyr_values, gyr_vectors = fit_plane(moments.gyr_second_moment / moments.n_samples)
+        gyr_axis = gyr_vectors[:, 0]
+        gyr_ratio = float(gyr_values[1] / gyr_values[0])
+        agreement = float(np.degrees(np.arccos(min(1.0, abs(float(gyr_axis @ acc_normal))))))
+    if plane_source == "acc":
+        if lam1 <= 0 or lam2 <= MIN_IN_PLANE_SPREAD_RATIO * lam1:
+            raise CalibrationError(
+                f"motion: too little motion to define a plane (eigenvalue ratio λ2/λ1 = "
+                f"{lam2 / lam1 if lam1 > 0 else 0.0:.2e} <= {MIN_IN_PLANE_SPREAD_RATIO:g})"
+            )
+        if lam3 / lam2 > MAX_PLANARITY_RATIO:
+            raise CalibrationError(
+                f"motion: no predominant plane (planarity ratio λ3/λ2 = {lam3 / lam2:.3f} > "
+                f"{MAX_PLANARITY_RATIO}); the motion is not confined to a plane"
+            )
+        normal = acc_normal
+    else:
+        if gyr_axis is None:
+            raise CalibrationError("motion: plane_source 'gyr' needs gyroscope data with some rotation")
+        if gyr_ratio > MAX_GYR_AXIS_RATIO:
+            raise CalibrationError(
+                f"motion: no dominant rotation axis (gyroscope λ2/λ1 = {gyr_ratio:.3f} > {MAX_GYR_AXIS_RATIO})"
+            )
+        normal = gyr_axis
+    planarity = float(lam3 / lam2) if lam2 > 0 else float("nan")
     cos_vertical = float(np.clip(abs(np.dot(normal, vertical)), 0.0, 1.0))
     normal_vertical_angle = float(np.degrees(np.arccos(cos_vertical)))
     if normal_vertical_angle < MIN_NORMAL_VERTICAL_ANGLE_DEG:
@@ -506,6 +631,11 @@ def calibrate_from_moments(
             )
         if cos_hint < 0:
             normal = -normal
+    confidence = None
+    rule_used = "right_axis" if sign_resolved else "none"
+    if not sign_resolved and sign_rule is not None:
+        normal, confidence = _apply_sign_rule(sign_rule, normal, vertical, moments)
+        sign_resolved, rule_used = True, sign_rule
     x_axis = _unit(np.cross(normal, vertical))  # eq. 4
     y_axis = np.cross(vertical, x_axis)  # eq. 5 (unit: vertical ⟂ x_axis, both unit)
     matrix = np.vstack([x_axis, y_axis, vertical])  # eq. 1: rows i_x0, i_y0, i_z0
@@ -521,13 +651,13 @@ def calibrate_from_moments(
     else:
         rom_source = "accelerometer"
         rom_deg = _range_of_motion_deg(moments.directions, eigenvectors[:, 2], vertical)
-    return Calibration(
+    calibration = Calibration(
         matrix=matrix,
         vertical=vertical,
         normal=normal,
         eigenvalues=eigenvalues,
         planarity_ratio=planarity,
-        sagittal_fraction=float(lam2 / (lam2 + lam3)),
+        sagittal_fraction=float(lam2 / (lam2 + lam3)) if lam2 + lam3 > 0 else float("nan"),
         normal_vertical_angle_deg=normal_vertical_angle,
         range_of_motion_deg=rom_deg,
         range_of_motion_source=rom_source,
@@ -535,7 +665,56 @@ def calibrate_from_moments(
         n_samples=int(moments.n_samples),
         n_repetitions=int(moments.n_repetitions),
         sign_resolved=sign_resolved,
+        plane_source=plane_source,
+        sign_rule=rule_used,
+        sign_confidence=confidence,
+        gyr_axis_ratio=gyr_ratio,
+        plane_agreement_deg=agreement,
     )
+    if require_requirements and not calibration.meets_requirements:
+        failed = [name for name, flag in (("80 % sagittal", calibration.meets_sagittal),
+                                          ("80 % pitch", calibration.meets_pitch),
+                                          ("range of motion over 30 deg", calibration.meets_range_of_motion))
+                  if flag is False]
+        raise CalibrationError(
+            "motion: fails the paper's requirements (" + ", ".join(failed) + f"): sagittal fraction "
+            f"{calibration.sagittal_fraction:.2f}, pitch fraction {calibration.pitch_fraction}, range of motion "
+            f"{calibration.range_of_motion_deg:.1f} deg; not a sagittal-plane motion of this segment"
+        )
+    return calibration
+
+
+#: Below this confidence a sign rule refuses to decide (see :func:`calibrate_from_moments`).
+MIN_SIGN_CONFIDENCE = {"forward_lean": 0.03, "forward_swing": 0.2}
+
+
+def _apply_sign_rule(rule: str, normal: np.ndarray, vertical: np.ndarray, moments: MotionMoments):
+    """Orient ``normal`` (the right axis) by a sign rule; returns it and the confidence."""
+    if rule == "forward_lean":
+        if moments.acc_sum is None:
+            raise CalibrationError("sign rule 'forward_lean' needs the accelerometer sum (moments too old?)")
+        mean = moments.acc_sum / moments.n_samples
+        x_axis = _unit(np.cross(normal, vertical))
+        lean = float(mean @ x_axis / np.linalg.norm(mean))
+        confidence = abs(lean)
+        if lean > 0:
+            normal = -normal
+    else:
+        if moments.gyr_third_moment is None or moments.gyr_second_moment is None:
+            raise CalibrationError("sign rule 'forward_swing' needs gyroscope data")
+        n = moments.n_samples
+        third = float(np.einsum("ijk,i,j,k->", moments.gyr_third_moment, normal, normal, normal)) / n
+        second = float(normal @ moments.gyr_second_moment @ normal) / n
+        skewness = third / second**1.5 if second > 0 else 0.0
+        confidence = abs(skewness)
+        if skewness < 0:
+            normal = -normal
+    if confidence < MIN_SIGN_CONFIDENCE[rule]:
+        raise CalibrationError(
+            f"sign rule {rule!r}: ambiguous (confidence {confidence:.3f} < {MIN_SIGN_CONFIDENCE[rule]}); "
+            "give a right_axis hint"
+        )
+    return normal, float(confidence)
 
 
 def _repetitions(data, name: str) -> list[np.ndarray]:
@@ -558,6 +737,9 @@ def calibrate(
     static_estimator: str = "median",
     min_static_samples: int = MIN_STATIC_SAMPLES,
     min_motion_samples: int = MIN_MOTION_SAMPLES,
+    plane_source: str = "acc",
+    sign_rule: str | None = None,
+    require_requirements: bool = False,
 ) -> Calibration:
     """Anatomical calibration of one sensor (the paper's method, eqs. 1-6).
 
@@ -577,7 +759,10 @@ def calibrate(
     sampling_rate_hz
         Sampling rate of ``motion_gyr``; needed to judge the range of motion from it.
     static_estimator
-        ``"median"`` (paper, eq. 2) or ``"mean"``.
+        ``"median"`` (paper, eq. 2), ``"mean"`` or ``"geometric_median"``
+        (rotation-equivariant, see :func:`estimate_vertical`).
+    plane_source, sign_rule, require_requirements
+        See :func:`calibrate_from_moments`.
 
     Returns
     -------
@@ -603,4 +788,6 @@ def calibrate(
         reduce_repetition(acc, gyr, sampling_rate_hz=sampling_rate_hz)
         for acc, gyr in zip(acc_reps, gyr_reps)
     ]
-    return calibrate_from_moments(vertical, moments, right_axis=right_axis, min_samples=min_motion_samples)
+    return calibrate_from_moments(vertical, moments, right_axis=right_axis, min_samples=min_motion_samples,
+                                  plane_source=plane_source, sign_rule=sign_rule,
+                                  require_requirements=require_requirements)

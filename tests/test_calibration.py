@@ -343,3 +343,96 @@ def test_calibration_is_immutable():
     assert isinstance(cal, Calibration)
     with pytest.raises(AttributeError):
         cal.matrix = np.eye(3)
+
+
+# --- equivariant vertical, gyroscope plane, sign rules, refusal (issue 5) ------------------
+
+from analysis.calibration import geometric_median  # noqa: E402
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_geometric_median_vertical_is_rotation_equivariant(seed):
+    rng = np.random.default_rng(seed)
+    static = np.array([0.3, -0.2, -G]) + rng.normal(0.0, 0.3, (200, 3))
+    static[:5] += 5.0  # a few moving samples: robustness
+    q = Rotation.random(random_state=seed).as_matrix()
+    z = estimate_vertical(static, estimator="geometric_median")
+    zq = estimate_vertical(static @ q.T, estimator="geometric_median")
+    np.testing.assert_allclose(zq, q @ z, atol=1e-8)
+
+
+def test_geometric_median_of_known_points():
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [100, 100, 100]])
+    # the outlier barely moves it, unlike the mean
+    assert np.linalg.norm(geometric_median(points)) < 0.6
+    np.testing.assert_allclose(geometric_median(np.tile([1.0, 2.0, 3.0], (7, 1))), [1.0, 2.0, 3.0])
+
+
+def test_gyroscope_plane_recovers_the_mounting_and_agrees_with_the_accelerometer():
+    mounting = mounting_from_seed(51)
+    static, acc, gyr = swing_recording(mounting, amplitude_deg=20.0)
+    by_gyr = calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr, plane_source="gyr")
+    by_acc = calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr)
+    assert angle_between(by_gyr.matrix, mounting) < 1e-6
+    assert by_gyr.plane_source == "gyr" and by_acc.plane_agreement_deg < 1e-4
+    assert by_acc.gyr_axis_ratio < 1e-9
+
+
+def test_gyroscope_plane_needs_a_dominant_axis():
+    rng = np.random.default_rng(2)
+    static, acc, _ = swing_recording(np.eye(3))
+    with pytest.raises(CalibrationError, match="no dominant rotation axis"):
+        calibrate(static, acc, right_axis=[0, 1, 0], motion_gyr=rng.normal(size=acc.shape), plane_source="gyr")
+
+
+def _lean_forward_recording(mounting, amplitude_deg=30.0):
+    """A bow: pitch forward (negative about +y) and back, never backward."""
+    swing = hinge_swing(Y_RIGHT, amplitude_deg=amplitude_deg / 2, frequency_hz=0.5, duration_s=4.0,
+                        sampling_rate_hz=FS, offset_deg=-amplitude_deg / 2)
+    acc, gyr = imu_signals(swing, lever_arm_m=(0, 0, -0.3), mounting=mounting)
+    static, _ = imu_signals(at_rest(2.0, FS), lever_arm_m=(0, 0, -0.3), mounting=mounting)
+    return static, acc, gyr
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_forward_lean_rule_resolves_the_sign_without_a_hint(seed):
+    mounting = mounting_from_seed(60 + seed)
+    static, acc, gyr = _lean_forward_recording(mounting)
+    cal = calibrate(static, acc, motion_gyr=gyr, sign_rule="forward_lean")
+    assert cal.sign_resolved and cal.sign_rule == "forward_lean"
+    assert angle_between(cal.matrix, mounting) < 1e-6
+    assert cal.sign_confidence == pytest.approx(np.sin(np.radians(15.0)), rel=0.2)
+
+
+def test_forward_swing_rule_uses_the_skewness_of_the_pitch_rate():
+    mounting = mounting_from_seed(70)
+    t = np.arange(0, 6, 1 / FS)
+    # fast forward swings (positive about +y), slow returns: a skewed rate, like a shank in gait
+    rate = np.where(np.sin(2 * np.pi * t) > 0, 3.0, -1.0) * np.abs(np.sin(2 * np.pi * t))
+    gyr_body = np.c_[np.zeros_like(t), rate, np.zeros_like(t)]
+    static, acc, _ = swing_recording(mounting)
+    gyr = gyr_body[: acc.shape[0]] @ mounting
+    cal = calibrate(static, acc, motion_gyr=gyr, sign_rule="forward_swing")
+    assert angle_between(cal.matrix, mounting) < 1e-6
+    flipped = calibrate(static, acc, motion_gyr=-gyr, sign_rule="forward_swing")
+    assert angle_between(flipped.matrix, mounting) == pytest.approx(180.0)
+
+
+def test_sign_rules_refuse_when_ambiguous():
+    static, acc, gyr = swing_recording(np.eye(3))  # symmetric sinusoid: no lean, no skew
+    with pytest.raises(CalibrationError, match="ambiguous"):
+        calibrate(static, acc, motion_gyr=gyr, sign_rule="forward_swing")
+    with pytest.raises(CalibrationError, match="ambiguous"):
+        calibrate(static, acc, motion_gyr=gyr, sign_rule="forward_lean")
+
+
+def test_non_sagittal_motion_is_refused_on_request():
+    mounting = mounting_from_seed(80)
+    static, acc, gyr = swing_recording(mounting, amplitude_deg=20.0)
+    yaw = hinge_swing([0, 0, 1], amplitude_deg=40.0, frequency_hz=0.7, duration_s=10.0, sampling_rate_hz=FS)
+    gyr_mixed = gyr + yaw.angular_velocity_rad_s @ mounting
+    flagged = calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr_mixed)
+    assert not flagged.meets_requirements
+    with pytest.raises(CalibrationError, match="fails the paper's requirements.*80 % pitch"):
+        calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr_mixed, require_requirements=True)

@@ -142,3 +142,34 @@ def test_box_study_loads_and_the_edge_rotation_recovers_the_mounting(tmp_path):
                                          right_axis=study.right_axis_vector(sensor_id)).full
         assert calibration.meets_requirements
         assert angle_between(calibration.matrix, truth[("BOX", sensor_id)]) < 0.1
+
+
+def test_hint_free_sign_rules_and_trunk_refusal_on_the_simulated_cohort(small_study):
+    """Without right-axis hints: 'forward_lean' on the trunk in T1/T3 and 'forward_swing' on
+    the legs in T6 give the true sign or refuse; the pelvis and trunk in walking are refused
+    when the paper's requirements are enforced."""
+    from analysis.calibration import calibrate_from_moments
+
+    study = load_study(small_study)
+    reduced = reduce_study(study)
+    truth = truth_matrices(small_study)
+    decided = 0
+    for test, rule, segments in (("T1", "forward_lean", ("head", "chest", "waist")),
+                                 ("T3", "forward_lean", ("head", "chest", "waist")),
+                                 ("T6", "forward_swing", ("thigh", "shank", "foot"))):
+        for row in study.sensors[study.sensors.segment.isin(segments)].itertuples():
+            moments = list(reduced.repetitions("S1", row.sensor_id, test).values())
+            try:
+                calibration = calibrate_from_moments(reduced.verticals[("S1", row.sensor_id)], moments,
+                                                     sign_rule=rule)
+            except CalibrationError as error:
+                assert "ambiguous" in str(error)
+                continue
+            assert angle_between(calibration.matrix, truth[("S1", row.sensor_id)]) < 90, (test, row.sensor_id)
+            decided += 1
+    assert decided >= 20
+    for sensor_id in ("fb_waist", "lat_waist", "fb_chest", "lat_chest"):
+        with pytest.raises(CalibrationError, match="requirements"):
+            calibrate_from_moments(reduced.verticals[("S1", sensor_id)],
+                                   list(reduced.repetitions("S1", sensor_id, "T6").values()),
+                                   right_axis=study.right_axis_vector(sensor_id), require_requirements=True)
