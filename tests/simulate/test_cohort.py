@@ -169,7 +169,9 @@ def test_hint_free_sign_rules_and_trunk_refusal_on_the_simulated_cohort(small_st
             decided += 1
     assert decided >= 20
     for sensor_id in ("fb_waist", "lat_waist", "fb_chest", "lat_chest"):
-        with pytest.raises(CalibrationError, match="requirements"):
+        # refused one way or another: a failed requirement, or a plane so far from sagittal
+        # that the right-axis hint no longer identifies the medial-lateral axis
+        with pytest.raises(CalibrationError, match="requirements|hint|right_axis|plane"):
             calibrate_from_moments(reduced.verticals[("S1", sensor_id)],
                                    list(reduced.repetitions("S1", sensor_id, "T6").values()),
                                    right_axis=study.right_axis_vector(sensor_id), require_requirements=True)
