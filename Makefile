@@ -29,6 +29,10 @@ lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with 
 
 # The paper's notebooks (notebooks/README.md); nbval re-runs them and compares with their stored outputs.
 NOTEBOOKS  := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
+# the real-data notebook's stored outputs need ../shared/datasets; without it nbval skips it
+ifeq ($(wildcard ../shared/datasets/opensense_example),)
+NOTEBOOKS  := $(filter-out notebooks/10_real_data_validation.ipynb,$(NOTEBOOKS))
+endif
 NBVAL_ARGS ?=
 NBVAL      := $(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg \
 	-p no:cacheprovider $(NBVAL_ARGS) $(NOTEBOOKS)

@@ -133,3 +133,38 @@ def figure_angles_by_repetitions(frame: pd.DataFrame, *, title: str = "") -> plt
         figure.suptitle(title)
     figure.tight_layout()
     return figure
+
+
+_BOUT_COLOURS = {"quiet_stance": "C2", "walking": "C0", "turn": "C3", "sit_to_stand": "C4",
+                 "stand_to_sit": "C5", "transition": "C4"}
+
+
+def figure_bouts(panels: list[dict]) -> plt.Figure:
+    """The selected bouts over the raw signals: |acc| and |gyr| per panel, bouts shaded.
+
+    Parameters
+    ----------
+    panels
+        One dict per panel: ``title``, ``time_s``, ``acc`` (N, 3), ``gyr`` (N, 3), ``bouts``
+        (:class:`analysis.bouts.Bout` list; accepted ones solid, rejected hatched).
+    """
+    figure, axes = plt.subplots(len(panels), 1, figsize=(9, 2.0 * len(panels)), squeeze=False)
+    for axis, panel in zip(axes[:, 0], panels):
+        t = np.asarray(panel["time_s"]) - panel["time_s"][0]
+        axis.plot(t, np.linalg.norm(panel["acc"], axis=1), lw=0.6, color="0.3", label="|acc| (m/s²)")
+        twin = axis.twinx()
+        twin.plot(t, np.linalg.norm(panel["gyr"], axis=1), lw=0.6, color="C1", alpha=0.7, label="|gyr| (rad/s)")
+        twin.set_ylabel("|gyr| (rad/s)")
+        seen = set()
+        for bout in panel["bouts"]:
+            colour = _BOUT_COLOURS.get(bout.kind, "0.7")
+            label = bout.kind if bout.kind not in seen else None
+            seen.add(bout.kind)
+            axis.axvspan(t[bout.start], t[min(bout.stop, len(t)) - 1], color=colour, alpha=0.25 if bout.accepted is not False else 0.1,
+                         hatch=None if bout.accepted is not False else "//", label=label, lw=0)
+        axis.set_title(panel["title"], fontsize=9, loc="left")
+        axis.set_ylabel("|acc| (m/s²)")
+        axis.legend(fontsize=6, loc="upper right", ncol=4)
+    axes[-1, 0].set_xlabel("time (s)")
+    figure.tight_layout()
+    return figure
