@@ -233,9 +233,11 @@ def quiet_stance(style: SubjectStyle, rng: np.random.Generator, *, hip_height_m:
         ap = sum_of_sines(t, [amps[0]] * 5, frequencies[0], phases[0])
         ml = sum_of_sines(t, [amps[1]] * 5, frequencies[1], phases[1])
         _lean(coords, ap, hip_height_m)
+        # ML sway: the whole body tilts about the ankles in the frontal plane (legs with the
+        # pelvis); the subtalar joints keep the feet flat, the pelvis shifts over the feet
         _add(coords, "pelvis_list", ml)
-        _add(coords, "hip_adduction_r", -ml)
-        _add(coords, "hip_adduction_l", ml)
+        _add(coords, "subtalar_angle_r", -ml)
+        _add(coords, "subtalar_angle_l", ml)
         _add(coords, "pelvis_tz", ml * hip_height_m)
         return coords, _context(coords, n)
 
