@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper notebooks data templates lab clean distclean
+.PHONY: help env lock test paper notebooks data templates bench lab clean distclean
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -63,6 +63,9 @@ $(STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
 
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
 	$(PY) -m analysis.simulate.fit_templates
+
+bench: $(STAMP) data ## Time the pipeline's stages against the I/O floor (build/bench.json)
+	$(PY) -m analysis.bench
 
 lab: $(STAMP) ## Open JupyterLab on notebooks/ with the project's kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
