@@ -34,6 +34,7 @@ from ..io import write_recording, write_table
 from .body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from .imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
 from .protocol import (
+    FEET_PLANTED_TESTS,
     SubjectStyle,
     TrialPlan,
     quiet_stance,
@@ -42,6 +43,7 @@ from .protocol import (
     sit_to_stand,
     standing_bow,
     standing_leg_swing,
+    plant_feet,
     walking,
 )
 from .sensors import (
@@ -221,10 +223,12 @@ def trial_plan(subject: SimulatedSubject, test: str, repetition: int, options: S
     return builder(subject.style, rng)
 
 
-def _trajectories(plan: TrialPlan, time_s: np.ndarray, options: SimulationOptions):
+def _trajectories(plan: TrialPlan, time_s: np.ndarray, options: SimulationOptions, anthropometry):
     coords, context = plan.coordinates(time_s)
     if options.sagittal_only:
         coords = {name: q for name, q in coords.items() if name not in OUT_OF_PLANE_COORDINATES}
+    if plan.test in FEET_PLANTED_TESTS:
+        coords = plant_feet(plan, coords, time_s, anthropometry)
     trajectories = CoordinateTrajectories.from_dict(time_s, {k: v.as_tuple() for k, v in coords.items()})
     return trajectories, context
 
@@ -266,7 +270,7 @@ def simulate_recording(subject: SimulatedSubject, test: str, repetition: int, op
     columns: dict[str, np.ndarray] = {"time_s": time_s}
     signals = {}
     for set_name, set_offset in (("frontal", 0.0), ("lateral", offset)):
-        trajectories, context = _trajectories(plan, time_s + set_offset, options)
+        trajectories, context = _trajectories(plan, time_s + set_offset, options, subject.anthropometry)
         kinematics = forward_kinematics(subject.anthropometry, trajectories)
         for sensor in subject.sensors:
             if sensor.spec.set == set_name:
@@ -290,7 +294,7 @@ def true_calibrations(subject: SimulatedSubject, options: SimulationOptions) -> 
     style = replace(subject.style, sway_scale=0.0)
     plan = quiet_stance(style, np.random.default_rng(0), hip_height_m=_hip_height_m(subject), duration_s=1.0)
     time_s = np.arange(int(round(options.sampling_rate_hz))) / options.sampling_rate_hz
-    trajectories, context = _trajectories(plan, time_s, options)
+    trajectories, context = _trajectories(plan, time_s, options, subject.anthropometry)
     kinematics = forward_kinematics(subject.anthropometry, trajectories)
     sensor_rows, segment_rows = [], []
     for sensor in subject.sensors:

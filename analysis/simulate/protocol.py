@@ -544,3 +544,47 @@ def walking(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
 
 #: The paper's tests and how to make one repetition of each (T0 is made once).
 MOTION_TESTS = ("T1", "T2", "T3", "T4", "T5", "T6")
+
+
+#: Tests in which both feet stay on the floor throughout (the pelvis path is re-solved so
+#: that they do): quiet stance, standing bow, sit-to-stand.
+FEET_PLANTED_TESTS = ("T0", "T1", "T3")
+
+
+def plant_feet(plan: TrialPlan, coords: dict[str, Signal], time_s: np.ndarray, anthropometry) -> dict[str, Signal]:
+    """Replace the pelvis translation so that the mean of the two ankles stays where it is at t = 0.
+
+    The joint angles (from templates or scripts) are kept; the pelvis position follows from
+    the leg chain: ``p(t) = A - f(t)`` with ``f`` the mean ankle position of the body with
+    the pelvis at the origin and ``A`` the ankles' world position at the trial's start.
+    ``f``, ``f'`` and ``f''`` come from the exact forward kinematics, so the derivatives
+    stay exact.  (The source subject's pelvis path does not fit this body's legs and the
+    independently sampled template coefficients: without this, the feet slide by
+    centimetres in a sit-to-stand.)
+    """
+    from .body import CoordinateTrajectories, forward_kinematics
+
+    translations = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
+
+    def ankles(values: dict[str, Signal], t: np.ndarray):
+        free = {k: v for k, v in values.items() if k not in translations}
+        kinematics = forward_kinematics(anthropometry, CoordinateTrajectories.from_dict(
+            t, {k: v.as_tuple() for k, v in free.items()}))
+        feet = [kinematics[f"foot{_SUFFIX[side]}"] for side in SIDES]
+        return (0.5 * (feet[0].pivot_position_m + feet[1].pivot_position_m),
+                0.5 * (feet[0].pivot_velocity_m_s + feet[1].pivot_velocity_m_s),
+                0.5 * (feet[0].pivot_acceleration_m_s2 + feet[1].pivot_acceleration_m_s2))
+
+    start = np.array([0.0])
+    at_start, _ = plan.coordinates(start)
+    pelvis_start = np.array([at_start.get("pelvis_tx", Signal.constant(0.0, 1)).value[0],
+                             at_start.get("pelvis_tz", Signal.constant(0.0, 1)).value[0],
+                             -at_start.get("pelvis_ty", Signal.constant(0.0, 1)).value[0]])
+    anchor = pelvis_start + ankles(at_start, start)[0][0]
+    position, velocity, acceleration = ankles(coords, time_s)
+    world = anchor - position
+    planted = dict(coords)
+    planted["pelvis_tx"] = Signal(world[:, 0], -velocity[:, 0], -acceleration[:, 0])
+    planted["pelvis_tz"] = Signal(world[:, 1], -velocity[:, 1], -acceleration[:, 1])
+    planted["pelvis_ty"] = Signal(-world[:, 2], velocity[:, 2], acceleration[:, 2])
+    return planted

@@ -29,6 +29,7 @@ from analysis.simulate.protocol import (
     standing_posture,
 )
 from analysis.simulate.trajectory import Signal, phase_warp, smoothstep, sum_of_sines
+from analysis.simulate.protocol import FEET_PLANTED_TESTS, plant_feet
 
 from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
 
@@ -322,6 +323,8 @@ def test_T6_walking_has_normal_knee_swing_flexion(repetition):
 
 def _foot_excursion_mm(test, repetition):
     plan, t, coords, _ = evaluated(test, repetition, 100.0)
+    if test in FEET_PLANTED_TESTS:  # as the cohort simulates them
+        coords = plant_feet(plan, coords, t, subject().anthropometry)
     trajectories = CoordinateTrajectories.from_dict(t, {k: v.as_tuple() for k, v in coords.items()})
     kinematics = forward_kinematics(subject().anthropometry, trajectories)
     return max(np.ptp(kinematics[f"foot{SUFFIX[s]}"].pivot_position_m, axis=0).max() for s in SIDES) * 1000.0
@@ -338,7 +341,22 @@ def test_feet_stay_put_in_quiet_stance():
     assert _foot_excursion_mm("T0", 1) < 3.0
 
 
-@pytest.mark.xfail(strict=True, reason="T3: the template's pelvis path (source subject, idealised joint axes, "
-                                       "independently sampled coefficients) does not keep the feet planted")
+@pytest.mark.parametrize("test", FEET_PLANTED_TESTS)
+def test_planting_holds_the_mean_ankle_still_exactly(test):
+    plan, t, coords, _ = evaluated(test, 1)  # the 2 kHz grid of the derivative checks
+    planted = plant_feet(plan, coords, t, subject().anthropometry)
+    trajectories = CoordinateTrajectories.from_dict(t, {k: v.as_tuple() for k, v in planted.items()})
+    kinematics = forward_kinematics(subject().anthropometry, trajectories)
+    mean = 0.5 * (kinematics["foot_r"].pivot_position_m + kinematics["foot_l"].pivot_position_m)
+    assert np.ptp(mean, axis=0).max() < 1e-9
+    velocity = 0.5 * (kinematics["foot_r"].pivot_velocity_m_s + kinematics["foot_l"].pivot_velocity_m_s)
+    assert np.abs(velocity).max() < 1e-9
+    for name in ("pelvis_tx", "pelvis_ty", "pelvis_tz"):
+        assert_exact_signal(planted[name], name=name)
+
+
+@pytest.mark.xfail(strict=True, reason="T3: with the mean ankle held still, the two ankles still move relative to "
+                                       "each other (15 cm sideways for the mean template): the source's hip and "
+                                       "knee angles do not fit the idealised joint axes of the body model")
 def test_feet_stay_put_in_sit_to_stand():
     assert _foot_excursion_mm("T3", 1) < 20.0
