@@ -364,7 +364,8 @@ def summary(opensense_result: dict, gaitmap_result: dict, mobgap_result: dict) -
         by = equi.set_index("estimator")["max"]
         rows.append({"data set": "OpenSense (8 Xsens)", "check": "rotation equivariance (20 random rotations)",
                      "result": f"coordinate-wise median off by up to {by.get('median', np.nan):.3f} deg; mean "
-                               f"{by.get('mean', np.nan):.1e}, geometric median {by.get('geometric_median', np.nan):.1e} deg"})
+                               f"{_tiny(by.get('mean', np.nan))}, geometric median "
+                               f"{_tiny(by.get('geometric_median', np.nan))}"})
     halves = opensense_result["split_half"]
     if len(halves):
         rows.append({"data set": "OpenSense (8 Xsens)", "check": "split-half (first vs second half of the bouts)",
@@ -398,6 +399,11 @@ def summary(opensense_result: dict, gaitmap_result: dict, mobgap_result: dict) -
             parts.append(f"sit-to-stand vs walking {row['sit_to_stand_vs_walking_deg']:.1f} deg")
         rows.append({"data set": "Mobilise-D (lower back)", "check": row["recording"], "result": "; ".join(parts)})
     return pd.DataFrame(rows, columns=["data set", "check", "result"])
+
+
+def _tiny(value: float, bound: float = 1e-9) -> str:
+    """Rounding-level numbers as a bound (their digits differ between CPUs)."""
+    return f"< {bound:g} deg (exact to rounding)" if value < bound else f"{value:.3g} deg"
 
 
 def _short(text: str, limit: int = 70) -> str:
