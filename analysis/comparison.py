@@ -109,9 +109,8 @@ def compare_all(figures_dir: str | Path) -> pd.DataFrame:
     return frame
 
 
-def _check(rows: list, finding: str, reproduced: bool | None, evidence: str) -> None:
-    text = paper.findings().set_index("id")["text"].get(finding, "")
-    rows.append({"id": finding, "finding": text, "reproduced": reproduced, "evidence": evidence})
+def _check(rows: list, texts: dict, finding: str, reproduced: bool | None, evidence: str) -> None:
+    rows.append({"id": finding, "finding": texts.get(finding, ""), "reproduced": reproduced, "evidence": evidence})
 
 
 def findings_check(figures_dir: str | Path, results_dir: str | Path | None = None) -> pd.DataFrame:
@@ -123,17 +122,18 @@ def findings_check(figures_dir: str | Path, results_dir: str | Path | None = Non
     """
     d = Path(figures_dir)
     results = Path(results_dir) if results_dir is not None else d
+    texts = paper.findings().set_index("id")["text"].to_dict()
     rows: list[dict] = []
     t3 = _read(d, "table03_frontal_lateral_correlation_flattened")
     if t3 is not None:
         share = float((t3["mean"] > 0.95).mean())
-        _check(rows, "obj1_high_correlation", share >= 0.5,
+        _check(rows, texts, "obj1_high_correlation", share >= 0.5,
                f"{share:.0%} of Tap x segment means over 0.95 (flattened coefficient)")
         worst = t3.loc[t3["mean"].idxmin()]
-        _check(rows, "obj1_minimum_about_0_8", bool(worst.tap == "T6" and worst.segment == "foot"),
+        _check(rows, texts, "obj1_minimum_about_0_8", bool(worst.tap == "T6" and worst.segment == "foot"),
                f"lowest mean {worst['mean']:.3f} at {worst.tap} {worst.segment}")
         head = t3[t3.segment == "head"].set_index("tap")["mean"]
-        _check(rows, "obj1_head_highest",
+        _check(rows, texts, "obj1_head_highest",
                bool(t3.groupby("segment")["mean"].mean().idxmax() == "head"),
                "test-averaged mean by segment: " + ", ".join(
                    f"{k} {v:.3f}" for k, v in t3.groupby("segment")["mean"].mean().sort_values().items())
@@ -144,47 +144,47 @@ def findings_check(figures_dir: str | Path, results_dir: str | Path | None = Non
         by_tex = data.groupby(["tap", "segment", "tex"])["r_flattened"].mean()
         spread_tex = float(by_tex.groupby(["tap", "segment"]).std().mean())
         spread_tap = float(data.groupby(["segment", "tap"])["r_flattened"].mean().groupby("segment").std().mean())
-        _check(rows, "obj1_tap_segment_not_tex", spread_tex < spread_tap,
+        _check(rows, texts, "obj1_tap_segment_not_tex", spread_tex < spread_tap,
                f"mean SD of the correlation across Tex {spread_tex:.4f} vs across Tap {spread_tap:.4f}")
     t4, t5 = _read(d, "table04_box_acceleration_correlation"), _read(d, "table05_box_angular_velocity_correlation")
     if t4 is not None:
         edge = t4[t4.tap == "B1"]["mean"]
         rand = t4[t4.tap == "B2"]["mean"]
-        _check(rows, "obj1_box_around_one_edge", bool(edge.min() >= 0.998), f"min around one edge {edge.min():.3f}")
-        _check(rows, "obj1_box_random_rotation", bool(abs(rand.mean() - 0.97) <= 0.02),
+        _check(rows, texts, "obj1_box_around_one_edge", bool(edge.min() >= 0.998), f"min around one edge {edge.min():.3f}")
+        _check(rows, texts, "obj1_box_random_rotation", bool(abs(rand.mean() - 0.97) <= 0.02),
                f"mean random rotation {rand.mean():.3f}")
         if t5 is not None:
             gyr = t5[t5.tap == "B2"]["mean"]
-            _check(rows, "obj1_box_gyro_higher", bool(gyr.mean() > rand.mean()),
+            _check(rows, texts, "obj1_box_gyro_higher", bool(gyr.mean() > rand.mean()),
                    f"random rotation: gyro {gyr.mean():.3f} vs acc {rand.mean():.3f}")
     t7 = _read(d, "table07_segment_pair_sets_ttest")
     if t7 is not None:
         hc = t7[t7.pair == "head-chest"].set_index("set")
         if {"frontal", "lateral"} <= set(hc.index):
             better = hc.loc["lateral", "mean"] > hc.loc["frontal", "mean"]
-            _check(rows, "obj2_head_chest_lateral_better", bool(better and hc["p_value"].iloc[0] < 0.01),
+            _check(rows, texts, "obj2_head_chest_lateral_better", bool(better and hc["p_value"].iloc[0] < 0.01),
                    f"lateral {hc.loc['lateral', 'mean']:.4f} vs frontal {hc.loc['frontal', 'mean']:.4f}, "
                    f"p = {hc['p_value'].iloc[0]:.3g}")
     f9 = _read(d, "figure09_incremental_angle_values")
     if f9 is not None:
         by_k = f9.groupby("k")["mean"].mean()
-        _check(rows, "obj3_incremental_converges", bool(by_k.is_monotonic_decreasing),
+        _check(rows, texts, "obj3_incremental_converges", bool(by_k.is_monotonic_decreasing),
                "mean by k: " + ", ".join(f"{k}: {v:.2f}" for k, v in by_k.items()))
-        _check(rows, "obj3_incremental_max_2_5", bool(f9["mean"].max() < 2.5), f"max {f9['mean'].max():.2f} deg")
+        _check(rows, texts, "obj3_incremental_max_2_5", bool(f9["mean"].max() < 2.5), f"max {f9['mean'].max():.2f} deg")
         late = f9[f9.k >= 3]["mean"].max()
-        _check(rows, "obj3_incremental_below_1_after_3", bool(late < 1.0), f"max for k >= 3: {late:.2f} deg")
+        _check(rows, texts, "obj3_incremental_below_1_after_3", bool(late < 1.0), f"max for k >= 3: {late:.2f} deg")
     f10 = _read(d, "figure10_to_last_angle_values")
     if f10 is not None:
         seg = f10.groupby("segment")["mean"].mean()
         upper = seg.reindex(["head", "chest", "waist"]).dropna()
         lower = seg.reindex(["thigh", "shank", "foot"]).dropna()
-        _check(rows, "obj3_to_last_lower_limbs_larger", bool(f10["mean"].max() < 3.0 and lower.min() > upper.max()),
+        _check(rows, texts, "obj3_to_last_lower_limbs_larger", bool(f10["mean"].max() < 3.0 and lower.min() > upper.max()),
                f"max {f10['mean'].max():.2f}; upper {upper.round(2).to_dict()}, lower {lower.round(2).to_dict()}")
-        _check(rows, "obj3_to_last_waist_feet_highest", bool(upper.idxmax() == "waist" and lower.idxmax() == "foot"),
+        _check(rows, texts, "obj3_to_last_waist_feet_highest", bool(upper.idxmax() == "waist" and lower.idxmax() == "foot"),
                f"highest upper {upper.idxmax()}, lower {lower.idxmax()}")
         k1 = f10[f10.k == 1].set_index(["segment", "tex"])["mean"]
         lower_ok = all(k1.get((s, "T6"), np.inf) < k1.get((s, "T5"), -np.inf) for s in ("thigh", "shank", "foot"))
-        _check(rows, "obj3_t6_smaller_than_t5", bool(lower_ok), "k = 1: " + ", ".join(
+        _check(rows, texts, "obj3_t6_smaller_than_t5", bool(lower_ok), "k = 1: " + ", ".join(
             f"{s} T5 {k1.get((s, 'T5'), np.nan):.2f} / T6 {k1.get((s, 'T6'), np.nan):.2f}" for s in ("thigh", "shank", "foot")))
     for name, finding in (("table08_incremental_angle_sets_ttest", "obj3_frontal_upper_lateral_lower"),
                           ("table10_test_retest_sets_ttest", "obj4_frontal_upper_lateral_lower")):
@@ -193,16 +193,16 @@ def findings_check(figures_dir: str | Path, results_dir: str | Path | None = Non
             wide = frame.pivot_table(index="segment", columns="set", values="mean")
             upper = all(wide.loc[s, "frontal"] < wide.loc[s, "lateral"] for s in ("head", "chest", "waist") if s in wide.index)
             lower = all(wide.loc[s, "lateral"] < wide.loc[s, "frontal"] for s in ("thigh", "shank", "foot") if s in wide.index)
-            _check(rows, finding, bool(upper and lower), "frontal - lateral: " + ", ".join(
+            _check(rows, texts, finding, bool(upper and lower), "frontal - lateral: " + ", ".join(
                 f"{s} {wide.loc[s, 'frontal'] - wide.loc[s, 'lateral']:+.2f}" for s in wide.index))
     t9 = _read(d, "table09_test_retest_angle")
     if t9 is not None:
         over = t9[t9["mean"] > 1.0]
         exact = bool(((over.tex == "T5") | (over.segment == "foot")).all()
                      and (t9[(t9.tex == "T5") | (t9.segment == "foot")]["mean"] > 1.0).all())
-        _check(rows, "obj4_t5_and_feet_over_1", exact,
+        _check(rows, texts, "obj4_t5_and_feet_over_1", exact,
                "cells over 1 deg: " + ", ".join(f"{r.tex} {r.segment} {r['mean']:.2f}" for _, r in over.iterrows()))
-        _check(rows, "disc_obj4_below_2_1", bool(t9["mean"].max() < 2.1), f"max {t9['mean'].max():.2f} deg")
+        _check(rows, texts, "disc_obj4_below_2_1", bool(t9["mean"].max() < 2.1), f"max {t9['mean'].max():.2f} deg")
     t11 = _read(d, "table11_cross_test_angle")
     if t11 is not None:
         cell = t11.set_index(["tex_pair", "segment"])["mean"]
@@ -210,15 +210,15 @@ def findings_check(figures_dir: str | Path, results_dir: str | Path | None = Non
         def get(pair, segment):
             return float(cell.get((pair, segment), np.nan))
 
-        _check(rows, "obj5_thighs_t3_over_10", bool(get("T3-T5", "thigh") > 10 and get("T3-T6", "thigh") > 10),
+        _check(rows, texts, "obj5_thighs_t3_over_10", bool(get("T3-T5", "thigh") > 10 and get("T3-T6", "thigh") > 10),
                f"T3-T5 {get('T3-T5', 'thigh'):.2f}, T3-T6 {get('T3-T6', 'thigh'):.2f}")
-        _check(rows, "obj5_thighs_t5_t6_below_5", bool(get("T5-T6", "thigh") < 5), f"{get('T5-T6', 'thigh'):.2f}")
+        _check(rows, texts, "obj5_thighs_t5_t6_below_5", bool(get("T5-T6", "thigh") < 5), f"{get('T5-T6', 'thigh'):.2f}")
         shanks = t11[(t11.segment == "shank") & (t11.tex_pair != "T5-T6")]["mean"]
-        _check(rows, "obj5_shanks_below_5_except_t5_t6", bool((shanks < 5).all()),
+        _check(rows, texts, "obj5_shanks_below_5_except_t5_t6", bool((shanks < 5).all()),
                ", ".join(f"{v:.2f}" for v in shanks))
         feet = t11[t11.segment == "foot"]["mean"]
-        _check(rows, "obj5_feet_8_to_10", bool(feet.between(8, 10).all()), ", ".join(f"{v:.2f}" for v in feet))
+        _check(rows, texts, "obj5_feet_8_to_10", bool(feet.between(8, 10).all()), ", ".join(f"{v:.2f}" for v in feet))
         recommended = {"head": "T3", "chest": "T3", "waist": "T3", "thigh": "T6", "shank": "T6"}
         worst = max(t11[(t11.segment == s) & t11.tex_pair.str.contains(t)]["mean"].max() for s, t in recommended.items())
-        _check(rows, "obj5_recommendation", bool(worst <= 5.5), f"worst mean angle of the recommended tests {worst:.2f} deg")
+        _check(rows, texts, "obj5_recommendation", bool(worst <= 5.5), f"worst mean angle of the recommended tests {worst:.2f} deg")
     return pd.DataFrame(rows, columns=["id", "finding", "reproduced", "evidence"])

@@ -222,9 +222,10 @@ def _pairs(study: Study, kind: str, pair_key: tuple[str, ...] = ("segment", "sid
     return pairs
 
 
-def _site_of(study: Study, sensor_id: str) -> tuple[str, str]:
-    row = study.sensors.set_index("sensor_id").loc[sensor_id]
-    return (row["segment"], row["side"])
+def _sensor_meta(study: Study) -> dict[str, dict]:
+    """``sensor_id -> {"sensor_id", "set", "segment", "side"}``, built once per study."""
+    return {row.sensor_id: {"sensor_id": row.sensor_id, "set": row.set, "segment": row.segment, "side": row.side}
+            for row in study.sensors.itertuples(index=False)}
 
 
 def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
@@ -260,6 +261,7 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
     """
     study = calibrations.study
     pairs = _pairs(study, kind, tuple(pair_key))
+    meta = _sensor_meta(study)
     wanted_tex = None if tex_tests is None else set(tex_tests)
     rows = []
     for rec_row in study.recordings.itertuples(index=False):
@@ -272,7 +274,8 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
         masks = sensor_masks(recording, study.sensors, settings=settings)
         max_lag = int(round(MAX_LAG_S * recording.sampling_rate_hz))
         for pair in relevant:
-            site_a, site_b = _site_of(study, pair["a"]), _site_of(study, pair["b"])
+            site_a = (meta[pair["a"]]["segment"], meta[pair["a"]]["side"])
+            site_b = (meta[pair["b"]]["segment"], meta[pair["b"]]["side"])
             tex_a = set(calibrations.extraction.get(site_a, ()))
             tex_b = set(calibrations.extraction.get(site_b, ()))
             span = trim_span(masks[pair["a"]])
@@ -308,11 +311,6 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
 # --- Objectives 3, 4 and 5: angles between calibrations ----------------------------------
 
 
-def _sensor_columns(study: Study, sensor_id: str) -> dict:
-    row = study.sensors.set_index("sensor_id").loc[sensor_id]
-    return {"sensor_id": sensor_id, "set": row["set"], "segment": row["segment"], "side": row["side"]}
-
-
 def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFrame:
     """Angles between calibrations from subsets of repetitions of one test.
 
@@ -333,6 +331,7 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
     if kind not in functions:
         raise ValueError(f"kind must be one of {sorted(functions)}, got {kind!r}")
     frames = []
+    sensor_meta = _sensor_meta(calibrations.study)
     for (subject, sensor_id, tex), subsets in sorted(calibrations.subsets.items()):
         if calibrations.full(subject, sensor_id, tex) is None:
             continue
@@ -343,7 +342,7 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
         except CalibrationError as error:
             calibrations.failures[(subject, sensor_id, tex, kind)] = str(error)
             continue
-        meta = {"subject_id": subject, **_sensor_columns(calibrations.study, sensor_id), "tex": tex}
+        meta = {"subject_id": subject, **sensor_meta[sensor_id], "tex": tex}
         frames.append(angles.assign(**meta))
     if not frames:
         return pd.DataFrame()
@@ -356,6 +355,7 @@ def cross_test_table(calibrations: StudyCalibrations) -> pd.DataFrame:
     """Eq. 16: angle between the calibrations of one sensor from every pair of its tests."""
     rows = []
     study = calibrations.study
+    sensor_meta = _sensor_meta(study)
     for subject in study.subjects["subject_id"]:
         for row in study.sensors.itertuples(index=False):
             available = {}
@@ -367,7 +367,7 @@ def cross_test_table(calibrations: StudyCalibrations) -> pd.DataFrame:
                 continue
             angles = cross_test_angles(available)
             for item in angles.itertuples(index=False):
-                rows.append({"subject_id": subject, **_sensor_columns(study, row.sensor_id),
+                rows.append({"subject_id": subject, **sensor_meta[row.sensor_id],
                              "tex_pair": f"{item.test_a}-{item.test_b}", "angle_deg": item.angle_deg})
     return pd.DataFrame(rows, columns=["subject_id", "sensor_id", "set", "segment", "side", "tex_pair",
                                        "angle_deg"])

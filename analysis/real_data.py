@@ -150,10 +150,9 @@ def opensense(recording: RealRecording, *, rng: np.random.Generator, turn_refere
     if not straight:
         straight = straight_between_turns(windows, quiet, recording.time_s.size, recording.sampling_rate_hz)
         windows = windows + straight
-    results = {}
-    for sensor_id in sensors["sensor_id"]:
-        hint = recording.sensors.set_index("sensor_id").loc[sensor_id, "right_axis"]
-        results[sensor_id] = calibrate_sensor(recording, sensor_id, quiet, straight, right_axis=parse_axis(hint))
+    hints = {row.sensor_id: parse_axis(row.right_axis) for row in sensors.itertuples(index=False)}
+    results = {sensor_id: calibrate_sensor(recording, sensor_id, quiet, straight, right_axis=hints[sensor_id])
+               for sensor_id in sensors["sensor_id"]}
     # the vertical against the Xsens orientation filter's (global z up -> down = -up)
     references = {sid: -global_up_in_sensor(np.asarray(recording.orientation[sid])[quiet.slice]).mean(axis=0)
                   for sid in results}
@@ -169,15 +168,13 @@ def opensense(recording: RealRecording, *, rng: np.random.Generator, turn_refere
     halves = []
     for sid, r in results.items():
         if r.calibration is not None and len(r.moments) >= 2:
-            hint = parse_axis(recording.sensors.set_index("sensor_id").loc[sid, "right_axis"])
             halves.append({"sensor_id": sid, "segment": r.segment, "side": r.side,
-                           **split_half(r.vertical, r.moments, right_axis=hint)})
+                           **split_half(r.vertical, r.moments, right_axis=hints[sid])})
     equi = []
     for sid, r in results.items():
         if r.calibration is not None:
             acc, _ = _arrays(recording, sid)
-            hint = parse_axis(recording.sensors.set_index("sensor_id").loc[sid, "right_axis"])
-            table = equivariance(acc[quiet.slice], r.moments, right_axis=hint, n_rotations=20, rng=rng)
+            table = equivariance(acc[quiet.slice], r.moments, right_axis=hints[sid], n_rotations=20, rng=rng)
             equi.append(table.assign(sensor_id=sid))
     equivariance_table = (pd.concat(equi).groupby(["estimator"])["angle_deg"].agg(["mean", "max"]).reset_index()
                           if equi else pd.DataFrame())

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
@@ -87,13 +88,19 @@ class ReducedStudy:
             fractions.update(part.active_fraction)
         return cls(verticals=verticals, moments=moments, active_fraction=fractions)
 
+    @cached_property
+    def _by_sensor_test(self) -> dict[tuple[str, str, str], dict[Hashable, MotionMoments]]:
+        index: dict[tuple[str, str, str], dict[Hashable, MotionMoments]] = {}
+        for (subject, sensor, test, rep), moments in self.moments.items():
+            index.setdefault((subject, sensor, test), {})[rep] = moments
+        return index
+
     def repetitions(self, subject_id: str, sensor_id: str, test: str) -> dict[Hashable, MotionMoments]:
-        """``repetition -> moments`` of one sensor in one test (input of ``SubsetCalibrations``)."""
-        return {
-            rep: m
-            for (subj, sens, tst, rep), m in self.moments.items()
-            if subj == subject_id and sens == sensor_id and tst == test
-        }
+        """``repetition -> moments`` of one sensor in one test (input of ``SubsetCalibrations``).
+
+        Looked up in an index built once (the study's moments are never modified).
+        """
+        return dict(self._by_sensor_test.get((subject_id, sensor_id, test), {}))
 
     def summary(self) -> pd.DataFrame:
         """One row per (subject, sensor, test, repetition): samples kept and their share."""
