@@ -54,7 +54,7 @@ notebooks: $(STAMP) data ## Re-execute the notebooks and store their outputs in 
 	$(RUN_NOTEBOOKS) --inplace
 
 STUDY      := data/kong2016-sim
-SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/io.py analysis/frames.py
+SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py
 
 data: $(STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
 
@@ -62,10 +62,10 @@ $(STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
 	$(PY) -m analysis.simulate --out $(STUDY) --box-out $(STUDY)-box --progress
 
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
-	$(PY) -m analysis.simulate.fit_templates
+	$(PY) -m analysis.simulate.fitting
 
 bench: $(STAMP) data ## Time the pipeline's stages against the I/O floor (build/bench.json)
-	$(PY) -m analysis.bench
+	$(PY) -m analysis.study.bench
 
 lab: $(STAMP) ## Open JupyterLab on notebooks/ with the project's kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks

@@ -15,7 +15,7 @@ the gravity vector (pointing down).  A sensor at rest therefore reads about +9.8
 pointing *up*, i.e. along ``-z`` of the body frame.  The paper's equation 2 takes the
 vertical as the normalised median of the accelerometer, which is correct for a sensor
 convention where gravity reads +9.81 *down*; with specific force the down axis is the
-*negated* normalised median (see :func:`analysis.calibration.estimate_vertical`).
+*negated* normalised median (see :func:`analysis.method.calibration.estimate_vertical`).
 
 Gyroscopes report angular velocity in rad/s; time is in seconds.
 """

@@ -11,9 +11,9 @@ import sys
 import time
 from pathlib import Path
 
-from .. import paths
-from .box import generate_box_study
-from .cohort import DEFAULT_SEED, SimulationOptions, generate_study
+from analysis import paths
+from analysis.simulate.box import generate_box_study
+from analysis.simulate.cohort import DEFAULT_SEED, SimulationOptions, generate_study
 
 
 def main(argv: list[str] | None = None) -> int:

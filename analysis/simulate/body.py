@@ -106,7 +106,7 @@ from typing import Mapping
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .rigid import SegmentMotion
+from analysis.simulate.rigid import SegmentMotion
 
 #: Segment names, parents before children.
 SEGMENT_NAMES: tuple[str, ...] = (

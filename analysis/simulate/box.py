@@ -26,13 +26,13 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
-from ..io import write_recording, write_table
-from .body import Anthropometry, CoordinateTrajectories, forward_kinematics
-from .cohort import SimulationOptions, _json, _matrix_columns, _replace_folder
-from .imu import DeviceModel, device_readings, skin_imu_signals
-from .rigid import SegmentMotion
-from .sensors import paper_layout
-from .trajectory import pulse, sum_of_sines
+from analysis.layout import write_recording, write_table
+from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
+from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns, _replace_folder
+from analysis.simulate.imu import DeviceModel, device_readings, skin_imu_signals
+from analysis.simulate.rigid import SegmentMotion
+from analysis.simulate.sensors import paper_layout
+from analysis.simulate.trajectory import pulse, sum_of_sines
 
 #: Box size (x depth, y width, z height), m: an aluminium case of 40 x 30 x 25 cm.
 BOX_SIZE_M = np.array([0.30, 0.40, 0.25])

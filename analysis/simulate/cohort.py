@@ -29,11 +29,11 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
-from ..frames import STANDARD_GRAVITY_M_S2
-from ..io import write_recording, write_table
-from .body import Anthropometry, CoordinateTrajectories, forward_kinematics
-from .imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
-from .protocol import (
+from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.layout import write_recording, write_table
+from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
+from analysis.simulate.imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
+from analysis.simulate.protocol import (
     FEET_PLANTED_TESTS,
     SubjectStyle,
     TrialPlan,
@@ -46,7 +46,7 @@ from .protocol import (
     plant_feet,
     walking,
 )
-from .sensors import (
+from analysis.simulate.sensors import (
     MisalignmentModel,
     SensorSpec,
     lever_arm_m,
@@ -55,7 +55,7 @@ from .sensors import (
     paper_layout,
     right_axis_label,
 )
-from .soft_tissue import SoftTissueParameters, soft_tissue_motion
+from analysis.simulate.soft_tissue import SoftTissueParameters, soft_tissue_motion
 
 #: The five subjects of the paper's Table 1.
 PAPER_SUBJECTS = (

@@ -24,8 +24,8 @@ import numpy as np
 from scipy import signal as sps
 from scipy.spatial.transform import Rotation
 
-from ..frames import STANDARD_GRAVITY_M_S2
-from .rigid import GRAVITY_WORLD_M_S2, SegmentMotion, imu_signals
+from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.simulate.rigid import GRAVITY_WORLD_M_S2, SegmentMotion, imu_signals
 
 _AXES = np.eye(3)
 

@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .body import COORDINATE_NAMES
-from .soft_tissue import TissueContext
-from .templates import MotionTemplate, load_posture, load_template
-from .trajectory import Signal, compose, phase_warp, pulse, smoothstep, sum_of_sines
+from analysis.simulate.body import COORDINATE_NAMES
+from analysis.simulate.soft_tissue import TissueContext
+from analysis.simulate.templates import MotionTemplate, load_posture, load_template
+from analysis.simulate.trajectory import Signal, compose, phase_warp, pulse, smoothstep, sum_of_sines
 
 SIDES = ("right", "left")
 _SUFFIX = {"right": "_r", "left": "_l"}
@@ -562,7 +562,7 @@ def plant_feet(plan: TrialPlan, coords: dict[str, Signal], time_s: np.ndarray, a
     independently sampled template coefficients: without this, the feet slide by
     centimetres in a sit-to-stand.)
     """
-    from .body import CoordinateTrajectories, forward_kinematics
+    from analysis.simulate.body import CoordinateTrajectories, forward_kinematics
 
     translations = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..frames import STANDARD_GRAVITY_M_S2
+from analysis.frames import STANDARD_GRAVITY_M_S2
 
 #: Gravity in the world frame (z down), m/s^2.
 GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, STANDARD_GRAVITY_M_S2])

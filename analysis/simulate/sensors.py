@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..frames import format_axis
-from .body import Anthropometry
+from analysis.frames import format_axis
+from analysis.simulate.body import Anthropometry
 
 UPPER_BODY_ACC_RANGE_G = 4.0
 LOWER_BODY_ACC_RANGE_G = 8.0

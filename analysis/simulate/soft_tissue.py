@@ -37,8 +37,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .imu import SoftTissueMotion, wobbling_mass
-from .trajectory import Signal
+from analysis.simulate.imu import SoftTissueMotion, wobbling_mass
+from analysis.simulate.trajectory import Signal
 
 
 @dataclass(frozen=True)

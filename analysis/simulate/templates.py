@@ -1,7 +1,7 @@
 """Motion templates fitted to real human kinematics: truncated Fourier series per coordinate.
 
 The templates are small committed tables in ``analysis/simulate/templates/`` (one CSV per
-template plus ``provenance.json``), fitted by :mod:`analysis.simulate.fit_templates` to
+template plus ``provenance.json``), fitted by :mod:`analysis.simulate.fitting.fit_templates` to
 OpenSim inverse-kinematics results of one subject (keenon/nimblephysics @ c405b05,
 ``data/grf/Subject4/``, BSD-2-Clause).  This module reads only those committed files.
 

@@ -7,11 +7,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.calibration import CalibrationError
-from analysis.correlation import estimate_lag
-from analysis.io import load_study
-from analysis.reduce import reduce_study
-from analysis.rotations import SubsetCalibrations, angle_between
+from analysis.method.calibration import CalibrationError
+from analysis.method.correlation import estimate_lag
+from analysis.layout import load_study
+from analysis.study.reduce import reduce_study
+from analysis.method.rotations import SubsetCalibrations, angle_between
 from analysis.simulate.box import generate_box_study
 from analysis.simulate.cohort import (
     PAPER_SUBJECTS,
@@ -148,7 +148,7 @@ def test_hint_free_sign_rules_and_trunk_refusal_on_the_simulated_cohort(small_st
     """Without right-axis hints: 'forward_lean' on the trunk in T1/T3 and 'forward_swing' on
     the legs in T6 give the true sign or refuse; the pelvis and trunk in walking are refused
     when the paper's requirements are enforced."""
-    from analysis.calibration import calibrate_from_moments
+    from analysis.method.calibration import calibrate_from_moments
 
     study = load_study(small_study)
     reduced = reduce_study(study)

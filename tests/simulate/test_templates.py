@@ -10,7 +10,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
-from analysis.simulate import fit_templates as fit
+from analysis.simulate.fitting import fit_templates as fit
 from analysis.simulate import templates
 from analysis.simulate.templates import (
     MotionTemplate,
@@ -276,7 +276,7 @@ def test_provenance_records_the_source_and_the_fits():
     assert src["repository"] == "keenon/nimblephysics" and src["commit"] == "c405b05"
     assert src["path"] == "data/grf/Subject4/"
     assert "BSD-2-Clause" in doc["licence"] and src["copyright"]
-    assert doc["fitting_script"] == "analysis/simulate/fit_templates.py"
+    assert doc["fitting_script"] == "analysis/simulate/fitting/fit_templates.py"
     for name in ("S4auto_STS1_ik.mot", "S4auto_walking1_ik.mot", "S4auto_static1_ik.mot", MODEL):
         assert len(src["files"][name]["sha256"]) == 64
     for name in MOTIONS:

@@ -1,0 +1,793 @@
+"""Anatomical calibration from quiet stance and a sagittal-plane motion (paper eqs. 1-6).
+
+The method (Kong et al. 2016, section 2.1), for one sensor {i}:
+
+1. The vertical ``i_z0`` (body z, pointing down) from quiet stance (eq. 2).  The paper
+   normalises the median of the accelerometer.  Accelerometers report *specific force*
+   (a sensor at rest reads +9.81 m/s^2 pointing **up**), so here
+   ``i_z0 = -median(a) / |median(a)|``: the sign of eq. 2 as printed is for a convention
+   where gravity reads downwards.
+2. The sagittal plane is the predominant plane of the accelerations of a motion
+   performed mainly in it, found by PCA on the samples together with their
+   origin-symmetric copies ``-a`` (Figure 2b).  The data set ``{a, -a}`` has zero mean,
+   so its covariance is ``S / n`` with ``S = sum(a a^T)`` the *uncentred second moment*:
+   the PCA is the eigen-decomposition of ``S``.  The normal ``n`` of the plane is the
+   eigenvector of the smallest eigenvalue, and ``i_y0 ≈ ±n`` (eq. 3).
+3. The sign of ``n`` is chosen so that it points to the subject's right, using a hint
+   (the sensor axis that roughly points right), as the paper does.
+4. ``i_x0 = n × i_z0`` (eq. 4), normalised, and ``i_y0 = i_z0 × i_x0`` (eq. 5).
+5. ``0_i R`` has rows ``i_x0, i_y0, i_z0`` (eq. 1), and ``d_body = 0_i R @ d_sensor`` (eq. 6).
+
+Because ``S`` is a sum over samples, a repetition reduces to a 3x3 matrix and a count
+(:class:`MotionMoments`), and the calibration from any subset of repetitions is the
+calibration of the sum of their moments.  This is what the convergence ("incremental",
+"to last") and test-retest analyses need, and it touches each raw sample once.
+
+Quality figures and the paper's three requirements
+--------------------------------------------------
+The paper requires a motion (1) at least 80 % in the sagittal plane, (2) at least 80 %
+rotation about the medial-lateral axis (pitch) and (3) a range of motion over 30 degrees.
+They are judged here as follows (documented operationalisations, not the paper's words):
+
+* eigenvalues ``λ1 >= λ2 >= λ3`` of ``S / n`` in (m/s^2)^2.  For a pitch motion ``λ1`` is
+  mostly the mean (gravity) direction, ``λ2`` the spread within the plane and ``λ3`` the
+  spread out of it.
+* ``planarity_ratio = λ3 / λ2`` (0 for a perfect plane, 1 when no plane is preferred).
+* ``sagittal_fraction = λ2 / (λ2 + λ3)``: the share of the spread of the acceleration
+  about its principal direction that lies in the fitted plane; requirement 1 is
+  ``sagittal_fraction >= 0.8``.
+* ``pitch_fraction = y0^T G y0 / trace(G)`` with ``G = sum(w w^T)`` the second moment of
+  the angular velocity: the share of rotational energy about the medial-lateral axis;
+  requirement 2 is ``pitch_fraction >= 0.8``.  Needs the gyroscope; ``None`` without it.
+* ``range_of_motion_deg``: with a gyroscope and its sampling rate, the range (max - min)
+  of the pitch angle ``y0 · ∫ω dt`` integrated within each repetition, median over the
+  repetitions (exact for a hinge motion; gyro bias adds ``bias × duration``).  Without,
+  the 2.5-97.5 percentile range of the inclination of the block-averaged specific-force
+  direction within the fitted plane, which equals the pitch range only for slow motion
+  (tangential and centripetal accelerations shrink or stretch it).
+  ``range_of_motion_source`` says which.  Requirement 3 is ``> 30`` degrees.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from analysis.frames import STANDARD_GRAVITY_M_S2
+
+#: Requirement 1 of the paper: at least this share of the motion in the sagittal plane.
+MIN_SAGITTAL_FRACTION = 0.8
+#: Requirement 2 of the paper: at least this share of rotation about the medial-lateral axis.
+MIN_PITCH_FRACTION = 0.8
+#: Requirement 3 of the paper: range of motion over this many degrees.
+MIN_RANGE_OF_MOTION_DEG = 30.0
+
+#: Fewest samples accepted for the quiet-stance vertical.
+MIN_STATIC_SAMPLES = 10
+#: Fewest samples accepted for the plane fit.
+MIN_MOTION_SAMPLES = 10
+#: The quiet-stance median must have a norm within this band (m/s^2), else it is not gravity.
+STATIC_NORM_BAND_M_S2 = (0.5 * STANDARD_GRAVITY_M_S2, 1.5 * STANDARD_GRAVITY_M_S2)
+#: Below this ratio λ2/λ1 the accelerations all point one way: there is no motion to fit a plane to.
+MIN_IN_PLANE_SPREAD_RATIO = 1e-4
+#: Above this planarity ratio λ3/λ2 no plane is preferred and the normal is undetermined.
+MAX_PLANARITY_RATIO = 0.9
+#: The plane normal must make at least this angle with the vertical (90 is ideal).
+MIN_NORMAL_VERTICAL_ANGLE_DEG = 45.0
+#: The right-axis hint must lie within this angle of the (unsigned) plane normal.
+MAX_HINT_ANGLE_DEG = 60.0
+#: Inclination directions kept per repetition for the range-of-motion figure.
+MAX_DIRECTIONS_PER_REPETITION = 256
+#: Percentiles of the in-plane inclination that define the range of motion.
+RANGE_OF_MOTION_PERCENTILES = (2.5, 97.5)
+
+STATIC_ESTIMATORS = ("median", "mean", "geometric_median")
+#: Plane sources: the paper's accelerometer plane, or the gyroscope's principal rotation axis.
+PLANE_SOURCES = ("acc", "gyr")
+#: Sign rules without a right-axis hint (see :func:`calibrate_from_moments`).
+SIGN_RULES = ("forward_lean", "forward_swing")
+#: Above this ratio λ2/λ1 of the gyroscope's second moment there is no dominant rotation axis.
+MAX_GYR_AXIS_RATIO = 0.5
+
+
+class CalibrationError(ValueError):
+    """The data do not allow a calibration; the message names the problem."""
+
+
+def _as_samples(data, name: str, min_samples: int) -> np.ndarray:
+    array = np.asarray(data, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise CalibrationError(f"{name}: expected an (N, 3) array, got shape {array.shape}")
+    if array.shape[0] < min_samples:
+        raise CalibrationError(
+            f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed"
+        )
+    bad = ~np.isfinite(array)
+    if bad.any():
+        rows = np.flatnonzero(bad.any(axis=1))
+        raise CalibrationError(
+            f"{name}: {rows.size} samples with NaN or infinite values (first at row {rows[0]})"
+        )
+    return array
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    return vector / np.linalg.norm(vector)
+
+
+def estimate_vertical(
+    static_acc, *, estimator: str = "median", min_samples: int = MIN_STATIC_SAMPLES
+) -> np.ndarray:
+    """The body's down axis ``i_z0`` in the sensor frame from quiet stance (eq. 2).
+
+    Parameters
+    ----------
+    static_acc
+        (N, 3) specific force during quiet stance, sensor frame, m/s^2.
+    estimator
+        ``"median"`` (the paper's coordinate-wise median, the default), ``"mean"`` or
+        ``"geometric_median"`` (the point minimising the sum of Euclidean distances,
+        Weiszfeld's iteration).  The coordinate-wise median depends on the sensor's axes: it
+        is not rotation-equivariant (rotating the data does not rotate the estimate exactly);
+        the mean and the geometric median are, and the geometric median keeps the median's
+        robustness to a few moving samples.
+    min_samples
+        Fewest samples accepted.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit vector (3,) pointing down, i.e. **opposite** to the static specific force.
+
+    Raises
+    ------
+    CalibrationError
+        Too few samples, NaNs, or a static reading whose norm is not that of gravity.
+    """
+    samples = _as_samples(static_acc, "static_acc", min_samples)
+    if estimator == "median":
+        centre = np.median(samples, axis=0)
+    elif estimator == "mean":
+        centre = samples.mean(axis=0)
+    elif estimator == "geometric_median":
+        centre = geometric_median(samples)
+    else:
+        raise ValueError(f"estimator must be one of {STATIC_ESTIMATORS}, got {estimator!r}")
+    norm = float(np.linalg.norm(centre))
+    low, high = STATIC_NORM_BAND_M_S2
+    if not low <= norm <= high:
+        raise CalibrationError(
+            f"static_acc: the {estimator} specific force has norm {norm:.3g} m/s^2, outside "
+            f"[{low:.3g}, {high:.3g}]; not quiet stance in m/s^2 (wrong unit or moving?)"
+        )
+    return -centre / norm
+
+
+def geometric_median(samples: np.ndarray, *, tolerance: float = 1e-10, max_iterations: int = 200) -> np.ndarray:
+    """Geometric median of (N, 3) points by Weiszfeld's iteration (vectorised over points).
+
+    Starts from the mean; a point coinciding with the iterate is handled by the
+    Vardi-Zhang modification (its weight is dropped and the step is damped).
+    """
+    points = np.asarray(samples, dtype=float)
+    estimate = points.mean(axis=0)
+    for _ in range(max_iterations):
+        distances = np.linalg.norm(points - estimate, axis=1)
+        coincident = distances < 1e-12
+        weights = 1.0 / np.where(coincident, 1.0, distances)
+        weights[coincident] = 0.0
+        if weights.sum() == 0:
+            return estimate
+        target = (weights[:, None] * points).sum(axis=0) / weights.sum()
+        if coincident.any():
+            pull = np.linalg.norm((weights[:, None] * (points - estimate)).sum(axis=0))
+            share = min(1.0, coincident.sum() / pull) if pull > 0 else 1.0
+            target = (1.0 - share) * target + share * estimate
+        step = np.linalg.norm(target - estimate)
+        estimate = target
+        if step <= tolerance * max(1.0, np.linalg.norm(estimate)):
+            break
+    return estimate
+
+
+@dataclass(frozen=True)
+class MotionMoments:
+    """What one repetition (or a union of them) contributes to the plane fit.
+
+    Sums over samples, so that ``a + b`` is the moments of the union of ``a`` and ``b``.
+
+    Attributes
+    ----------
+    acc_second_moment
+        ``sum(a a^T)`` over the accelerometer samples, (m/s^2)^2, shape (3, 3).
+    n_samples
+        Number of accelerometer samples summed.
+    directions
+        (K, 3) unit specific-force directions, block-averaged over the repetition, kept to
+        judge the range of motion in the fitted plane (at most
+        :data:`MAX_DIRECTIONS_PER_REPETITION` per repetition).
+    gyr_second_moment
+        ``sum(w w^T)`` over the gyroscope samples, (rad/s)^2, or ``None``.
+    rotation_paths
+        One (K, 3) array per repetition: the block-averaged running integral ``∫ω dt`` of
+        the angular velocity (rad), from which the pitch range in the fitted plane is read;
+        empty without gyroscope and sampling rate.
+    n_repetitions
+        Number of repetitions summed.
+    acc_sum
+        ``sum(a)``, m/s^2 (the "forward lean" sign rule), or ``None``.
+    gyr_third_moment
+        ``sum(w ⊗ w ⊗ w)``, (3, 3, 3), (rad/s)^3 (the "forward swing" sign rule), or ``None``.
+    """
+
+    acc_second_moment: np.ndarray
+    n_samples: int
+    directions: np.ndarray
+    gyr_second_moment: np.ndarray | None = None
+    rotation_paths: tuple = ()
+    n_repetitions: int = 1
+    acc_sum: np.ndarray | None = None
+    gyr_third_moment: np.ndarray | None = None
+
+    def __add__(self, other: "MotionMoments") -> "MotionMoments":
+        if not isinstance(other, MotionMoments):
+            return NotImplemented
+        if (self.gyr_second_moment is None) != (other.gyr_second_moment is None):
+            gyr = None  # the union can only be judged where both parts had a gyroscope
+        elif self.gyr_second_moment is None:
+            gyr = None
+        else:
+            gyr = self.gyr_second_moment + other.gyr_second_moment
+        return MotionMoments(
+            acc_second_moment=self.acc_second_moment + other.acc_second_moment,
+            n_samples=self.n_samples + other.n_samples,
+            directions=np.concatenate([self.directions, other.directions]),
+            gyr_second_moment=gyr,
+            rotation_paths=(self.rotation_paths + other.rotation_paths) if gyr is not None else (),
+            n_repetitions=self.n_repetitions + other.n_repetitions,
+            acc_sum=_add_optional(self.acc_sum, other.acc_sum),
+            gyr_third_moment=_add_optional(self.gyr_third_moment, other.gyr_third_moment) if gyr is not None else None,
+        )
+
+    def rotated(self, rotation: np.ndarray) -> "MotionMoments":
+        """Moments of the same data expressed in another frame, ``d' = rotation @ d``."""
+        rotation = np.asarray(rotation, dtype=float)
+        gyr = None
+        if self.gyr_second_moment is not None:
+            gyr = rotation @ self.gyr_second_moment @ rotation.T
+        return MotionMoments(
+            acc_second_moment=rotation @ self.acc_second_moment @ rotation.T,
+            n_samples=self.n_samples,
+            directions=self.directions @ rotation.T,
+            gyr_second_moment=gyr,
+            rotation_paths=tuple(path @ rotation.T for path in self.rotation_paths),
+            n_repetitions=self.n_repetitions,
+            acc_sum=None if self.acc_sum is None else rotation @ self.acc_sum,
+            gyr_third_moment=None if self.gyr_third_moment is None else np.einsum(
+                "ai,bj,ck,ijk->abc", rotation, rotation, rotation, self.gyr_third_moment),
+        )
+
+
+def _add_optional(a, b):
+    return None if a is None or b is None else a + b
+
+
+def _block_means(samples: np.ndarray, max_blocks: int) -> np.ndarray:
+    n_blocks = min(max_blocks, samples.shape[0])
+    block = samples.shape[0] // n_blocks
+    return samples[: block * n_blocks].reshape(n_blocks, block, 3).mean(axis=1)
+
+
+def _block_directions(samples: np.ndarray, max_directions: int) -> np.ndarray:
+    means = _block_means(samples, max_directions)
+    norms = np.linalg.norm(means, axis=1)
+    keep = norms > 0
+    return means[keep] / norms[keep, None]
+
+
+def reduce_repetition(
+    motion_acc,
+    motion_gyr=None,
+    *,
+    sampling_rate_hz: float | None = None,
+    min_samples: int = 1,
+    max_directions: int = MAX_DIRECTIONS_PER_REPETITION,
+) -> MotionMoments:
+    """Reduce the (already trimmed) samples of one repetition to :class:`MotionMoments`.
+
+    Parameters
+    ----------
+    motion_acc
+        (M, 3) specific force, sensor frame, m/s^2.
+    motion_gyr
+        Optional (M', 3) angular velocity, sensor frame, rad/s, of the same repetition.
+    sampling_rate_hz
+        Sampling rate of ``motion_gyr``; with it, the pitch range is judged from the
+        integrated angular velocity.
+    min_samples
+        Fewest samples accepted for this repetition (the total is checked at calibration).
+    max_directions
+        Most block-averaged directions kept for the range-of-motion figure.
+    """
+    acc = _as_samples(motion_acc, "motion_acc", max(min_samples, 1))
+    gyr_moment = None
+    gyr_third = None
+    paths: tuple = ()
+    if motion_gyr is not None:
+        gyr = _as_samples(motion_gyr, "motion_gyr", 1)
+        gyr_moment = gyr.T @ gyr
+        gyr_third = np.einsum("ni,nj,nk->ijk", gyr, gyr, gyr)
+        if sampling_rate_hz is not None:
+            if not sampling_rate_hz > 0:
+                raise CalibrationError(f"sampling_rate_hz must be positive, got {sampling_rate_hz}")
+            paths = (_block_means(np.cumsum(gyr, axis=0) / sampling_rate_hz, max_directions),)
+    return MotionMoments(
+        acc_second_moment=acc.T @ acc,
+        n_samples=acc.shape[0],
+        directions=_block_directions(acc, max_directions),
+        gyr_second_moment=gyr_moment,
+        rotation_paths=paths,
+        acc_sum=acc.sum(axis=0),
+        gyr_third_moment=gyr_third,
+    )
+
+
+def combine(moments: Iterable[MotionMoments]) -> MotionMoments:
+    """Sum the moments of several repetitions (the calibration data set of a subset)."""
+    moments = list(moments)
+    if not moments:
+        raise CalibrationError("no repetitions to combine")
+    total = moments[0]
+    for item in moments[1:]:
+        total = total + item
+    return total
+
+
+def fit_plane(second_moment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """PCA of origin-symmetric data from its second-moment matrix.
+
+    Parameters
+    ----------
+    second_moment
+        ``sum(a a^T)`` (or that divided by the count), shape (3, 3).
+
+    Returns
+    -------
+    eigenvalues
+        Shape (3,), descending.
+    eigenvectors
+        Shape (3, 3), column ``k`` belongs to ``eigenvalues[k]``; column 2 is the normal
+        of the predominant plane.  Each column's sign is fixed so that its component of
+        largest magnitude is positive (a deterministic but arbitrary choice).
+    """
+    values, vectors = np.linalg.eigh(np.asarray(second_moment, dtype=float))
+    order = np.argsort(values)[::-1]
+    values, vectors = values[order], vectors[:, order]
+    pivots = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(3)]
+    vectors = vectors * np.where(pivots < 0, -1.0, 1.0)
+    return np.clip(values, 0.0, None), vectors
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A sensor-to-body calibration ``0_i R`` with the figures that say how far to trust it.
+
+    Attributes
+    ----------
+    matrix
+        ``0_i R``, shape (3, 3), rows ``i_x0, i_y0, i_z0`` (body axes in the sensor frame), so
+        that ``d_body = matrix @ d_sensor`` (eq. 6).  Proper rotation.
+    vertical
+        ``i_z0``, the down axis in the sensor frame, from quiet stance.
+    normal
+        The plane normal ``n`` after sign resolution, before orthogonalisation (eq. 3).
+    eigenvalues
+        ``λ1 >= λ2 >= λ3`` of ``sum(a a^T) / n_samples``, (m/s^2)^2.
+    planarity_ratio
+        ``λ3 / λ2``.
+    sagittal_fraction
+        ``λ2 / (λ2 + λ3)``.
+    normal_vertical_angle_deg
+        Angle between the plane normal and the vertical before orthogonalisation (90 ideal).
+    range_of_motion_deg
+        Pitch range of the motion, degrees (see the module notes).
+    range_of_motion_source
+        ``"gyroscope"`` (integrated pitch) or ``"accelerometer"`` (inclination of the
+        specific force, biased for fast motion).
+    pitch_fraction
+        Share of the gyroscope's energy about ``i_y0``; ``None`` without gyroscope data.
+    n_samples, n_repetitions
+        What went into the plane fit.
+    sign_resolved
+        ``True`` when a right-axis hint or a sign rule fixed the sign of ``i_y0``.
+        ``False`` means the sign is the arbitrary one of :func:`fit_plane` and
+        ``i_x0``/``i_y0`` may both be reversed.
+    plane_source
+        ``"acc"`` (the paper: normal of the accelerations' plane) or ``"gyr"`` (the
+        gyroscope's principal rotation axis).
+    sign_rule, sign_confidence
+        What fixed the sign (``"right_axis"``, ``"forward_lean"``, ``"forward_swing"`` or
+        ``"none"``) and, for the rules, how clearly (see :func:`calibrate_from_moments`).
+    gyr_axis_ratio
+        ``λ2/λ1`` of the gyroscope's second moment: near 0 for rotation about one axis.
+    plane_agreement_deg
+        Angle between the accelerometer plane's normal and the gyroscope's principal axis
+        (0 when both agree that the motion is a rotation in the fitted plane).
+    meets_sagittal, meets_pitch, meets_range_of_motion
+        The paper's three requirements; ``meets_pitch`` is ``None`` where the data do not
+        allow judging it.
+    """
+
+    matrix: np.ndarray
+    vertical: np.ndarray
+    normal: np.ndarray
+    eigenvalues: np.ndarray
+    planarity_ratio: float
+    sagittal_fraction: float
+    normal_vertical_angle_deg: float
+    range_of_motion_deg: float
+    range_of_motion_source: str
+    pitch_fraction: float | None
+    n_samples: int
+    n_repetitions: int
+    sign_resolved: bool
+    plane_source: str = "acc"
+    sign_rule: str = "none"
+    sign_confidence: float | None = None
+    gyr_axis_ratio: float | None = None
+    plane_agreement_deg: float | None = None
+    meets_sagittal: bool = field(init=False)
+    meets_pitch: bool | None = field(init=False)
+    meets_range_of_motion: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "meets_sagittal", bool(self.sagittal_fraction >= MIN_SAGITTAL_FRACTION))
+        object.__setattr__(
+            self,
+            "meets_pitch",
+            None if self.pitch_fraction is None else bool(self.pitch_fraction >= MIN_PITCH_FRACTION),
+        )
+        object.__setattr__(
+            self, "meets_range_of_motion", bool(self.range_of_motion_deg > MIN_RANGE_OF_MOTION_DEG)
+        )
+
+    @property
+    def meets_requirements(self) -> bool:
+        """All of the paper's requirements that the data allow judging are met."""
+        flags = [self.meets_sagittal, self.meets_pitch, self.meets_range_of_motion]
+        return all(flag for flag in flags if flag is not None)
+
+    def apply(self, data) -> np.ndarray:
+        """Rotate (N, 3) sensor-frame data (acc, gyro, magnetometer) into the body frame (eq. 6)."""
+        array = np.asarray(data, dtype=float)
+        if array.ndim != 2 or array.shape[1] != 3:
+            raise ValueError(f"expected an (N, 3) array, got shape {array.shape}")
+        return array @ self.matrix.T
+
+    def quality(self) -> dict:
+        """The quality figures as a flat dict (one table row)."""
+        return {
+            "eigenvalue_1": float(self.eigenvalues[0]),
+            "eigenvalue_2": float(self.eigenvalues[1]),
+            "eigenvalue_3": float(self.eigenvalues[2]),
+            "planarity_ratio": self.planarity_ratio,
+            "sagittal_fraction": self.sagittal_fraction,
+            "normal_vertical_angle_deg": self.normal_vertical_angle_deg,
+            "range_of_motion_deg": self.range_of_motion_deg,
+            "range_of_motion_source": self.range_of_motion_source,
+            "pitch_fraction": self.pitch_fraction,
+            "n_samples": self.n_samples,
+            "n_repetitions": self.n_repetitions,
+            "sign_resolved": self.sign_resolved,
+            "plane_source": self.plane_source,
+            "sign_rule": self.sign_rule,
+            "sign_confidence": self.sign_confidence,
+            "gyr_axis_ratio": self.gyr_axis_ratio,
+            "plane_agreement_deg": self.plane_agreement_deg,
+            "meets_sagittal": self.meets_sagittal,
+            "meets_pitch": self.meets_pitch,
+            "meets_range_of_motion": self.meets_range_of_motion,
+            "meets_requirements": self.meets_requirements,
+        }
+
+
+def _gyro_range_of_motion_deg(paths: tuple, y_axis: np.ndarray) -> float:
+    """Median over repetitions of the range of the integrated pitch angle, degrees."""
+    ranges = [np.ptp(path @ y_axis) for path in paths if path.shape[0] > 0]
+    return float(np.degrees(np.median(ranges)))
+
+
+def _range_of_motion_deg(directions: np.ndarray, normal: np.ndarray, vertical: np.ndarray) -> float:
+    """Robust range of the inclination of ``directions`` about ``normal``, in degrees."""
+    if directions.shape[0] < 2:
+        return 0.0
+    up = -vertical - np.dot(-vertical, normal) * normal  # "up" projected into the plane
+    up = _unit(up)
+    across = np.cross(normal, up)
+    angles = np.arctan2(directions @ across, directions @ up)
+    low, high = np.percentile(angles, RANGE_OF_MOTION_PERCENTILES)
+    return float(np.degrees(high - low))
+
+
+def calibrate_from_moments(
+    vertical,
+    moments: MotionMoments | Sequence[MotionMoments],
+    *,
+    right_axis=None,
+    min_samples: int = MIN_MOTION_SAMPLES,
+    plane_source: str = "acc",
+    sign_rule: str | None = None,
+    require_requirements: bool = False,
+) -> Calibration:
+    """Calibration from a quiet-stance vertical and motion moments (eqs. 1, 3-5).
+
+    Parameters
+    ----------
+    vertical
+        ``i_z0`` (down) in the sensor frame, e.g. from :func:`estimate_vertical`.
+    moments
+        The moments of one repetition, or a sequence of them to be combined.
+    right_axis
+        Optional 3-vector in the sensor frame pointing roughly to the subject's right; it
+        fixes the sign of ``i_y0``.  It must lie within :data:`MAX_HINT_ANGLE_DEG` of the
+        plane normal (or its opposite).
+    min_samples
+        Fewest motion samples accepted.
+    plane_source
+        ``"acc"`` (the paper) or ``"gyr"``: the normal is the gyroscope's principal rotation
+        axis (eigenvector of the largest eigenvalue of ``sum(w w^T)``), refused when there
+        is no dominant axis (``λ2/λ1 >`` :data:`MAX_GYR_AXIS_RATIO`).  Both planes' quality
+        figures are reported either way.
+    sign_rule
+        Without ``right_axis``, a rule that fixes the sign from the motion itself:
+
+        * ``"forward_lean"`` — the segment leans *forward* (bows, the trunk in
+          sit-to-stand): the mean specific force then tilts *backward* in the segment
+          frame, so ``mean(a) · x0 < 0``.  Confidence ``|mean(a) · x0| / |mean(a)|`` (the
+          sine of the mean lean).
+        * ``"forward_swing"`` — the fastest rotations are forward swings (shanks and feet
+          in walking, the leg in a forward swing): the skewness of ``w · y0`` is positive
+          (rotation about +y moves the distal end forward).  Confidence: the skewness,
+          from the additive third moment.
+
+        Below :data:`MIN_SIGN_CONFIDENCE` the sign is refused as ambiguous.
+    require_requirements
+        Refuse (``CalibrationError``) a calibration that fails any of the paper's
+        requirements the data allow judging, instead of returning it flagged.
+
+    Raises
+    ------
+    CalibrationError
+        Too few samples, no motion, no predominant plane, a plane normal near the
+        vertical, an ambiguous right-axis hint or sign rule, no dominant rotation axis
+        (gyroscope plane), or a failed requirement with ``require_requirements``.
+    """
+    if plane_source not in PLANE_SOURCES:
+        raise ValueError(f"plane_source must be one of {PLANE_SOURCES}, got {plane_source!r}")
+    if sign_rule is not None and sign_rule not in SIGN_RULES:
+        raise ValueError(f"sign_rule must be one of {SIGN_RULES} or None, got {sign_rule!r}")
+    vertical = np.asarray(vertical, dtype=float)
+    if vertical.shape != (3,) or not np.all(np.isfinite(vertical)) or np.linalg.norm(vertical) == 0:
+        raise CalibrationError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
+    vertical = _unit(vertical)
+    if not isinstance(moments, MotionMoments):
+        moments = combine(moments)
+    if moments.n_samples < min_samples:
+        raise CalibrationError(
+            f"motion: {moments.n_samples} samples, fewer than the {min_samples} needed"
+        )
+    eigenvalues, eigenvectors = fit_plane(moments.acc_second_moment / moments.n_samples)
+    lam1, lam2, lam3 = eigenvalues
+    acc_normal = eigenvectors[:, 2]
+    gyr_axis = gyr_ratio = agreement = None
+    if moments.gyr_second_moment is not None and np.trace(moments.gyr_second_moment) > 0:
+        gyr_values, gyr_vectors = fit_plane(moments.gyr_second_moment / moments.n_samples)
+        gyr_axis = gyr_vectors[:, 0]
+        gyr_ratio = float(gyr_values[1] / gyr_values[0])
+        agreement = float(np.degrees(np.arccos(min(1.0, abs(float(gyr_axis @ acc_normal))))))
+    if plane_source == "acc":
+        if lam1 <= 0 or lam2 <= MIN_IN_PLANE_SPREAD_RATIO * lam1:
+            raise CalibrationError(
+                f"motion: too little motion to define a plane (eigenvalue ratio λ2/λ1 = "
+                f"{lam2 / lam1 if lam1 > 0 else 0.0:.2e} <= {MIN_IN_PLANE_SPREAD_RATIO:g})"
+            )
+        if lam3 / lam2 > MAX_PLANARITY_RATIO:
+            raise CalibrationError(
+                f"motion: no predominant plane (planarity ratio λ3/λ2 = {lam3 / lam2:.3f} > "
+                f"{MAX_PLANARITY_RATIO}); the motion is not confined to a plane"
+            )
+        normal = acc_normal
+    else:
+        if gyr_axis is None:
+            raise CalibrationError("motion: plane_source 'gyr' needs gyroscope data with some rotation")
+        if gyr_ratio > MAX_GYR_AXIS_RATIO:
+            raise CalibrationError(
+                f"motion: no dominant rotation axis (gyroscope λ2/λ1 = {gyr_ratio:.3f} > {MAX_GYR_AXIS_RATIO})"
+            )
+        normal = gyr_axis
+    planarity = float(lam3 / lam2) if lam2 > 0 else float("nan")
+    cos_vertical = float(np.clip(abs(np.dot(normal, vertical)), 0.0, 1.0))
+    normal_vertical_angle = float(np.degrees(np.arccos(cos_vertical)))
+    if normal_vertical_angle < MIN_NORMAL_VERTICAL_ANGLE_DEG:
+        raise CalibrationError(
+            f"motion: the plane normal is {normal_vertical_angle:.1f} deg from the vertical "
+            f"(at least {MIN_NORMAL_VERTICAL_ANGLE_DEG:g} needed, 90 ideal); the motion plane "
+            "is not a vertical (sagittal) plane"
+        )
+    sign_resolved = right_axis is not None
+    if sign_resolved:
+        hint = np.asarray(right_axis, dtype=float)
+        if hint.shape != (3,) or not np.all(np.isfinite(hint)) or np.linalg.norm(hint) == 0:
+            raise CalibrationError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
+        cos_hint = float(np.dot(normal, _unit(hint)))
+        hint_angle = float(np.degrees(np.arccos(min(abs(cos_hint), 1.0))))
+        if hint_angle > MAX_HINT_ANGLE_DEG:
+            raise CalibrationError(
+                f"right_axis {hint.tolist()} is {hint_angle:.1f} deg from the plane normal "
+                f"(at most {MAX_HINT_ANGLE_DEG:g} accepted); the sign of the medial-lateral "
+                "axis is ambiguous"
+            )
+        if cos_hint < 0:
+            normal = -normal
+    confidence = None
+    rule_used = "right_axis" if sign_resolved else "none"
+    if not sign_resolved and sign_rule is not None:
+        normal, confidence = _apply_sign_rule(sign_rule, normal, vertical, moments)
+        sign_resolved, rule_used = True, sign_rule
+    x_axis = _unit(np.cross(normal, vertical))  # eq. 4
+    y_axis = np.cross(vertical, x_axis)  # eq. 5 (unit: vertical ⟂ x_axis, both unit)
+    matrix = np.vstack([x_axis, y_axis, vertical])  # eq. 1: rows i_x0, i_y0, i_z0
+
+    pitch_fraction = None
+    if moments.gyr_second_moment is not None:
+        total = float(np.trace(moments.gyr_second_moment))
+        if total > 0:
+            pitch_fraction = float(y_axis @ moments.gyr_second_moment @ y_axis / total)
+    if moments.rotation_paths:
+        rom_source = "gyroscope"
+        rom_deg = _gyro_range_of_motion_deg(moments.rotation_paths, y_axis)
+    else:
+        rom_source = "accelerometer"
+        rom_deg = _range_of_motion_deg(moments.directions, eigenvectors[:, 2], vertical)
+    calibration = Calibration(
+        matrix=matrix,
+        vertical=vertical,
+        normal=normal,
+        eigenvalues=eigenvalues,
+        planarity_ratio=planarity,
+        sagittal_fraction=float(lam2 / (lam2 + lam3)) if lam2 + lam3 > 0 else float("nan"),
+        normal_vertical_angle_deg=normal_vertical_angle,
+        range_of_motion_deg=rom_deg,
+        range_of_motion_source=rom_source,
+        pitch_fraction=pitch_fraction,
+        n_samples=int(moments.n_samples),
+        n_repetitions=int(moments.n_repetitions),
+        sign_resolved=sign_resolved,
+        plane_source=plane_source,
+        sign_rule=rule_used,
+        sign_confidence=confidence,
+        gyr_axis_ratio=gyr_ratio,
+        plane_agreement_deg=agreement,
+    )
+    if require_requirements and not calibration.meets_requirements:
+        failed = [name for name, flag in (("80 % sagittal", calibration.meets_sagittal),
+                                          ("80 % pitch", calibration.meets_pitch),
+                                          ("range of motion over 30 deg", calibration.meets_range_of_motion))
+                  if flag is False]
+        raise CalibrationError(
+            "motion: fails the paper's requirements (" + ", ".join(failed) + f"): sagittal fraction "
+            f"{calibration.sagittal_fraction:.2f}, pitch fraction {calibration.pitch_fraction}, range of motion "
+            f"{calibration.range_of_motion_deg:.1f} deg; not a sagittal-plane motion of this segment"
+        )
+    return calibration
+
+
+#: Below this confidence a sign rule refuses to decide (see :func:`calibrate_from_moments`).
+MIN_SIGN_CONFIDENCE = {"forward_lean": 0.03, "forward_swing": 0.2}
+
+
+def _apply_sign_rule(rule: str, normal: np.ndarray, vertical: np.ndarray, moments: MotionMoments):
+    """Orient ``normal`` (the right axis) by a sign rule; returns it and the confidence."""
+    if rule == "forward_lean":
+        if moments.acc_sum is None:
+            raise CalibrationError("sign rule 'forward_lean' needs the accelerometer sum (moments too old?)")
+        mean = moments.acc_sum / moments.n_samples
+        x_axis = _unit(np.cross(normal, vertical))
+        lean = float(mean @ x_axis / np.linalg.norm(mean))
+        confidence = abs(lean)
+        if lean > 0:
+            normal = -normal
+    else:
+        if moments.gyr_third_moment is None or moments.gyr_second_moment is None:
+            raise CalibrationError("sign rule 'forward_swing' needs gyroscope data")
+        n = moments.n_samples
+        third = float(np.einsum("ijk,i,j,k->", moments.gyr_third_moment, normal, normal, normal)) / n
+        second = float(normal @ moments.gyr_second_moment @ normal) / n
+        skewness = third / second**1.5 if second > 0 else 0.0
+        confidence = abs(skewness)
+        if skewness < 0:
+            normal = -normal
+    if confidence < MIN_SIGN_CONFIDENCE[rule]:
+        raise CalibrationError(
+            f"sign rule {rule!r}: ambiguous (confidence {confidence:.3f} < {MIN_SIGN_CONFIDENCE[rule]}); "
+            "give a right_axis hint"
+        )
+    return normal, float(confidence)
+
+
+def _repetitions(data, name: str) -> list[np.ndarray]:
+    """One (M, 3) array, or a sequence of them, as a list of float arrays."""
+    if isinstance(data, (list, tuple)):
+        if not data:
+            raise CalibrationError(f"{name}: no repetitions given")
+        if all(np.ndim(item) == 2 for item in data):
+            return [np.asarray(item, dtype=float) for item in data]
+    return [np.asarray(data, dtype=float)]
+
+
+def calibrate(
+    static_acc,
+    motion_acc,
+    *,
+    right_axis=None,
+    motion_gyr=None,
+    sampling_rate_hz: float | None = None,
+    static_estimator: str = "median",
+    min_static_samples: int = MIN_STATIC_SAMPLES,
+    min_motion_samples: int = MIN_MOTION_SAMPLES,
+    plane_source: str = "acc",
+    sign_rule: str | None = None,
+    require_requirements: bool = False,
+) -> Calibration:
+    """Anatomical calibration of one sensor (the paper's method, eqs. 1-6).
+
+    Parameters
+    ----------
+    static_acc
+        (N, 3) specific force in the sensor frame during quiet stance, m/s^2.
+    motion_acc
+        (M, 3) specific force during the calibration motion, m/s^2, or a sequence of such
+        arrays, one per repetition (already trimmed, see :mod:`analysis.method.segmentation`).
+    right_axis
+        Optional 3-vector in the sensor frame that points roughly to the subject's right;
+        it fixes the sign of the medial-lateral axis.
+    motion_gyr
+        Optional angular velocity (rad/s) matching ``motion_acc`` (same structure), used
+        only to judge the pitch and range-of-motion requirements.
+    sampling_rate_hz
+        Sampling rate of ``motion_gyr``; needed to judge the range of motion from it.
+    static_estimator
+        ``"median"`` (paper, eq. 2), ``"mean"`` or ``"geometric_median"``
+        (rotation-equivariant, see :func:`estimate_vertical`).
+    plane_source, sign_rule, require_requirements
+        See :func:`calibrate_from_moments`.
+
+    Returns
+    -------
+    Calibration
+        ``matrix`` maps sensor-frame vectors to the body frame (x forward, y right, z down).
+
+    Raises
+    ------
+    CalibrationError
+        On degenerate or invalid input (see :func:`calibrate_from_moments`).
+    """
+    vertical = estimate_vertical(static_acc, estimator=static_estimator, min_samples=min_static_samples)
+    acc_reps = _repetitions(motion_acc, "motion_acc")
+    if motion_gyr is None:
+        gyr_reps = [None] * len(acc_reps)
+    else:
+        gyr_reps = _repetitions(motion_gyr, "motion_gyr")
+        if len(gyr_reps) != len(acc_reps):
+            raise CalibrationError(
+                f"motion_gyr has {len(gyr_reps)} repetitions, motion_acc {len(acc_reps)}"
+            )
+    moments = [
+        reduce_repetition(acc, gyr, sampling_rate_hz=sampling_rate_hz)
+        for acc, gyr in zip(acc_reps, gyr_reps)
+    ]
+    return calibrate_from_moments(vertical, moments, right_axis=right_axis, min_samples=min_motion_samples,
+                                  plane_source=plane_source, sign_rule=sign_rule,
+                                  require_requirements=require_requirements)

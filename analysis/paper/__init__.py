@@ -1,0 +1,1 @@
+"""The paper itself: its published values, its findings, and the reproduced-vs-published comparison."""

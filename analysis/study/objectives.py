@@ -1,0 +1,404 @@
+"""The paper's five objectives, computed on any study in the layout (section 2.4.2).
+
+Data flow: :func:`calibrate_study` turns the per-repetition moments of
+:mod:`analysis.study.reduce` into calibrations of every sensor from every extraction test
+(``Tex``) and from any subset of its repetitions; the objectives then compare them:
+
+* Objective 1 — :func:`correlation_table` with ``kind="sets"``: frontal vs lateral sensor
+  on the same segment, each calibrated by its own ``Tex`` matrix and applied to every test
+  ``Tap`` (eqs. 7-8; Figure 6, Table 3; Tables 4-5 on the box);
+* Objective 2 — ``kind="segments"``: head vs chest and thigh vs shank of one set (eqs. 9-10;
+  Figure 8, Tables 6-7);
+* Objective 3 — :func:`convergence_table`: "incremental" and "to last" angles (eqs. 11-14;
+  Figures 9-10, Table 8);
+* Objective 4 — the same, ``kind="retest"``: every pair of 3-of-5 subsets (eq. 15; Tables 9-10);
+* Objective 5 — :func:`cross_test_table`: angles between tests (eq. 16; Table 11).
+
+Sensors are identified by their *site* ``(segment, side)`` and their ``set``; a study
+needs no paper-specific sensor names.  Which tests may calibrate which site
+(``extraction``) is either the paper's Table 2 or what the data meet
+(:func:`measured_extraction`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+import numpy as np
+import pandas as pd
+
+from analysis.method.calibration import Calibration, CalibrationError
+from analysis.method.correlation import CorrelationResult, correlate_calibrated
+from analysis.layout import Study
+from analysis.study.reduce import STATIC_TEST, ReducedStudy, SegmentationSettings, sensor_masks
+from analysis.method.rotations import (
+    SubsetCalibrations,
+    cross_test_angles,
+    incremental_angles,
+    retest_angles,
+    to_last_angles,
+)
+from analysis.method.segmentation import trim_span
+from analysis.study.stats import paired_t_test
+
+_UNDEFINED = CorrelationResult(pooled=float("nan"), per_axis=np.full(3, np.nan), lag_samples=0, n_samples=0)
+
+#: Largest clock offset searched when aligning two sensors, s.
+MAX_LAG_S = 0.1
+
+#: The paper's Table 2: which tests can reset which site.
+PAPER_EXTRACTION: Mapping[tuple[str, str], tuple[str, ...]] = {
+    ("head", "none"): ("T1", "T2", "T3"),
+    ("chest", "none"): ("T1", "T2", "T3"),
+    ("waist", "none"): ("T1", "T2", "T3"),
+    ("thigh", "right"): ("T3", "T5", "T6"),
+    ("thigh", "left"): ("T3", "T5", "T6"),
+    ("shank", "right"): ("T4", "T5", "T6"),
+    ("shank", "left"): ("T4", "T5", "T6"),
+    ("foot", "right"): ("T4", "T5", "T6"),
+    ("foot", "left"): ("T4", "T5", "T6"),
+}
+
+#: Objective 2's segment pairs (the paper excluded waist and feet) and the tests applied.
+SEGMENT_PAIRS: Mapping[str, tuple[str, str, tuple[str, ...]]] = {
+    "head-chest": ("head", "chest", ("T1", "T2")),
+    "thighs-shanks": ("thigh", "shank", ("T5",)),
+}
+
+
+@dataclass
+class StudyCalibrations:
+    """Calibrations of every (subject, sensor, Tex), and of any subset of repetitions.
+
+    Attributes
+    ----------
+    study, reduced
+        What they were computed from.
+    extraction
+        ``(segment, side) -> tests`` allowed to calibrate that site.
+    subsets
+        ``(subject_id, sensor_id, test) -> SubsetCalibrations`` for every allowed test.
+    failures
+        ``(subject_id, sensor_id, test) -> reason`` where no calibration could be made.
+    """
+
+    study: Study
+    reduced: ReducedStudy
+    extraction: Mapping[tuple[str, str], tuple[str, ...]]
+    subsets: dict = field(default_factory=dict)
+    failures: dict = field(default_factory=dict)
+
+    def full(self, subject_id: str, sensor_id: str, test: str) -> Calibration | None:
+        """The calibration from all repetitions (``0_i R_Tj``), or ``None`` if it failed."""
+        key = (subject_id, sensor_id, test)
+        if key in self.failures or key not in self.subsets:
+            return None
+        try:
+            return self.subsets[key].full
+        except CalibrationError as error:
+            self.failures[key] = str(error)
+            return None
+
+    def sensors(self) -> pd.DataFrame:
+        return self.study.sensors
+
+
+def _site(row) -> tuple[str, str]:
+    return (row.segment, row.side)
+
+
+def calibrate_study(study: Study, reduced: ReducedStudy, *,
+                    extraction: Mapping[tuple[str, str], Iterable[str]] | None = None) -> StudyCalibrations:
+    """Set up the calibrations of every sensor from every test its site may be reset by.
+
+    Parameters
+    ----------
+    extraction
+        ``(segment, side) -> tests``; default the paper's Table 2 (:data:`PAPER_EXTRACTION`).
+    """
+    extraction = {k: tuple(v) for k, v in (PAPER_EXTRACTION if extraction is None else extraction).items()}
+    result = StudyCalibrations(study=study, reduced=reduced, extraction=extraction)
+    tests_present = set(study.recordings["test"])
+    for subject in study.subjects["subject_id"]:
+        for row in study.sensors.itertuples(index=False):
+            vertical = reduced.verticals.get((subject, row.sensor_id))
+            for test in extraction.get(_site(row), ()):
+                key = (subject, row.sensor_id, test)
+                if test not in tests_present:
+                    continue
+                if vertical is None:
+                    result.failures[key] = "no quiet-stance vertical"
+                    continue
+                moments = reduced.repetitions(subject, row.sensor_id, test)
+                if not moments:
+                    result.failures[key] = "no repetitions"
+                    continue
+                result.subsets[key] = SubsetCalibrations(vertical, moments,
+                                                         right_axis=study.right_axis_vector(row.sensor_id))
+    return result
+
+
+def quality_table(study: Study, reduced: ReducedStudy, tests: Iterable[str] | None = None) -> pd.DataFrame:
+    """Quality figures of every (subject, sensor, test) calibration from all repetitions.
+
+    Every sensor is tried on every motion test (not only the allowed ones), so the table
+    says which test can reset which sensor on these data (the measured Table 2).
+    """
+    tests = sorted(set(study.recordings["test"]) - {STATIC_TEST}) if tests is None else list(tests)
+    rows = []
+    for subject in study.subjects["subject_id"]:
+        for row in study.sensors.itertuples(index=False):
+            vertical = reduced.verticals.get((subject, row.sensor_id))
+            for test in tests:
+                base = {"subject_id": subject, "sensor_id": row.sensor_id, "set": row.set,
+                        "segment": row.segment, "side": row.side, "test": test}
+                moments = reduced.repetitions(subject, row.sensor_id, test)
+                if vertical is None or not moments:
+                    continue
+                try:
+                    calibration = SubsetCalibrations(vertical, moments,
+                                                     right_axis=study.right_axis_vector(row.sensor_id)).full
+                except CalibrationError as error:
+                    rows.append({**base, "calibrated": False, "meets_requirements": False, "reason": str(error)})
+                    continue
+                rows.append({**base, "calibrated": True, **calibration.quality(), "reason": ""})
+    return pd.DataFrame(rows)
+
+
+def measured_extraction(quality: pd.DataFrame, *, min_share: float = 0.5) -> dict[tuple[str, str], tuple[str, ...]]:
+    """Tests that meet the paper's requirements for a site in at least ``min_share`` of its
+    (subject, set) calibrations: the data's own Table 2."""
+    share = (quality.assign(ok=quality["meets_requirements"].astype(bool))
+             .groupby(["segment", "side", "test"])["ok"].mean())
+    allowed: dict[tuple[str, str], list[str]] = {}
+    for (segment, side, test), value in share.items():
+        if value >= min_share:
+            allowed.setdefault((segment, side), []).append(test)
+    return {k: tuple(sorted(v)) for k, v in allowed.items()}
+
+
+def resettable_table(quality: pd.DataFrame) -> pd.DataFrame:
+    """Share of calibrations meeting the requirements per test and site (measured Table 2)."""
+    frame = quality.assign(ok=quality["meets_requirements"].astype(bool))
+    return (frame.groupby(["test", "segment", "side"], sort=True)["ok"]
+            .agg(share="mean", n="count").reset_index())
+
+
+# --- Objectives 1 and 2: correlations of calibrated signals ------------------------------
+
+
+def _pairs(study: Study, kind: str, pair_key: tuple[str, ...] = ("segment", "side")) -> list[dict]:
+    """Sensor pairs: ``sets`` (same site, frontal vs lateral) or ``segments`` (Objective 2).
+
+    ``pair_key`` are the ``sensors.csv`` columns that identify "the same place" across sets
+    (``("imu",)`` for the box experiment, where every sensor is on one segment).
+    """
+    sensors = study.sensors
+    pairs = []
+    if kind == "sets":
+        sets = sorted(sensors["set"].unique())
+        if len(sets) < 2:
+            return []
+        first, second = ("frontal", "lateral") if {"frontal", "lateral"} <= set(sets) else sets[:2]
+        for key, group in sensors.groupby(list(pair_key), sort=True):
+            key = key if isinstance(key, tuple) else (key,)
+            a = group[group["set"] == first]
+            b = group[group["set"] == second]
+            if len(a) and len(b):
+                name = a.segment.iloc[0] if tuple(pair_key) == ("segment", "side") else \
+                    "-".join(f"{k}{v}" for k, v in zip(pair_key, key))
+                pairs.append({"name": name, "segment": name, "side": a.side.iloc[0], "set": f"{first}-{second}",
+                              "a": a.sensor_id.iloc[0], "b": b.sensor_id.iloc[0], "taps": None})
+    elif kind == "segments":
+        for name, (seg_a, seg_b, taps) in SEGMENT_PAIRS.items():
+            for (set_name, side), group in sensors.groupby(["set", "side"], sort=True):
+                a = group[group["segment"] == seg_a]
+                b = group[group["segment"] == seg_b]
+                if len(a) and len(b):
+                    pairs.append({"name": name, "segment": name, "side": side, "set": set_name,
+                                  "a": a.sensor_id.iloc[0], "b": b.sensor_id.iloc[0], "taps": taps})
+    else:
+        raise ValueError(f"kind must be 'sets' or 'segments', got {kind!r}")
+    return pairs
+
+
+def _sensor_meta(study: Study) -> dict[str, dict]:
+    """``sensor_id -> {"sensor_id", "set", "segment", "side"}``, built once per study."""
+    return {row.sensor_id: {"sensor_id": row.sensor_id, "set": row.set, "segment": row.segment, "side": row.side}
+            for row in study.sensors.itertuples(index=False)}
+
+
+def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
+                      quantities: Iterable[str] = ("acc",),
+                      settings: SegmentationSettings = SegmentationSettings(),
+                      tex_tests: Iterable[str] | None = None,
+                      pair_key: tuple[str, ...] = ("segment", "side")) -> pd.DataFrame:
+    """Correlation of two calibrated sensors for every subject, Tex, Tap and repetition.
+
+    Each sensor is rotated by its own calibration from ``Tex`` (eq. 7 / 9); the two signals
+    are cut to the active span of the ``Tap`` repetition (Figure 5 "trimmed data", the
+    first sensor's drivers), aligned by cross-correlation (±:data:`MAX_LAG_S`) and
+    correlated with :func:`analysis.method.correlation.correlate_calibrated` (pooled over the three
+    axes after per-axis centring; per-axis values in ``r_x``, ``r_y``, ``r_z``).
+
+    Parameters
+    ----------
+    kind
+        ``"sets"`` (Objective 1) or ``"segments"`` (Objective 2).
+    quantities
+        ``"acc"`` and/or ``"gyr"``.
+    tex_tests
+        Restrict the extraction tests (e.g. ``["B1"]`` for the box).
+    pair_key
+        Columns identifying the same place across the two sets (``kind="sets"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        subject_id, pair, segment, side, set, tex, tap, repetition, quantity, r (pooled,
+        per-axis centred), r_x, r_y, r_z, r_flattened (globally centred, MATLAB ``corr2``
+        style, for comparison with the paper), lag_samples, n_samples.
+    """
+    study = calibrations.study
+    pairs = _pairs(study, kind, tuple(pair_key))
+    meta = _sensor_meta(study)
+    wanted_tex = None if tex_tests is None else set(tex_tests)
+    rows = []
+    for rec_row in study.recordings.itertuples(index=False):
+        if rec_row.test == STATIC_TEST:
+            continue
+        relevant = [p for p in pairs if p["taps"] is None or rec_row.test in p["taps"]]
+        if not relevant:
+            continue
+        recording = study.load_recording(rec_row.subject_id, rec_row.test, rec_row.repetition)
+        masks = sensor_masks(recording, study.sensors, settings=settings)
+        max_lag = int(round(MAX_LAG_S * recording.sampling_rate_hz))
+        for pair in relevant:
+            site_a = (meta[pair["a"]]["segment"], meta[pair["a"]]["side"])
+            site_b = (meta[pair["b"]]["segment"], meta[pair["b"]]["side"])
+            tex_a = set(calibrations.extraction.get(site_a, ()))
+            tex_b = set(calibrations.extraction.get(site_b, ()))
+            span = trim_span(masks[pair["a"]])
+            for tex in sorted(tex_a & tex_b):
+                if wanted_tex is not None and tex not in wanted_tex:
+                    continue
+                cal_a = calibrations.full(rec_row.subject_id, pair["a"], tex)
+                cal_b = calibrations.full(rec_row.subject_id, pair["b"], tex)
+                if cal_a is None or cal_b is None:
+                    continue
+                for quantity in quantities:
+                    data = recording.acc if quantity == "acc" else recording.gyr
+                    try:
+                        result = correlate_calibrated(cal_a.apply(data[pair["a"]][span]),
+                                                      cal_b.apply(data[pair["b"]][span]), max_lag_samples=max_lag)
+                    except ValueError:  # a signal constant on every axis (noise-free data): undefined
+                        result = _UNDEFINED
+                    rows.append({
+                        "subject_id": rec_row.subject_id, "pair": pair["name"], "segment": pair["segment"],
+                        "side": pair["side"], "set": pair["set"], "tex": tex, "tap": rec_row.test,
+                        "repetition": int(rec_row.repetition), "quantity": quantity, "r": result.pooled,
+                        "r_x": float(result.per_axis[0]), "r_y": float(result.per_axis[1]),
+                        "r_z": float(result.per_axis[2]), "r_flattened": result.flattened,
+                        "lag_samples": result.lag_samples,
+                        "n_samples": result.n_samples,
+                    })
+    columns = ["subject_id", "pair", "segment", "side", "set", "tex", "tap", "repetition", "quantity", "r",
+               "r_x", "r_y", "r_z", "r_flattened", "lag_samples", "n_samples"]
+    return pd.DataFrame(rows, columns=columns).sort_values(
+        ["quantity", "pair", "side", "set", "subject_id", "tex", "tap", "repetition"], ignore_index=True)
+
+
+# --- Objectives 3, 4 and 5: angles between calibrations ----------------------------------
+
+
+def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFrame:
+    """Angles between calibrations from subsets of repetitions of one test.
+
+    Parameters
+    ----------
+    kind
+        ``"incremental"`` (eq. 11, every ``A_k`` vs ``A_k ∪ {a}``), ``"to_last"`` (eq. 13,
+        every subset vs all repetitions) or ``"retest"`` (eq. 15, every pair of distinct
+        3-subsets).
+
+    Returns
+    -------
+    pandas.DataFrame
+        subject_id, sensor_id, set, segment, side, tex, then the comparison's own columns
+        (``k``, ``subset``, ...) and ``angle_deg``.
+    """
+    functions = {"incremental": incremental_angles, "to_last": to_last_angles, "retest": retest_angles}
+    if kind not in functions:
+        raise ValueError(f"kind must be one of {sorted(functions)}, got {kind!r}")
+    frames = []
+    sensor_meta = _sensor_meta(calibrations.study)
+    for (subject, sensor_id, tex), subsets in sorted(calibrations.subsets.items()):
+        if calibrations.full(subject, sensor_id, tex) is None:
+            continue
+        if kind == "retest" and len(subsets.labels) < 4:
+            continue
+        try:
+            angles = functions[kind](subsets)
+        except CalibrationError as error:
+            calibrations.failures[(subject, sensor_id, tex, kind)] = str(error)
+            continue
+        meta = {"subject_id": subject, **sensor_meta[sensor_id], "tex": tex}
+        frames.append(angles.assign(**meta))
+    if not frames:
+        return pd.DataFrame()
+    frame = pd.concat(frames, ignore_index=True)
+    lead = ["subject_id", "sensor_id", "set", "segment", "side", "tex"]
+    return frame[lead + [c for c in frame.columns if c not in lead]]
+
+
+def cross_test_table(calibrations: StudyCalibrations) -> pd.DataFrame:
+    """Eq. 16: angle between the calibrations of one sensor from every pair of its tests."""
+    rows = []
+    study = calibrations.study
+    sensor_meta = _sensor_meta(study)
+    for subject in study.subjects["subject_id"]:
+        for row in study.sensors.itertuples(index=False):
+            available = {}
+            for test in calibrations.extraction.get(_site(row), ()):
+                calibration = calibrations.full(subject, row.sensor_id, test)
+                if calibration is not None:
+                    available[test] = calibration
+            if len(available) < 2:
+                continue
+            angles = cross_test_angles(available)
+            for item in angles.itertuples(index=False):
+                rows.append({"subject_id": subject, **sensor_meta[row.sensor_id],
+                             "tex_pair": f"{item.test_a}-{item.test_b}", "angle_deg": item.angle_deg})
+    return pd.DataFrame(rows, columns=["subject_id", "sensor_id", "set", "segment", "side", "tex_pair",
+                                       "angle_deg"])
+
+
+def set_comparison(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str],
+                   by: Iterable[str] = ("segment",), first: str = "frontal", second: str = "lateral") -> pd.DataFrame:
+    """Paired t-test between the two sets per group (Tables 7, 8, 10).
+
+    Rows are paired when equal on ``pair_on`` (e.g. subject, side, tex, subset).
+    """
+    rows = []
+    for key, group in frame.groupby(list(by), sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        result = paired_t_test(group, pair_on=list(pair_on), condition="set", value=value, first=first,
+                               second=second)
+        rows.append({**dict(zip(by, key)), **result})
+    return pd.DataFrame(rows)
+
+
+__all__ = [
+    "MAX_LAG_S",
+    "PAPER_EXTRACTION",
+    "SEGMENT_PAIRS",
+    "StudyCalibrations",
+    "calibrate_study",
+    "convergence_table",
+    "correlation_table",
+    "cross_test_table",
+    "measured_extraction",
+    "quality_table",
+    "resettable_table",
+    "set_comparison",
+]

@@ -1,0 +1,106 @@
+"""The paper's tables, laid out like the paper, from the objectives' tidy results.
+
+Each builder returns ``(values, layout)``: ``values`` is a tidy frame with means, SDs and
+counts (written to CSV), ``layout`` the formatted ``mean ± sd`` table in the paper's rows
+and columns (written to Markdown and shown in the notebooks).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from analysis.study.figures import SEGMENT_ORDER, TEST_ORDER
+from analysis.study.stats import summarise
+
+BOX_TESTS = {"B1": "around one edge", "B2": "random rotation"}
+
+
+def _layout(summary: pd.DataFrame, index: str, columns: str, column_order=None, index_order=None) -> pd.DataFrame:
+    wide = summary.pivot(index=index, columns=columns, values="formatted").fillna("")
+    if column_order is not None:
+        wide = wide.reindex(columns=[c for c in column_order if c in wide.columns])
+    if index_order is not None:
+        wide = wide.reindex([i for i in index_order if i in wide.index])
+    wide.columns.name = None
+    return wide.reset_index()
+
+
+def table01_subjects(subjects: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Table 1: age, height, weight and BMI per subject, with mean and SD."""
+    frame = subjects[["subject_id", "age", "height_cm", "weight_kg"]].copy()
+    frame["bmi"] = frame["weight_kg"] / (frame["height_cm"] / 100.0) ** 2
+    values = frame.set_index("subject_id").astype(float)
+    layout = values.T.copy()
+    layout["Mean"] = values.mean()
+    layout["SD"] = values.std(ddof=1)
+    layout = layout.round(1).reset_index().rename(columns={"index": "quantity"})
+    return frame.round(3), layout
+
+
+def table02_resettable(share: pd.DataFrame, paper: pd.DataFrame | None = None, *, min_share: float = 0.5):
+    """Table 2 measured: share of calibrations meeting the requirements, Yes/No at ``min_share``.
+
+    ``share`` from :func:`analysis.study.objectives.resettable_table`; ``paper`` (optional) the
+    paper's Table 2 (:func:`analysis.paper.published.table2`) for a side-by-side column.
+    """
+    values = share.copy()
+    values["measured"] = np.where(values["share"] >= min_share, "Yes", "No")
+    if paper is not None:
+        ref = paper[["test", "segment", "side", "resettable"]].rename(columns={"resettable": "paper"})
+        ref["paper"] = np.where(ref["paper"], "Yes", "No")
+        values = values.merge(ref, on=["test", "segment", "side"], how="left")
+    values["site"] = values["segment"] + np.where(values["side"] == "none", "", "_" + values["side"].str[0])
+    cell = values["measured"] + " (" + (100 * values["share"]).round().astype(int).astype(str) + " %)"
+    if paper is not None:
+        cell = cell + " / paper " + values["paper"].fillna("-")
+    values["cell"] = cell
+    order = [s for seg in SEGMENT_ORDER for s in (seg, f"{seg}_r", f"{seg}_l")]
+    layout = values.pivot(index="test", columns="site", values="cell")
+    layout = layout.reindex(columns=[c for c in order if c in layout.columns]).reset_index()
+    layout.columns.name = None
+    return values.drop(columns=["cell"]), layout
+
+
+def table_by_segment(frame: pd.DataFrame, *, index: str, value: str, decimals: int = 3,
+                     segment: str = "segment") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Mean ± SD of ``value`` with ``index`` (Tap, Tex or test pair) as rows and segments as columns
+    (Tables 3, 9, 11)."""
+    summary = summarise(frame, [index, segment], value, decimals)
+    order = TEST_ORDER if index in ("tap", "tex") else sorted(frame[index].unique())
+    return summary, _layout(summary, index, segment, SEGMENT_ORDER, order)
+
+
+def table_box(frame: pd.DataFrame, quantity: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Tables 4 (acc) and 5 (gyr): mean correlation over repetitions per IMU and box test."""
+    data = frame[frame["quantity"] == quantity]
+    summary = summarise(data, ["tap", "segment"], "r", 3)
+    summary["test"] = summary["tap"].map(BOX_TESTS)
+    layout = summary.assign(formatted=summary["mean"].map(lambda v: f"{v:.3f}"))
+    wide = layout.pivot(index="test", columns="segment", values="formatted")
+    wide = wide.reindex(columns=sorted(wide.columns, key=lambda c: int("".join(ch for ch in c if ch.isdigit()) or 0)))
+    wide.columns.name = None
+    return summary, wide.reset_index()
+
+
+def table_pairs(frame: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Table 6: correlation between segments per pair and Tap (mean ± SD)."""
+    summary = summarise(frame, ["pair", "tap"], "r", 3)
+    return summary, _layout(summary, "pair", "tap", TEST_ORDER)
+
+
+def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: str,
+               with_sd: bool = True, decimals: int = 3) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Tables 7, 8, 10: per group, each set's mean (± SD) and the paired t-test's p value."""
+    summary = summarise(frame, ["set", group], value, decimals)
+    if not with_sd:
+        summary["formatted"] = summary["mean"].map(lambda v: f"{v:.{decimals}f}")
+    layout = summary.pivot(index="set", columns=group, values="formatted")
+    order = [s for s in SEGMENT_ORDER if s in layout.columns] or sorted(layout.columns)
+    layout = layout.reindex(columns=order)
+    p_row = tests.set_index(group)["label"].reindex(order)
+    layout.loc["p value"] = p_row
+    layout.columns.name = None
+    values = summary.merge(tests[[group, "n", "t", "p_value", "label"]].rename(columns={"n": "n_pairs"}),
+                           on=group, how="left")
+    return values, layout.reset_index().rename(columns={"index": "set"})
