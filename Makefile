@@ -22,9 +22,10 @@ $(STAMP): environment.lock pyproject.toml
 
 env: $(STAMP) ## Build .venv from environment.lock (hashes checked) and install `analysis` editable
 
-lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with uv
+UPGRADE ?=
+lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with uv; existing pins kept unless UPGRADE=--upgrade
 	@test -x .tools/bin/uv || ($(PYTHON) -m venv .tools && .tools/bin/python -m pip install --quiet uv==$(UV_VERSION))
-	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 --upgrade \
+	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 $(UPGRADE) \
 		-o environment.lock requirements.in
 
 # The paper's notebooks (notebooks/README.md); nbval re-runs them and compares with their stored outputs.
