@@ -50,6 +50,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from analysis.errors import StudyError
 from analysis.frames import (
     ACC_UNIT_TO_M_S2,
     GYR_UNIT_TO_RAD_S,
@@ -210,14 +211,6 @@ _SATURATION_COLUMNS: tuple[str, ...] = (
     "gyr_saturated_fraction",
     "flagged",
 )
-
-
-class StudyError(ValueError):
-    """A study folder, metadata table or recording file does not follow the layout.
-
-    The message names the file (path), the row, column or sensor concerned, and what
-    is wrong.
-    """
 
 
 # --------------------------------------------------------------------------------------

@@ -101,6 +101,7 @@ from analysis.method.calibration import (
     reduce_repetition,
 )
 from analysis.method.segmentation import active_runs, close_mask, moving_std
+from analysis import checks
 
 __all__ = [
     "BOUT_KINDS",
@@ -337,32 +338,9 @@ def _bout(kind: str, start: int, stop: int, rate: float, figures: dict, rule: st
 # --------------------------------------------------------------------------- validation
 
 
-def _check_rate(sampling_rate_hz: float) -> float:
-    rate = float(sampling_rate_hz)
-    if not np.isfinite(rate) or rate <= 0.0:
-        raise ValueError(f"sampling_rate_hz must be a positive finite number, got {sampling_rate_hz!r}")
-    return rate
-
-
-def _check_positive(value: float, name: str) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return value
-
-
-def _as_vectors(data, name: str) -> np.ndarray:
-    array = np.asarray(data, dtype=float)
-    if array.ndim != 2 or array.shape[1] != 3 or array.shape[0] < 2:
-        raise ValueError(f"{name} must have shape (N, 3) with N >= 2, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return array
-
-
 def _as_pair(acc, gyr) -> tuple[np.ndarray, np.ndarray]:
-    acc = _as_vectors(acc, "acc")
-    gyr = _as_vectors(gyr, "gyr")
+    acc = checks.vectors(acc, "acc", min_samples=2)
+    gyr = checks.vectors(gyr, "gyr", min_samples=2)
     if acc.shape != gyr.shape:
         raise ValueError(f"acc and gyr must have the same shape, got {acc.shape} and {gyr.shape}")
     return acc, gyr
@@ -443,8 +421,8 @@ class _Motion:
 
 def _motion(acc, gyr, sampling_rate_hz, vertical_window_s: float = VERTICAL_WINDOW_S) -> _Motion:
     acc, gyr = _as_pair(acc, gyr)
-    rate = _check_rate(sampling_rate_hz)
-    vertical_window_s = _check_positive(vertical_window_s, "vertical_window_s")
+    rate = checks.sampling_rate(sampling_rate_hz)
+    vertical_window_s = checks.positive(vertical_window_s, "vertical_window_s")
     quaternions = _attitude_quaternions(gyr, rate)
     force_ref = Rotation.from_quat(quaternions).apply(acc)
     down_ref = -_unit_rows(_moving_mean(force_ref, _samples(vertical_window_s, rate)))
@@ -469,8 +447,8 @@ def attitude(gyr, sampling_rate_hz: float) -> Rotation:
         exact rotation by the mid-point rate over one sample.  It drifts by the gyro bias
         times the elapsed time; use relative rotations ``C(t1).inv() * C(t2)``.
     """
-    gyr = _as_vectors(gyr, "gyr")
-    return Rotation.from_quat(_attitude_quaternions(gyr, _check_rate(sampling_rate_hz)))
+    gyr = checks.vectors(gyr, "gyr", min_samples=2)
+    return Rotation.from_quat(_attitude_quaternions(gyr, checks.sampling_rate(sampling_rate_hz)))
 
 
 def gravity_direction(
@@ -503,8 +481,8 @@ def gravity_direction(
     """
     if method == "low-pass":
         acc, _ = _as_pair(acc, gyr)
-        rate = _check_rate(sampling_rate_hz)
-        return -_unit_rows(_moving_mean(acc, _samples(_check_positive(window_s, "window_s"), rate)))
+        rate = checks.sampling_rate(sampling_rate_hz)
+        return -_unit_rows(_moving_mean(acc, _samples(checks.positive(window_s, "window_s"), rate)))
     if method != "gyro-aided":
         raise ValueError(f"method must be 'gyro-aided' or 'low-pass', got {method!r}")
     return _motion(acc, gyr, sampling_rate_hz, window_s).down_sensor()
@@ -538,7 +516,7 @@ def vertical_rate(
         (N,) yaw rate, rad/s.
     """
     down = gravity_direction(acc, gyr, sampling_rate_hz, window_s=window_s, method=method)
-    return np.einsum("ij,ij->i", _as_vectors(gyr, "gyr"), down)
+    return np.einsum("ij,ij->i", checks.vectors(gyr, "gyr", min_samples=2), down)
 
 
 def _twist_deg(q_start: np.ndarray, q_stop: np.ndarray, down_ref: np.ndarray) -> np.ndarray:
@@ -597,7 +575,7 @@ def heading_change(
     """
     motion = _motion(acc, gyr, sampling_rate_hz, vertical_window_s)
     return _heading_change(
-        motion, _check_positive(window_s, "window_s"), _check_positive(smoothing_s, "smoothing_s")
+        motion, checks.positive(window_s, "window_s"), checks.positive(smoothing_s, "smoothing_s")
     )
 
 
@@ -688,8 +666,8 @@ def quiet_stance_windows(
         if given), ``window_s``.
     """
     acc, gyr = _as_pair(acc, gyr)
-    rate = _check_rate(sampling_rate_hz)
-    window_s = _check_positive(window_s, "window_s")
+    rate = checks.sampling_rate(sampling_rate_hz)
+    window_s = checks.positive(window_s, "window_s")
     if order not in ("stillness", "time"):
         raise ValueError(f"order must be 'stillness' or 'time', got {order!r}")
     window = _samples(window_s, rate, minimum=2)
@@ -845,8 +823,8 @@ def turns(
         ``(window_s + smoothing_s) / 2`` before and after the rotation itself.
     """
     motion = _motion(acc, gyr, sampling_rate_hz, vertical_window_s)
-    window_s = _check_positive(window_s, "window_s")
-    smoothing_s = _check_positive(smoothing_s, "smoothing_s")
+    window_s = checks.positive(window_s, "window_s")
+    smoothing_s = checks.positive(smoothing_s, "smoothing_s")
     change = _heading_change(motion, window_s, smoothing_s)
     return _turns(motion, change, float(min_heading_change_deg), window_s, smoothing_s)
 
@@ -988,8 +966,8 @@ def walking_bouts(
         step_frequency_hz=tuple(step_frequency_hz),
         closing_s=float(closing_s),
         turn_heading_change_deg=float(turn_heading_change_deg),
-        turn_window_s=_check_positive(turn_window_s, "turn_window_s"),
-        turn_smoothing_s=_check_positive(turn_smoothing_s, "turn_smoothing_s"),
+        turn_window_s=checks.positive(turn_window_s, "turn_window_s"),
+        turn_smoothing_s=checks.positive(turn_smoothing_s, "turn_smoothing_s"),
         turn_margin_s=float(turn_margin_s),
     )
     bouts = kept + (rejected if include_rejected else []) + (turn_bouts if include_turns else [])
@@ -1270,7 +1248,7 @@ def gate(
         and the message.
     """
     acc, gyr = _as_pair(acc, gyr)
-    rate = _check_rate(sampling_rate_hz)
+    rate = checks.sampling_rate(sampling_rate_hz)
     if bout.stop > acc.shape[0]:
         raise ValueError(f"bout [{bout.start}, {bout.stop}) is outside the recording ({acc.shape[0]} samples)")
     try:

@@ -55,7 +55,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from analysis.errors import CalibrationError
 from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis import checks
 
 #: Requirement 1 of the paper: at least this share of the motion in the sagittal plane.
 MIN_SAGITTAL_FRACTION = 0.8
@@ -92,27 +94,6 @@ SIGN_RULES = ("forward_lean", "forward_swing")
 MAX_GYR_AXIS_RATIO = 0.5
 
 
-class CalibrationError(ValueError):
-    """The data do not allow a calibration; the message names the problem."""
-
-
-def _as_samples(data, name: str, min_samples: int) -> np.ndarray:
-    array = np.asarray(data, dtype=float)
-    if array.ndim != 2 or array.shape[1] != 3:
-        raise CalibrationError(f"{name}: expected an (N, 3) array, got shape {array.shape}")
-    if array.shape[0] < min_samples:
-        raise CalibrationError(
-            f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed"
-        )
-    bad = ~np.isfinite(array)
-    if bad.any():
-        rows = np.flatnonzero(bad.any(axis=1))
-        raise CalibrationError(
-            f"{name}: {rows.size} samples with NaN or infinite values (first at row {rows[0]})"
-        )
-    return array
-
-
 def _unit(vector: np.ndarray) -> np.ndarray:
     return vector / np.linalg.norm(vector)
 
@@ -146,7 +127,7 @@ def estimate_vertical(
     CalibrationError
         Too few samples, NaNs, or a static reading whose norm is not that of gravity.
     """
-    samples = _as_samples(static_acc, "static_acc", min_samples)
+    samples = checks.vectors(static_acc, "static_acc", min_samples=min_samples, error=CalibrationError)
     if estimator == "median":
         centre = np.median(samples, axis=0)
     elif estimator == "mean":
@@ -311,12 +292,12 @@ def reduce_repetition(
     max_directions
         Most block-averaged directions kept for the range-of-motion figure.
     """
-    acc = _as_samples(motion_acc, "motion_acc", max(min_samples, 1))
+    acc = checks.vectors(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
     gyr_moment = None
     gyr_third = None
     paths: tuple = ()
     if motion_gyr is not None:
-        gyr = _as_samples(motion_gyr, "motion_gyr", 1)
+        gyr = checks.vectors(motion_gyr, "motion_gyr", min_samples=1, error=CalibrationError)
         gyr_moment = gyr.T @ gyr
         gyr_third = np.einsum("ni,nj,nk->ijk", gyr, gyr, gyr)
         if sampling_rate_hz is not None:

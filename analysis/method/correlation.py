@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from analysis import checks
 from scipy import signal
 
 __all__ = [
@@ -73,22 +74,9 @@ class CorrelationResult:
 # --------------------------------------------------------------------------- helpers
 
 
-def _as_signal(x: object, name: str) -> np.ndarray:
-    array = np.asarray(x, dtype=float)
-    if array.ndim == 1:
-        array = array[:, None]
-    if array.ndim != 2 or array.shape[1] == 0:
-        raise ValueError(f"{name} must have shape (N,) or (N, k), got {np.shape(x)}")
-    if array.shape[0] < MIN_SAMPLES:
-        raise ValueError(f"{name} has {array.shape[0]} samples, fewer than {MIN_SAMPLES}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return array
-
-
 def _as_pair(a: object, b: object) -> tuple[np.ndarray, np.ndarray]:
-    a2 = _as_signal(a, "a")
-    b2 = _as_signal(b, "b")
+    a2 = checks.signal(a, "a", min_samples=MIN_SAMPLES)
+    b2 = checks.signal(b, "b", min_samples=MIN_SAMPLES)
     if a2.shape[1] != b2.shape[1]:
         raise ValueError(f"a and b must have the same number of axes, got {np.shape(a)} and {np.shape(b)}")
     return a2, b2

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
+from analysis import checks
 from scipy import ndimage
 
 __all__ = [
@@ -143,54 +144,22 @@ class ActivityCurves:
 # --------------------------------------------------------------------------- validation
 
 
-def _check_rate(sampling_rate_hz: float) -> float:
-    rate = float(sampling_rate_hz)
-    if not np.isfinite(rate) or rate <= 0.0:
-        raise ValueError(f"sampling_rate_hz must be a positive finite number, got {sampling_rate_hz!r}")
-    return rate
-
-
-def _check_duration(value: float, name: str, *, allow_zero: bool) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        kind = "non-negative" if allow_zero else "positive"
-        raise ValueError(f"{name} must be a {kind} finite number, got {value!r}")
-    return value
-
-
-def _check_nonneg_int(value: int, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if value < 0:
-        raise ValueError(f"{name} must be non-negative, got {value}")
-    return int(value)
-
-
-def _as_gyro(gyr: object, name: str) -> np.ndarray:
-    array = np.asarray(gyr, dtype=float)
-    if array.ndim != 2 or array.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return array
-
-
 def _as_gyro_list(gyr: object) -> list[np.ndarray]:
     """One (N, 3) array, an (S, N, 3) stack, or a sequence of (N, 3) arrays -> list."""
     if isinstance(gyr, np.ndarray):
         if gyr.ndim == 3:
-            sensors = [_as_gyro(g, f"gyr[{i}]") for i, g in enumerate(gyr)]
+            sensors = [checks.vectors(g, f"gyr[{i}]") for i, g in enumerate(gyr)]
         else:
-            sensors = [_as_gyro(gyr, "gyr")]
+            sensors = [checks.vectors(gyr, "gyr")]
     elif isinstance(gyr, Sequence) and not isinstance(gyr, (str, bytes)):
         if len(gyr) == 0:
             raise ValueError("gyr is an empty sequence: give at least one driver sensor")
         if all(np.ndim(g) == 2 for g in gyr):
-            sensors = [_as_gyro(g, f"gyr[{i}]") for i, g in enumerate(gyr)]
+            sensors = [checks.vectors(g, f"gyr[{i}]") for i, g in enumerate(gyr)]
         else:  # e.g. a list of [x, y, z] rows
-            sensors = [_as_gyro(gyr, "gyr")]
+            sensors = [checks.vectors(gyr, "gyr")]
     else:
-        sensors = [_as_gyro(gyr, "gyr")]
+        sensors = [checks.vectors(gyr, "gyr")]
     if not sensors:
         raise ValueError("gyr holds no driver sensor")
     lengths = {s.shape[0] for s in sensors}
@@ -260,7 +229,7 @@ def moving_std(x: np.ndarray, window_samples: int, *, mode: str = "reflect") -> 
         raise ValueError(f"x must have shape (N,) or (N, k) with N >= 1, got {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ValueError("x contains NaN or infinite values")
-    window = _check_nonneg_int(window_samples, "window_samples")
+    window = checks.non_negative_int(window_samples, "window_samples")
     if not 1 <= window <= array.shape[0]:
         raise ValueError(f"window_samples must be in [1, N={array.shape[0]}], got {window}")
     if mode not in _MOVING_STD_MODES:
@@ -319,8 +288,8 @@ def activity_curves(
         window, or fewer samples than the moving-std window.
     """
     sensors = _as_gyro_list(gyr)
-    rate = _check_rate(sampling_rate_hz)
-    window_s = _check_duration(window_s, "window_s", allow_zero=False)
+    rate = checks.sampling_rate(sampling_rate_hz)
+    window_s = checks.positive(window_s, "window_s", allow_zero=False)
     n_samples = sensors[0].shape[0]
     window = max(1, round(window_s * rate))
     if n_samples < window:
@@ -356,11 +325,7 @@ def active_runs(mask: np.ndarray) -> np.ndarray:
         Integer array of shape (k, 2): row ``[start, stop)`` for each run, in order
         (shape (0, 2) if the mask has no True).
     """
-    array = _as_mask(mask)
-    edges = np.diff(np.concatenate(([0], array.astype(np.int8), [0])))
-    starts = np.flatnonzero(edges == 1)
-    stops = np.flatnonzero(edges == -1)
-    return np.column_stack((starts, stops)).astype(np.intp, copy=False).reshape(-1, 2)
+    return checks.runs(_as_mask(mask))
 
 
 def close_mask(mask: np.ndarray, closing_samples: int) -> np.ndarray:
@@ -394,7 +359,7 @@ def close_mask(mask: np.ndarray, closing_samples: int) -> np.ndarray:
         ``closing_samples``.
     """
     array = _as_mask(mask)
-    length = _check_nonneg_int(closing_samples, "closing_samples")
+    length = checks.non_negative_int(closing_samples, "closing_samples")
     runs = active_runs(array)
     gap_starts = runs[:-1, 1]
     gap_stops = runs[1:, 0]
@@ -452,7 +417,7 @@ def activity_mask(
     threshold = float(threshold)
     if not np.isfinite(threshold) or threshold < 0.0:
         raise ValueError(f"threshold must be a non-negative finite number, got {threshold!r}")
-    closing_s = _check_duration(closing_s, "closing_s", allow_zero=True)
+    closing_s = checks.positive(closing_s, "closing_s", allow_zero=True)
     curves = activity_curves(gyr, sampling_rate_hz, window_s=window_s)
     above_modulus = curves.squared_modulus > threshold
     above_movstd = curves.squared_moving_std > threshold
@@ -464,7 +429,7 @@ def activity_mask(
         raw = above_modulus
     else:
         raw = above_movstd
-    return close_mask(raw, round(closing_s * _check_rate(sampling_rate_hz)))
+    return close_mask(raw, round(closing_s * checks.sampling_rate(sampling_rate_hz)))
 
 
 def trim_span(mask: np.ndarray) -> slice:

@@ -98,6 +98,7 @@ from scipy.interpolate import CubicSpline
 from scipy.signal import butter, find_peaks, periodogram, sosfiltfilt
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.simulate.templates import coordinate_unit, fourier_series, fourier_terms
 
 #: Repository root (the parent of the ``analysis`` package).
@@ -333,13 +334,6 @@ def remove_heading(values: np.ndarray, heading_rad: float) -> np.ndarray:
     return out
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Inclusive index ranges of the True runs of a boolean array."""
-    padded = np.concatenate([[False], mask, [False]]).astype(int)
-    edges = np.flatnonzero(np.diff(padded))
-    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
-
-
 def _vertex_time(time_s: np.ndarray, y: np.ndarray, i: int) -> float:
     """Sub-sample time of the extremum at sample ``i`` (parabola through 3 samples)."""
     if i <= 0 or i >= len(y) - 1:
@@ -402,25 +396,25 @@ def sit_to_stand_cycles(time_s, knee_flexion, hip_flexion) -> Cycles:
     """
     t, knee, hip = (np.asarray(a, dtype=float) for a in (time_s, knee_flexion, hip_flexion))
     level = _mid_level(knee)
-    standing = _runs(knee < level)
-    if len(standing) < 2 or standing[0][0] == 0 or standing[-1][1] == len(t) - 1:
+    standing = [(int(a), int(b)) for a, b in checks.runs(knee < level)]  # [start, stop)
+    if len(standing) < 2 or standing[0][0] == 0 or standing[-1][1] == len(t):
         raise ValueError("need at least two standing episodes inside the trial")
     prominence = 0.1 * (hip.max() - hip.min())
     seat_off, seat_on, rests = [], [], []
-    for (_, end_k), (start_next, _) in zip(standing[:-1], standing[1:]):
-        segment = hip[end_k + 1 : start_next]
+    for (_, stop_k), (start_next, _) in zip(standing[:-1], standing[1:]):
+        segment = hip[stop_k:start_next]
         peaks, _ = find_peaks(segment, prominence=prominence)
         if len(peaks) < 2:
             raise ValueError(
-                f"no sit-down and stand-up lean between t={t[end_k]:.2f} and {t[start_next]:.2f} s"
+                f"no sit-down and stand-up lean between t={t[stop_k - 1]:.2f} and {t[start_next]:.2f} s"
             )
-        i_on, i_off = end_k + 1 + peaks[0], end_k + 1 + peaks[-1]
+        i_on, i_off = stop_k + peaks[0], stop_k + peaks[-1]
         i_rest = i_on + int(np.argmin(hip[i_on : i_off + 1]))
         seat_on.append(_vertex_time(t, hip, i_on))
         seat_off.append(_vertex_time(t, hip, i_off))
         rests.append(_vertex_time(t, hip, i_rest))
     i_first = int(np.argmax(hip[: standing[0][0]]))
-    i_last = standing[-1][1] + 1 + int(np.argmax(hip[standing[-1][1] + 1 :]))
+    i_last = standing[-1][1] + int(np.argmax(hip[standing[-1][1] :]))
     seat_off.insert(0, _vertex_time(t, hip, i_first))
     seat_on.append(_vertex_time(t, hip, i_last))
     rests = np.array(rests)
@@ -430,7 +424,7 @@ def sit_to_stand_cycles(time_s, knee_flexion, hip_flexion) -> Cycles:
     events = {
         "seat_off": np.array(seat_off),
         "standing_start": np.array([_crossing_time(t, knee, a - 1, level) for a, _ in standing]),
-        "standing_end": np.array([_crossing_time(t, knee, b, level) for _, b in standing]),
+        "standing_end": np.array([_crossing_time(t, knee, b - 1, level) for _, b in standing]),
         "seat_on": np.array(seat_on),
     }
     return Cycles(boundaries, events)
@@ -440,12 +434,12 @@ def squat_cycles(time_s, knee_flexion) -> Cycles:
     """Cut a squat trial into standing → squat → standing cycles (rule in the module doc)."""
     t, knee = np.asarray(time_s, dtype=float), np.asarray(knee_flexion, dtype=float)
     level = _mid_level(knee)
-    squats = _runs(knee > level)
-    if len(squats) < 2 or squats[0][0] == 0 or squats[-1][1] == len(t) - 1:
+    squats = [(int(a), int(b)) for a, b in checks.runs(knee > level)]  # [start, stop)
+    if len(squats) < 2 or squats[0][0] == 0 or squats[-1][1] == len(t):
         raise ValueError("need at least two squats inside the trial")
     down = np.array([_crossing_time(t, knee, a - 1, level) for a, _ in squats])
-    up = np.array([_crossing_time(t, knee, b, level) for _, b in squats])
-    bottom = np.array([_vertex_time(t, knee, a + int(np.argmax(knee[a : b + 1]))) for a, b in squats])
+    up = np.array([_crossing_time(t, knee, b - 1, level) for _, b in squats])
+    bottom = np.array([_vertex_time(t, knee, a + int(np.argmax(knee[a:b]))) for a, b in squats])
     rests = 0.5 * (up[:-1] + down[1:])
     half = float(np.median(down[1:] - rests))
     boundaries = _close_outer(t[0], t[-1], down[0], up[-1], half, half, rests)

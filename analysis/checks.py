@@ -1,0 +1,196 @@
+"""The input checks shared by every function of the package, written once.
+
+Each check returns the validated value (a new float array for data, never a view the caller
+could later change) or raises an :class:`~analysis.errors.AnalysisError` subclass whose message
+names the argument and the problem.  ``error`` selects the subclass where the caller's context
+makes a more specific one right (e.g. :class:`~analysis.errors.CalibrationError` for the samples
+of a calibration); the default is :class:`~analysis.errors.InputError`.
+
+Run lengths follow one convention everywhere: :func:`runs` gives half-open ``[start, stop)``
+sample indices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from analysis.errors import AnalysisError, InputError
+
+__all__ = [
+    "non_negative_int",
+    "positive",
+    "runs",
+    "sampling_rate",
+    "signal",
+    "vectors",
+]
+
+
+def positive(value: float, name: str, *, allow_zero: bool = False, error: type[AnalysisError] = InputError) -> float:
+    """A positive (or, with ``allow_zero``, non-negative) finite number.
+
+    Parameters
+    ----------
+    value : float
+        The value to check.
+    name : str
+        The argument's name, used in the message.
+    allow_zero : bool
+        Accept 0.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
+    """
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(number) or number < 0.0 or (number == 0.0 and not allow_zero):
+        kind = "non-negative" if allow_zero else "positive"
+        raise error(f"{name} must be a {kind} finite number, got {value!r}")
+    return number
+
+
+def sampling_rate(sampling_rate_hz: float, *, error: type[AnalysisError] = InputError) -> float:
+    """A sampling rate in Hz: a positive finite number.
+
+    Parameters
+    ----------
+    sampling_rate_hz : float
+        The rate to check.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    float
+        The rate as a float.
+    """
+    return positive(sampling_rate_hz, "sampling_rate_hz", error=error)
+
+
+def non_negative_int(value: int, name: str, *, error: type[AnalysisError] = InputError) -> int:
+    """A non-negative integer (``bool`` is refused).
+
+    Parameters
+    ----------
+    value : int
+        The value to check.
+    name : str
+        The argument's name, used in the message.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    int
+        ``value`` as an int.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise error(f"{name} must be an integer, got {value!r}")
+    if value < 0:
+        raise error(f"{name} must be non-negative, got {value}")
+    return int(value)
+
+
+def _as_float_array(data: object, name: str, error: type[AnalysisError]) -> np.ndarray:
+    try:
+        return np.asarray(data, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{name}: not a numeric array ({exc})") from None
+
+
+def _require_finite(array: np.ndarray, name: str, error: type[AnalysisError]) -> None:
+    bad = ~np.isfinite(array)
+    if bad.any():
+        rows = np.flatnonzero(bad.reshape(array.shape[0], -1).any(axis=1))
+        raise error(f"{name}: {rows.size} samples with NaN or infinite values (first at row {rows[0]})")
+
+
+def vectors(
+    data: object, name: str, *, min_samples: int = 1, error: type[AnalysisError] = InputError
+) -> np.ndarray:
+    """Samples of a 3-axis sensor: a finite ``(N, 3)`` array with ``N >= min_samples``.
+
+    Parameters
+    ----------
+    data : array_like
+        The samples, one row per sample.
+    name : str
+        The argument's name, used in the message.
+    min_samples : int
+        The least number of samples accepted.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array of shape ``(N, 3)``.
+    """
+    array = _as_float_array(data, name, error)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise error(f"{name}: expected an (N, 3) array, got shape {array.shape}")
+    if array.shape[0] < min_samples:
+        raise error(f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed")
+    _require_finite(array, name, error)
+    return array
+
+
+def signal(
+    data: object, name: str, *, min_samples: int = 1, error: type[AnalysisError] = InputError
+) -> np.ndarray:
+    """A finite signal of shape ``(N,)`` or ``(N, k)``, returned as ``(N, k)`` with ``k >= 1``.
+
+    Parameters
+    ----------
+    data : array_like
+        The signal.
+    name : str
+        The argument's name, used in the message.
+    min_samples : int
+        The least number of samples accepted.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array of shape ``(N, k)``.
+    """
+    array = _as_float_array(data, name, error)
+    if array.ndim == 1:
+        array = array[:, None]
+    if array.ndim != 2 or array.shape[1] == 0:
+        raise error(f"{name}: expected an (N,) or (N, k) array, got shape {np.shape(data)}")
+    if array.shape[0] < min_samples:
+        raise error(f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed")
+    _require_finite(array, name, error)
+    return array
+
+
+def runs(mask: object) -> np.ndarray:
+    """Runs of consecutive True samples of a 1-D boolean mask.
+
+    Parameters
+    ----------
+    mask : array_like of bool
+        Shape ``(N,)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer array of shape ``(k, 2)``: row ``[start, stop)`` for each run, in order
+        (shape ``(0, 2)`` if the mask has no True).
+    """
+    array = np.asarray(mask)
+    if array.ndim != 1:
+        raise InputError(f"mask must be 1-D, got shape {array.shape}")
+    edges = np.diff(np.concatenate(([0], array.astype(bool).astype(np.int8), [0])))
+    starts = np.flatnonzero(edges == 1)
+    stops = np.flatnonzero(edges == -1)
+    return np.column_stack((starts, stops)).astype(np.intp, copy=False).reshape(-1, 2)
