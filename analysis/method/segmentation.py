@@ -25,7 +25,7 @@ The pipeline is
 Which sensors drive the segmentation depends on the test (paper, section 2.3: "For T1, T2
 and T3, only IMU on chest was used for segmentation. For T4 and T5, IMUs on shanks were
 used separately for segmentation (upper: right shank; lower: left shank). For T6, the
-averaged value from IMUs on shanks were used."); see :data:`PAPER_SEGMENTATION_DRIVERS`
+averaged value from IMUs on shanks were used."); see :data:`analysis.protocol.PAPER_SEGMENTATION_DRIVERS`
 and :func:`segmentation_drivers`.
 
 Gyroscope data are angular velocities in rad/s in any sensor frame (the curves only use
@@ -37,10 +37,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from types import MappingProxyType
 
 import numpy as np
 from analysis import checks
+from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
 from scipy import ndimage
 
 __all__ = [
@@ -48,10 +48,6 @@ __all__ = [
     "DEFAULT_THRESHOLD",
     "DEFAULT_CLOSING_S",
     "COMBINE_MODES",
-    "PAPER_SEGMENTATION_DRIVERS",
-    "BOX_SEGMENTATION_DRIVERS",
-    "BOX_TESTS",
-    "DEFAULT_SEGMENTATION_DRIVERS",
     "ActivityCurves",
     "moving_std",
     "activity_curves",
@@ -78,49 +74,6 @@ _MOVING_STD_MODES = ("reflect", "nearest")
 
 # Relative rounding error of ``mean(x^2) - mean(x)^2`` (a few ulps of ``mean(x^2)``).
 _VARIANCE_RTOL = 16 * np.finfo(float).eps
-
-_BOTH_SHANKS: tuple[tuple[str, str], ...] = (("shank", "left"), ("shank", "right"))
-_CHEST: tuple[tuple[str, str], ...] = (("chest", "none"),)
-
-
-def _frozen_rules(rules: dict[str, dict[str, tuple[tuple[str, str], ...]]]) -> Mapping:
-    return MappingProxyType({test: MappingProxyType(dict(by_side)) for test, by_side in rules.items()})
-
-
-#: The paper's segmentation drivers: ``rules[test][side]`` is the tuple of
-#: ``(segment, side)`` pairs of the sensors whose gyroscopes drive the segmentation of a
-#: sensor worn on ``side`` (``"left"``, ``"right"`` or ``"none"`` for sensors on the
-#: midline / upper body) during ``test``.  T0 (quiet stance) is not segmented and is absent.
-#: Read-only; build a plain ``dict`` of the same shape to pass your own rules to
-#: :func:`segmentation_drivers`.
-PAPER_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...]]] = _frozen_rules(
-    {
-        **{test: {"left": _CHEST, "right": _CHEST, "none": _CHEST} for test in ("T1", "T2", "T3")},
-        **{
-            test: {"left": (("shank", "left"),), "right": (("shank", "right"),), "none": _BOTH_SHANKS}
-            for test in ("T4", "T5")
-        },
-        "T6": {"left": _BOTH_SHANKS, "right": _BOTH_SHANKS, "none": _BOTH_SHANKS},
-    }
-)
-
-
-#: Tests of the rigid-box experiment (paper, Tables 4-5): ``B1`` rotations about one edge,
-#: ``B2`` random rotations.
-BOX_TESTS: tuple[str, ...] = ("B1", "B2")
-
-#: Drivers of the box experiment: every sensor is on the box (segment ``box``, side
-#: ``none``), so all of them drive the segmentation together, averaged.
-BOX_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...]]] = _frozen_rules(
-    {test: {"none": (("box", "none"),)} for test in BOX_TESTS}
-)
-
-#: The paper's human protocol and the box experiment together (their test names differ).
-DEFAULT_SEGMENTATION_DRIVERS: Mapping[str, Mapping[str, tuple[tuple[str, str], ...]]] = _frozen_rules(
-    {**{k: dict(v) for k, v in PAPER_SEGMENTATION_DRIVERS.items()},
-     **{k: dict(v) for k, v in BOX_SEGMENTATION_DRIVERS.items()}}
-)
-
 
 @dataclass(frozen=True)
 class ActivityCurves:
@@ -476,7 +429,7 @@ def segmentation_drivers(
         and upper-body sensors), as keys of ``rules[test]``.
     rules
         ``rules[test][side]`` -> sequence of ``(segment, side)`` pairs; default
-        :data:`PAPER_SEGMENTATION_DRIVERS` (T1-T3: chest; T4, T5: the shank on the same
+        :data:`analysis.protocol.PAPER_SEGMENTATION_DRIVERS` (T1-T3: chest; T4, T5: the shank on the same
         side, both shanks for ``"none"``; T6: both shanks, averaged).
 
     Returns

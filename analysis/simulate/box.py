@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
+from analysis.protocol import BOX_TESTS, STATIC_TEST
 from analysis.layout import write_recording, write_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns, _replace_folder
@@ -116,8 +117,8 @@ def _random_motion(time_s: np.ndarray, rng_values: dict) -> SegmentMotion:
 
 
 def _plan(test: str, repetition: int, options: SimulationOptions) -> dict:
-    rng = np.random.default_rng([options.seed, _STREAM_BOX, 1 if test == "B1" else 2, repetition])
-    if test == "T0":
+    rng = np.random.default_rng([options.seed, _STREAM_BOX, 1 if test == "B1" else 2, repetition])  # T0 draws from stream 2 too
+    if test == STATIC_TEST:
         return {"duration_s": 10.0}
     if test == "B1":
         rise, hold, fall = rng.uniform(1.0, 1.6), rng.uniform(0.3, 0.8), rng.uniform(1.0, 1.6)
@@ -164,7 +165,7 @@ def generate_box_study(out_dir: str | Path, options: SimulationOptions = Simulat
     } for s in sensors]))
     fs = options.sampling_rate_hz
     recordings, offsets, truth = [], [], []
-    jobs = [("T0", 1)] + [(test, rep) for test in ("B1", "B2") for rep in range(1, options.repetitions + 1)]
+    jobs = [(STATIC_TEST, 1)] + [(test, rep) for test in BOX_TESTS for rep in range(1, options.repetitions + 1)]
     for test, rep in jobs:
         plan = _plan(test, rep, options)
         time_s = np.arange(int(round(plan["duration_s"] * fs))) / fs

@@ -30,6 +30,8 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.paper.published import table1
+from analysis.protocol import MOTION_TESTS, STATIC_TEST
 from analysis.layout import write_recording, write_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
@@ -57,26 +59,20 @@ from analysis.simulate.sensors import (
 )
 from analysis.simulate.soft_tissue import SoftTissueParameters, soft_tissue_motion
 
-#: The five subjects of the paper's Table 1.
-PAPER_SUBJECTS = (
-    {"subject_id": "S1", "age": 27, "height_cm": 174.0, "weight_kg": 90.0},
-    {"subject_id": "S2", "age": 23, "height_cm": 173.0, "weight_kg": 80.0},
-    {"subject_id": "S3", "age": 23, "height_cm": 166.0, "weight_kg": 68.0},
-    {"subject_id": "S4", "age": 22, "height_cm": 169.0, "weight_kg": 56.0},
-    {"subject_id": "S5", "age": 26, "height_cm": 187.0, "weight_kg": 84.0},
+#: The five subjects of the paper's Table 1 (read from :func:`analysis.paper.published.table1`).
+PAPER_SUBJECTS = tuple(
+    {"subject_id": row.subject, "age": int(row.age), "height_cm": float(row.height_cm), "weight_kg": float(row.weight_kg)}
+    for row in table1().itertuples()
 )
 
 DEFAULT_SEED = 2016
 DEFAULT_STUDY_NAME = "kong2016-sim"
 REPETITIONS = 5
-TEST_BUILDERS = {
-    "T1": standing_bow,
-    "T2": seated_bow,
-    "T3": sit_to_stand,
-    "T4": seated_shank_lift,
-    "T5": standing_leg_swing,
-    "T6": walking,
-}
+TEST_BUILDERS = dict(zip(
+    MOTION_TESTS,
+    (standing_bow, seated_bow, sit_to_stand, seated_shank_lift, standing_leg_swing, walking),
+    strict=True,
+))
 _STREAM_SUBJECT, _STREAM_TRIAL, _STREAM_NOISE, _STREAM_EXTRA_SUBJECTS = 0, 1, 2, 3
 
 #: Coordinates that move a segment out of the body's sagittal plane (or rotate a joint
@@ -204,7 +200,7 @@ def _misalignment_deg(spec: SensorSpec, mounting: np.ndarray) -> np.ndarray:
 
 
 def _test_index(test: str) -> int:
-    return 0 if test == "T0" else list(TEST_BUILDERS).index(test) + 1
+    return 0 if test == STATIC_TEST else list(TEST_BUILDERS).index(test) + 1
 
 
 def _hip_height_m(subject: SimulatedSubject) -> float:
@@ -215,7 +211,7 @@ def _hip_height_m(subject: SimulatedSubject) -> float:
 def trial_plan(subject: SimulatedSubject, test: str, repetition: int, options: SimulationOptions) -> TrialPlan:
     """The plan of one repetition (T0 is repetition 1 only)."""
     rng = np.random.default_rng([options.seed, subject.index, _STREAM_TRIAL, _test_index(test), repetition])
-    if test == "T0":
+    if test == STATIC_TEST:
         return quiet_stance(subject.style, rng, hip_height_m=_hip_height_m(subject))
     builder = TEST_BUILDERS[test]
     if builder is standing_bow:
@@ -349,7 +345,7 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
     write_table(tmp / "sensors.csv", sensors_table())
 
     recordings, offsets, trials, truth_sensors, truth_segments, mountings = [], [], {}, [], [], []
-    jobs = [(s, "T0", 1) for s in subjects] + [
+    jobs = [(s, STATIC_TEST, 1) for s in subjects] + [
         (s, test, rep) for s in subjects for test in options.tests for rep in range(1, options.repetitions + 1)
     ]
     iterator = jobs

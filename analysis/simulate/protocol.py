@@ -542,10 +542,6 @@ def walking(style: SubjectStyle, rng: np.random.Generator) -> TrialPlan:
                                              "toe_out_deg": float(np.degrees(toe_out))})
 
 
-#: The paper's tests and how to make one repetition of each (T0 is made once).
-MOTION_TESTS = ("T1", "T2", "T3", "T4", "T5", "T6")
-
-
 #: Tests in which both feet stay on the floor throughout (the pelvis path is re-solved so
 #: that they do): quiet stance, standing bow, sit-to-stand.
 FEET_PLANTED_TESTS = ("T0", "T1", "T3")

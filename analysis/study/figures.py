@@ -12,10 +12,9 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
+from analysis.protocol import MOTION_TESTS, SEGMENTS
 from analysis.method.segmentation import DEFAULT_THRESHOLD, activity_curves
 
-SEGMENT_ORDER = ("head", "chest", "waist", "thigh", "shank", "foot")
-TEST_ORDER = ("T1", "T2", "T3", "T4", "T5", "T6")
 
 
 def use_style() -> None:
@@ -26,7 +25,7 @@ def use_style() -> None:
 
 def _segments(frame: pd.DataFrame, column: str = "segment") -> list[str]:
     present = list(frame[column].unique())
-    ordered = [s for s in SEGMENT_ORDER if s in present]
+    ordered = [s for s in SEGMENTS if s in present]
     return ordered + sorted(s for s in present if s not in ordered)
 
 
@@ -104,7 +103,7 @@ def figure_correlation_by_test(frame: pd.DataFrame, *, group: str = "segment", v
     figure, axes = plt.subplots(1, n, figsize=(2.3 * n, 3.2), sharey=True, squeeze=False)
     for axis, name in zip(axes[0], groups):
         data = frame[frame[group] == name]
-        sns.pointplot(data=data, x="tap", y=value, hue="tex", order=[t for t in TEST_ORDER if t in set(data.tap)],
+        sns.pointplot(data=data, x="tap", y=value, hue="tex", order=[t for t in MOTION_TESTS if t in set(data.tap)],
                       hue_order=sorted(data.tex.unique()), errorbar="sd", dodge=0.4, markersize=3,
                       linewidth=1, ax=axis)
         axis.set_title(name)

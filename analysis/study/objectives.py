@@ -30,7 +30,8 @@ import pandas as pd
 from analysis.method.calibration import Calibration, CalibrationError
 from analysis.method.correlation import CorrelationResult, correlate_calibrated
 from analysis.layout import Study
-from analysis.study.reduce import STATIC_TEST, ReducedStudy, SegmentationSettings, sensor_masks
+from analysis.protocol import SEGMENT_PAIRS, STATIC_TEST, paper_extraction
+from analysis.study.reduce import ReducedStudy, SegmentationSettings, sensor_masks
 from analysis.method.rotations import (
     SubsetCalibrations,
     cross_test_angles,
@@ -45,26 +46,6 @@ _UNDEFINED = CorrelationResult(pooled=float("nan"), per_axis=np.full(3, np.nan),
 
 #: Largest clock offset searched when aligning two sensors, s.
 MAX_LAG_S = 0.1
-
-#: The paper's Table 2: which tests can reset which site.
-PAPER_EXTRACTION: Mapping[tuple[str, str], tuple[str, ...]] = {
-    ("head", "none"): ("T1", "T2", "T3"),
-    ("chest", "none"): ("T1", "T2", "T3"),
-    ("waist", "none"): ("T1", "T2", "T3"),
-    ("thigh", "right"): ("T3", "T5", "T6"),
-    ("thigh", "left"): ("T3", "T5", "T6"),
-    ("shank", "right"): ("T4", "T5", "T6"),
-    ("shank", "left"): ("T4", "T5", "T6"),
-    ("foot", "right"): ("T4", "T5", "T6"),
-    ("foot", "left"): ("T4", "T5", "T6"),
-}
-
-#: Objective 2's segment pairs (the paper excluded waist and feet) and the tests applied.
-SEGMENT_PAIRS: Mapping[str, tuple[str, str, tuple[str, ...]]] = {
-    "head-chest": ("head", "chest", ("T1", "T2")),
-    "thighs-shanks": ("thigh", "shank", ("T5",)),
-}
-
 
 @dataclass
 class StudyCalibrations:
@@ -114,9 +95,9 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
     Parameters
     ----------
     extraction
-        ``(segment, side) -> tests``; default the paper's Table 2 (:data:`PAPER_EXTRACTION`).
+        ``(segment, side) -> tests``; default the paper's Table 2 (:func:`analysis.protocol.paper_extraction`).
     """
-    extraction = {k: tuple(v) for k, v in (PAPER_EXTRACTION if extraction is None else extraction).items()}
+    extraction = {k: tuple(v) for k, v in (paper_extraction() if extraction is None else extraction).items()}
     result = StudyCalibrations(study=study, reduced=reduced, extraction=extraction)
     tests_present = set(study.recordings["test"])
     for subject in study.subjects["subject_id"]:
@@ -390,8 +371,6 @@ def set_comparison(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str],
 
 __all__ = [
     "MAX_LAG_S",
-    "PAPER_EXTRACTION",
-    "SEGMENT_PAIRS",
     "StudyCalibrations",
     "calibrate_study",
     "convergence_table",

@@ -27,17 +27,14 @@ import pandas as pd
 
 from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
 from analysis.layout import Recording, Study
+from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
     DEFAULT_WINDOW_S,
-    DEFAULT_SEGMENTATION_DRIVERS,
     activity_mask,
     segmentation_drivers,
 )
-
-#: Name of the quiet-stance test in the paper's protocol.
-STATIC_TEST = "T0"
 
 MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetition
 

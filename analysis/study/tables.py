@@ -10,10 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis.study.figures import SEGMENT_ORDER, TEST_ORDER
+from analysis.protocol import BOX_TESTS, MOTION_TESTS, SEGMENTS
 from analysis.study.stats import summarise
 
-BOX_TESTS = {"B1": "around one edge", "B2": "random rotation"}
 
 
 def _layout(summary: pd.DataFrame, index: str, columns: str, column_order=None, index_order=None) -> pd.DataFrame:
@@ -55,7 +54,7 @@ def table02_resettable(share: pd.DataFrame, paper: pd.DataFrame | None = None, *
     if paper is not None:
         cell = cell + " / paper " + values["paper"].fillna("-")
     values["cell"] = cell
-    order = [s for seg in SEGMENT_ORDER for s in (seg, f"{seg}_r", f"{seg}_l")]
+    order = [s for seg in SEGMENTS for s in (seg, f"{seg}_r", f"{seg}_l")]
     layout = values.pivot(index="test", columns="site", values="cell")
     layout = layout.reindex(columns=[c for c in order if c in layout.columns]).reset_index()
     layout.columns.name = None
@@ -67,8 +66,8 @@ def table_by_segment(frame: pd.DataFrame, *, index: str, value: str, decimals: i
     """Mean ± SD of ``value`` with ``index`` (Tap, Tex or test pair) as rows and segments as columns
     (Tables 3, 9, 11)."""
     summary = summarise(frame, [index, segment], value, decimals)
-    order = TEST_ORDER if index in ("tap", "tex") else sorted(frame[index].unique())
-    return summary, _layout(summary, index, segment, SEGMENT_ORDER, order)
+    order = MOTION_TESTS if index in ("tap", "tex") else sorted(frame[index].unique())
+    return summary, _layout(summary, index, segment, SEGMENTS, order)
 
 
 def table_box(frame: pd.DataFrame, quantity: str) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -86,7 +85,7 @@ def table_box(frame: pd.DataFrame, quantity: str) -> tuple[pd.DataFrame, pd.Data
 def table_pairs(frame: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Table 6: correlation between segments per pair and Tap (mean ± SD)."""
     summary = summarise(frame, ["pair", "tap"], "r", 3)
-    return summary, _layout(summary, "pair", "tap", TEST_ORDER)
+    return summary, _layout(summary, "pair", "tap", MOTION_TESTS)
 
 
 def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: str,
@@ -96,7 +95,7 @@ def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: s
     if not with_sd:
         summary["formatted"] = summary["mean"].map(lambda v: f"{v:.{decimals}f}")
     layout = summary.pivot(index="set", columns=group, values="formatted")
-    order = [s for s in SEGMENT_ORDER if s in layout.columns] or sorted(layout.columns)
+    order = [s for s in SEGMENTS if s in layout.columns] or sorted(layout.columns)
     layout = layout.reindex(columns=order)
     p_row = tests.set_index(group)["label"].reindex(order)
     layout.loc["p value"] = p_row

@@ -10,11 +10,11 @@ from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
 from analysis.method import segmentation as seg
+from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
     DEFAULT_WINDOW_S,
-    PAPER_SEGMENTATION_DRIVERS,
     active_runs,
     activity_curves,
     activity_mask,

@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 from analysis.layout import load_study
+from analysis.protocol import paper_extraction
 from analysis.study.objectives import (
-    PAPER_EXTRACTION,
     calibrate_study,
     convergence_table,
     correlation_table,
@@ -97,7 +97,7 @@ def test_quality_and_measured_table2(realistic):
     allowed = measured_extraction(quality)
     assert "T1" in allowed[("head", "none")]
     assert "T1" not in allowed.get(("foot", "left"), ())
-    assert set(PAPER_EXTRACTION[("head", "none")]) == {"T1", "T2", "T3"}
+    assert set(paper_extraction()[("head", "none")]) == {"T1", "T2", "T3"}
 
 
 def test_stats_helpers():
