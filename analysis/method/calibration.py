@@ -51,11 +51,11 @@ They are judged here as follows (documented operationalisations, not the paper's
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from analysis.errors import CalibrationError
+from analysis.errors import CalibrationError, InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis import checks
 
@@ -492,73 +492,105 @@ def _range_of_motion_deg(directions: np.ndarray, normal: np.ndarray, vertical: n
     return float(np.degrees(high - low))
 
 
-def calibrate_from_moments(
-    vertical,
-    moments: MotionMoments | Sequence[MotionMoments],
-    *,
-    right_axis=None,
-    min_samples: int = MIN_MOTION_SAMPLES,
-    plane_source: str = "acc",
-    sign_rule: str | None = None,
-    require_requirements: bool = False,
-) -> Calibration:
-    """Calibration from a quiet-stance vertical and motion moments (eqs. 1, 3-5).
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """Every option of the calibration, in one place (the paper's method by default).
 
-    Parameters
+    Pass one to :func:`calibrate` or :func:`calibrate_from_moments` as ``options=``, or give
+    any field as a keyword to those functions (it overrides the field of ``options``).
+
+    Attributes
     ----------
-    vertical
-        ``i_z0`` (down) in the sensor frame, e.g. from :func:`estimate_vertical`.
-    moments
-        The moments of one repetition, or a sequence of them to be combined.
-    right_axis
-        Optional 3-vector in the sensor frame pointing roughly to the subject's right; it
-        fixes the sign of ``i_y0``.  It must lie within :data:`MAX_HINT_ANGLE_DEG` of the
-        plane normal (or its opposite).
-    min_samples
-        Fewest motion samples accepted.
-    plane_source
-        ``"acc"`` (the paper) or ``"gyr"``: the normal is the gyroscope's principal rotation
-        axis (eigenvector of the largest eigenvalue of ``sum(w w^T)``), refused when there
-        is no dominant axis (``λ2/λ1 >`` :data:`MAX_GYR_AXIS_RATIO`).  Both planes' quality
-        figures are reported either way.
-    sign_rule
-        Without ``right_axis``, a rule that fixes the sign from the motion itself:
+    static_estimator : str
+        Vertical from quiet stance: ``"median"`` (paper, eq. 2, coordinate-wise), ``"mean"``
+        or ``"geometric_median"`` (rotation-equivariant), see :func:`estimate_vertical`.
+    min_static_samples : int
+        Fewest quiet-stance samples accepted.
+    min_motion_samples : int
+        Fewest motion samples accepted for the plane fit.
+    plane_source : str
+        ``"acc"`` (the paper: normal of the predominant plane of the accelerations) or
+        ``"gyr"``: the gyroscope's principal rotation axis (eigenvector of the largest
+        eigenvalue of ``sum(w w^T)``), refused when there is no dominant axis (``λ2/λ1 >``
+        :data:`MAX_GYR_AXIS_RATIO`).  Both planes' quality figures are reported either way.
+    sign_rule : str or None
+        Without a ``right_axis`` hint, a rule that fixes the sign from the motion itself:
 
-        * ``"forward_lean"`` — the segment leans *forward* (bows, the trunk in
-          sit-to-stand): the mean specific force then tilts *backward* in the segment
-          frame, so ``mean(a) · x0 < 0``.  Confidence ``|mean(a) · x0| / |mean(a)|`` (the
-          sine of the mean lean).
-        * ``"forward_swing"`` — the fastest rotations are forward swings (shanks and feet
-          in walking, the leg in a forward swing): the skewness of ``w · y0`` is positive
-          (rotation about +y moves the distal end forward).  Confidence: the skewness,
-          from the additive third moment.
+        * ``"forward_lean"``: the segment leans *forward* (bows, the trunk in sit-to-stand):
+          the mean specific force then tilts *backward* in the segment frame, so
+          ``mean(a) · x0 < 0``.  Confidence ``|mean(a) · x0| / |mean(a)|`` (the sine of the
+          mean lean).
+        * ``"forward_swing"``: the fastest rotations are forward swings (shanks and thighs in
+          walking, the leg in a forward swing): the skewness of ``w · y0`` is positive
+          (rotation about +y moves the distal end forward).  Confidence: the skewness, from
+          the additive third moment.
 
         Below :data:`MIN_SIGN_CONFIDENCE` the sign is refused as ambiguous.
-    require_requirements
-        Refuse (``CalibrationError``) a calibration that fails any of the paper's
-        requirements the data allow judging, instead of returning it flagged.
-
-    Raises
-    ------
-    CalibrationError
-        Too few samples, no motion, no predominant plane, a plane normal near the
-        vertical, an ambiguous right-axis hint or sign rule, no dominant rotation axis
-        (gyroscope plane), or a failed requirement with ``require_requirements``.
+    require_requirements : bool
+        Refuse (``CalibrationError``) a calibration that fails any of the paper's requirements
+        the data allow judging, instead of returning it flagged.
     """
-    if plane_source not in PLANE_SOURCES:
-        raise ValueError(f"plane_source must be one of {PLANE_SOURCES}, got {plane_source!r}")
-    if sign_rule is not None and sign_rule not in SIGN_RULES:
-        raise ValueError(f"sign_rule must be one of {SIGN_RULES} or None, got {sign_rule!r}")
-    vertical = np.asarray(vertical, dtype=float)
-    if vertical.shape != (3,) or not np.all(np.isfinite(vertical)) or np.linalg.norm(vertical) == 0:
+
+    static_estimator: str = "median"
+    min_static_samples: int = MIN_STATIC_SAMPLES
+    min_motion_samples: int = MIN_MOTION_SAMPLES
+    plane_source: str = "acc"
+    sign_rule: str | None = None
+    require_requirements: bool = False
+
+    def __post_init__(self) -> None:
+        if self.static_estimator not in STATIC_ESTIMATORS:
+            raise InputError(f"static_estimator must be one of {STATIC_ESTIMATORS}, got {self.static_estimator!r}")
+        if self.plane_source not in PLANE_SOURCES:
+            raise InputError(f"plane_source must be one of {PLANE_SOURCES}, got {self.plane_source!r}")
+        if self.sign_rule is not None and self.sign_rule not in SIGN_RULES:
+            raise InputError(f"sign_rule must be one of {SIGN_RULES} or None, got {self.sign_rule!r}")
+        checks.non_negative_int(self.min_static_samples, "min_static_samples")
+        checks.non_negative_int(self.min_motion_samples, "min_motion_samples")
+
+    @classmethod
+    def resolve(cls, options: CalibrationOptions | None, overrides: dict) -> CalibrationOptions:
+        """``options`` (default: the paper's) with the fields in ``overrides`` replaced.
+
+        Parameters
+        ----------
+        options : CalibrationOptions or None
+            The base options.
+        overrides : dict
+            Field names and values; an unknown name raises :class:`~analysis.errors.InputError`.
+
+        Returns
+        -------
+        CalibrationOptions
+            A new options object.
+        """
+        base = cls() if options is None else options
+        unknown = sorted(set(overrides) - {f.name for f in fields(cls)})
+        if unknown:
+            raise InputError(f"unknown calibration option(s) {unknown}; known: {[f.name for f in fields(cls)]}")
+        return replace(base, **overrides) if overrides else base
+
+
+def _unit_vertical(vertical) -> np.ndarray:
+    array = np.asarray(vertical, dtype=float)
+    if array.shape != (3,) or not np.all(np.isfinite(array)) or np.linalg.norm(array) == 0:
         raise CalibrationError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
-    vertical = _unit(vertical)
-    if not isinstance(moments, MotionMoments):
-        moments = combine(moments)
-    if moments.n_samples < min_samples:
-        raise CalibrationError(
-            f"motion: {moments.n_samples} samples, fewer than the {min_samples} needed"
-        )
+    return _unit(array)
+
+
+@dataclass(frozen=True)
+class _Plane:
+    """The chosen plane normal and the figures of both candidate planes."""
+
+    normal: np.ndarray
+    eigenvalues: np.ndarray  # of the accelerations' second moment, descending
+    acc_normal: np.ndarray
+    gyr_ratio: float | None
+    agreement_deg: float | None
+
+
+def _choose_plane(moments: MotionMoments, plane_source: str) -> _Plane:
+    """Fit both planes (eq. 3 on the accelerations, principal rotation axis) and pick one."""
     eigenvalues, eigenvectors = fit_plane(moments.acc_second_moment / moments.n_samples)
     lam1, lam2, lam3 = eigenvalues
     acc_normal = eigenvectors[:, 2]
@@ -588,56 +620,155 @@ def calibrate_from_moments(
                 f"motion: no dominant rotation axis (gyroscope λ2/λ1 = {gyr_ratio:.3f} > {MAX_GYR_AXIS_RATIO})"
             )
         normal = gyr_axis
-    planarity = float(lam3 / lam2) if lam2 > 0 else float("nan")
+    return _Plane(normal, eigenvalues, acc_normal, gyr_ratio, agreement)
+
+
+def _normal_vertical_angle_deg(normal: np.ndarray, vertical: np.ndarray) -> float:
+    """Angle between the plane normal and the vertical; refused below the minimum."""
     cos_vertical = float(np.clip(abs(np.dot(normal, vertical)), 0.0, 1.0))
-    normal_vertical_angle = float(np.degrees(np.arccos(cos_vertical)))
-    if normal_vertical_angle < MIN_NORMAL_VERTICAL_ANGLE_DEG:
+    angle = float(np.degrees(np.arccos(cos_vertical)))
+    if angle < MIN_NORMAL_VERTICAL_ANGLE_DEG:
         raise CalibrationError(
-            f"motion: the plane normal is {normal_vertical_angle:.1f} deg from the vertical "
+            f"motion: the plane normal is {angle:.1f} deg from the vertical "
             f"(at least {MIN_NORMAL_VERTICAL_ANGLE_DEG:g} needed, 90 ideal); the motion plane "
             "is not a vertical (sagittal) plane"
         )
-    sign_resolved = right_axis is not None
-    if sign_resolved:
-        hint = np.asarray(right_axis, dtype=float)
-        if hint.shape != (3,) or not np.all(np.isfinite(hint)) or np.linalg.norm(hint) == 0:
-            raise CalibrationError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
-        cos_hint = float(np.dot(normal, _unit(hint)))
-        hint_angle = float(np.degrees(np.arccos(min(abs(cos_hint), 1.0))))
-        if hint_angle > MAX_HINT_ANGLE_DEG:
-            raise CalibrationError(
-                f"right_axis {hint.tolist()} is {hint_angle:.1f} deg from the plane normal "
-                f"(at most {MAX_HINT_ANGLE_DEG:g} accepted); the sign of the medial-lateral "
-                "axis is ambiguous"
-            )
-        if cos_hint < 0:
-            normal = -normal
-    confidence = None
-    rule_used = "right_axis" if sign_resolved else "none"
-    if not sign_resolved and sign_rule is not None:
-        normal, confidence = _apply_sign_rule(sign_rule, normal, vertical, moments)
-        sign_resolved, rule_used = True, sign_rule
+    return angle
+
+
+def _orient_by_hint(normal: np.ndarray, right_axis) -> np.ndarray:
+    """The sign of eq. 3 from a right-axis hint (a 3-vector pointing roughly right)."""
+    hint = np.asarray(right_axis, dtype=float)
+    if hint.shape != (3,) or not np.all(np.isfinite(hint)) or np.linalg.norm(hint) == 0:
+        raise CalibrationError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
+    cos_hint = float(np.dot(normal, _unit(hint)))
+    hint_angle = float(np.degrees(np.arccos(min(abs(cos_hint), 1.0))))
+    if hint_angle > MAX_HINT_ANGLE_DEG:
+        raise CalibrationError(
+            f"right_axis {hint.tolist()} is {hint_angle:.1f} deg from the plane normal "
+            f"(at most {MAX_HINT_ANGLE_DEG:g} accepted); the sign of the medial-lateral "
+            "axis is ambiguous"
+        )
+    return -normal if cos_hint < 0 else normal
+
+
+def body_axes(normal, vertical) -> np.ndarray:
+    """The calibration matrix from a plane normal and the vertical (eqs. 4, 5 and 1).
+
+    Parameters
+    ----------
+    normal : array_like
+        ``i_n``, the (signed) normal of the motion plane, pointing right, in the sensor frame.
+    vertical : array_like
+        ``i_z0``, the unit down axis in the sensor frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``0_i R`` (3, 3), rows ``i_x0 = unit(i_n × i_z0)`` (eq. 4), ``i_y0 = i_z0 × i_x0``
+        (eq. 5) and ``i_z0`` (eq. 1).
+    """
+    vertical = np.asarray(vertical, dtype=float)
     x_axis = _unit(np.cross(normal, vertical))  # eq. 4
     y_axis = np.cross(vertical, x_axis)  # eq. 5 (unit: vertical ⟂ x_axis, both unit)
-    matrix = np.vstack([x_axis, y_axis, vertical])  # eq. 1: rows i_x0, i_y0, i_z0
+    return np.vstack([x_axis, y_axis, vertical])  # eq. 1: rows i_x0, i_y0, i_z0
 
+
+def _pitch_and_range(moments: MotionMoments, y_axis: np.ndarray, acc_normal: np.ndarray, vertical: np.ndarray):
+    """Requirement figures 2 and 3: pitch share of the gyroscope energy and range of motion."""
     pitch_fraction = None
     if moments.gyr_second_moment is not None:
         total = float(np.trace(moments.gyr_second_moment))
         if total > 0:
             pitch_fraction = float(y_axis @ moments.gyr_second_moment @ y_axis / total)
     if moments.rotation_paths:
-        rom_source = "gyroscope"
-        rom_deg = _gyro_range_of_motion_deg(moments.rotation_paths, y_axis)
+        return pitch_fraction, _gyro_range_of_motion_deg(moments.rotation_paths, y_axis), "gyroscope"
+    return pitch_fraction, _range_of_motion_deg(moments.directions, acc_normal, vertical), "accelerometer"
+
+
+def _refuse_unless_requirements(calibration: Calibration) -> None:
+    if calibration.meets_requirements:
+        return
+    failed = [name for name, flag in (("80 % sagittal", calibration.meets_sagittal),
+                                      ("80 % pitch", calibration.meets_pitch),
+                                      ("range of motion over 30 deg", calibration.meets_range_of_motion))
+              if flag is False]
+    raise CalibrationError(
+        "motion: fails the paper's requirements (" + ", ".join(failed) + f"): sagittal fraction "
+        f"{calibration.sagittal_fraction:.2f}, pitch fraction {calibration.pitch_fraction}, range of motion "
+        f"{calibration.range_of_motion_deg:.1f} deg; not a sagittal-plane motion of this segment"
+    )
+
+
+def calibrate_from_moments(
+    vertical,
+    moments: MotionMoments | Sequence[MotionMoments],
+    *,
+    right_axis=None,
+    options: CalibrationOptions | None = None,
+    **option_overrides,
+) -> Calibration:
+    """Calibration from a quiet-stance vertical and motion moments (eqs. 1, 3-5).
+
+    The steps: fit the plane(s) and choose the normal (:attr:`CalibrationOptions.plane_source`),
+    check it is far from the vertical, fix its sign (``right_axis`` hint, else
+    :attr:`CalibrationOptions.sign_rule`, else unresolved), build the axes (eqs. 4, 5, 1), and
+    judge the paper's three requirements.
+
+    Parameters
+    ----------
+    vertical : array_like
+        ``i_z0`` (down) in the sensor frame, e.g. from :func:`estimate_vertical`.
+    moments : MotionMoments or sequence of MotionMoments
+        The moments of one repetition, or a sequence of them to be combined.
+    right_axis : array_like, optional
+        3-vector in the sensor frame pointing roughly to the subject's right; it fixes the
+        sign of ``i_y0``.  It must lie within :data:`MAX_HINT_ANGLE_DEG` of the plane normal
+        (or its opposite).
+    options : CalibrationOptions, optional
+        The options (default: the paper's method).
+    **option_overrides
+        Any field of :class:`CalibrationOptions`, overriding ``options``.
+
+    Returns
+    -------
+    Calibration
+        The calibration with its quality figures.
+
+    Raises
+    ------
+    CalibrationError
+        Too few samples, no motion, no predominant plane, a plane normal near the
+        vertical, an ambiguous right-axis hint or sign rule, no dominant rotation axis
+        (gyroscope plane), or a failed requirement with ``require_requirements``.
+    """
+    opts = CalibrationOptions.resolve(options, option_overrides)
+    vertical = _unit_vertical(vertical)
+    if not isinstance(moments, MotionMoments):
+        moments = combine(moments)
+    if moments.n_samples < opts.min_motion_samples:
+        raise CalibrationError(
+            f"motion: {moments.n_samples} samples, fewer than the {opts.min_motion_samples} needed"
+        )
+    plane = _choose_plane(moments, opts.plane_source)
+    normal_vertical_angle = _normal_vertical_angle_deg(plane.normal, vertical)
+    normal, confidence = plane.normal, None
+    if right_axis is not None:
+        normal, rule_used = _orient_by_hint(normal, right_axis), "right_axis"
+    elif opts.sign_rule is not None:
+        normal, confidence = _apply_sign_rule(opts.sign_rule, normal, vertical, moments)
+        rule_used = opts.sign_rule
     else:
-        rom_source = "accelerometer"
-        rom_deg = _range_of_motion_deg(moments.directions, eigenvectors[:, 2], vertical)
+        rule_used = "none"
+    matrix = body_axes(normal, vertical)
+    pitch_fraction, rom_deg, rom_source = _pitch_and_range(moments, matrix[1], plane.acc_normal, vertical)
+    lam1, lam2, lam3 = plane.eigenvalues
     calibration = Calibration(
         matrix=matrix,
         vertical=vertical,
         normal=normal,
-        eigenvalues=eigenvalues,
-        planarity_ratio=planarity,
+        eigenvalues=plane.eigenvalues,
+        planarity_ratio=float(lam3 / lam2) if lam2 > 0 else float("nan"),
         sagittal_fraction=float(lam2 / (lam2 + lam3)) if lam2 + lam3 > 0 else float("nan"),
         normal_vertical_angle_deg=normal_vertical_angle,
         range_of_motion_deg=rom_deg,
@@ -645,23 +776,15 @@ def calibrate_from_moments(
         pitch_fraction=pitch_fraction,
         n_samples=int(moments.n_samples),
         n_repetitions=int(moments.n_repetitions),
-        sign_resolved=sign_resolved,
-        plane_source=plane_source,
+        sign_resolved=rule_used != "none",
+        plane_source=opts.plane_source,
         sign_rule=rule_used,
         sign_confidence=confidence,
-        gyr_axis_ratio=gyr_ratio,
-        plane_agreement_deg=agreement,
+        gyr_axis_ratio=plane.gyr_ratio,
+        plane_agreement_deg=plane.agreement_deg,
     )
-    if require_requirements and not calibration.meets_requirements:
-        failed = [name for name, flag in (("80 % sagittal", calibration.meets_sagittal),
-                                          ("80 % pitch", calibration.meets_pitch),
-                                          ("range of motion over 30 deg", calibration.meets_range_of_motion))
-                  if flag is False]
-        raise CalibrationError(
-            "motion: fails the paper's requirements (" + ", ".join(failed) + f"): sagittal fraction "
-            f"{calibration.sagittal_fraction:.2f}, pitch fraction {calibration.pitch_fraction}, range of motion "
-            f"{calibration.range_of_motion_deg:.1f} deg; not a sagittal-plane motion of this segment"
-        )
+    if opts.require_requirements:
+        _refuse_unless_requirements(calibration)
     return calibration
 
 
@@ -715,12 +838,8 @@ def calibrate(
     right_axis=None,
     motion_gyr=None,
     sampling_rate_hz: float | None = None,
-    static_estimator: str = "median",
-    min_static_samples: int = MIN_STATIC_SAMPLES,
-    min_motion_samples: int = MIN_MOTION_SAMPLES,
-    plane_source: str = "acc",
-    sign_rule: str | None = None,
-    require_requirements: bool = False,
+    options: CalibrationOptions | None = None,
+    **option_overrides,
 ) -> Calibration:
     """Anatomical calibration of one sensor (the paper's method, eqs. 1-6).
 
@@ -739,11 +858,11 @@ def calibrate(
         only to judge the pitch and range-of-motion requirements.
     sampling_rate_hz
         Sampling rate of ``motion_gyr``; needed to judge the range of motion from it.
-    static_estimator
-        ``"median"`` (paper, eq. 2), ``"mean"`` or ``"geometric_median"``
-        (rotation-equivariant, see :func:`estimate_vertical`).
-    plane_source, sign_rule, require_requirements
-        See :func:`calibrate_from_moments`.
+    options : CalibrationOptions, optional
+        The options (default: the paper's method).
+    **option_overrides
+        Any field of :class:`CalibrationOptions` (``static_estimator``, ``plane_source``,
+        ``sign_rule``, ``require_requirements``, ...), overriding ``options``.
 
     Returns
     -------
@@ -755,7 +874,8 @@ def calibrate(
     CalibrationError
         On degenerate or invalid input (see :func:`calibrate_from_moments`).
     """
-    vertical = estimate_vertical(static_acc, estimator=static_estimator, min_samples=min_static_samples)
+    opts = CalibrationOptions.resolve(options, option_overrides)
+    vertical = estimate_vertical(static_acc, estimator=opts.static_estimator, min_samples=opts.min_static_samples)
     acc_reps = _repetitions(motion_acc, "motion_acc")
     if motion_gyr is None:
         gyr_reps = [None] * len(acc_reps)
@@ -769,6 +889,4 @@ def calibrate(
         reduce_repetition(acc, gyr, sampling_rate_hz=sampling_rate_hz)
         for acc, gyr in zip(acc_reps, gyr_reps)
     ]
-    return calibrate_from_moments(vertical, moments, right_axis=right_axis, min_samples=min_motion_samples,
-                                  plane_source=plane_source, sign_rule=sign_rule,
-                                  require_requirements=require_requirements)
+    return calibrate_from_moments(vertical, moments, right_axis=right_axis, options=opts)

@@ -436,3 +436,56 @@ def test_non_sagittal_motion_is_refused_on_request():
     assert not flagged.meets_requirements
     with pytest.raises(CalibrationError, match="fails the paper's requirements.*80 % pitch"):
         calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr_mixed, require_requirements=True)
+
+
+# --------------------------------------------------------------------------- options and steps
+
+
+def test_calibration_options_are_one_frozen_record():
+    import dataclasses
+
+    from analysis.errors import InputError
+    from analysis.method.calibration import CalibrationOptions
+
+    default = CalibrationOptions()
+    assert default.static_estimator == "median" and default.plane_source == "acc" and default.sign_rule is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        default.plane_source = "gyr"  # type: ignore[misc]
+    with pytest.raises(InputError, match="plane_source"):
+        CalibrationOptions(plane_source="mag")
+    with pytest.raises(InputError, match="sign_rule"):
+        CalibrationOptions(sign_rule="backward")
+    with pytest.raises(InputError, match="static_estimator"):
+        CalibrationOptions(static_estimator="mode")
+    with pytest.raises(InputError, match=r"unknown calibration option\(s\) \['plane'\]"):
+        CalibrationOptions.resolve(None, {"plane": "gyr"})
+    assert CalibrationOptions.resolve(default, {}) is default
+    assert CalibrationOptions.resolve(default, {"sign_rule": "forward_lean"}).sign_rule == "forward_lean"
+
+
+def test_options_object_and_keywords_give_the_same_calibration():
+    from analysis.method.calibration import CalibrationOptions
+
+    rng = np.random.default_rng(7)
+    mounting = Rotation.random(random_state=rng).as_matrix()
+    static, acc, gyr = _lean_forward_recording(mounting)
+    by_keyword = calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr, static_estimator="mean")
+    by_object = calibrate(static, acc, right_axis=mounting[1], motion_gyr=gyr,
+                          options=CalibrationOptions(static_estimator="mean"))
+    np.testing.assert_array_equal(by_keyword.matrix, by_object.matrix)
+    with pytest.raises(ValueError, match="unknown calibration option"):
+        calibrate(static, acc, right_axis=mounting[1], min_samples=3)
+
+
+def test_body_axes_eqs_4_5_1_known_answer():
+    from analysis.method.calibration import body_axes
+
+    # sensor frame = body frame: normal +y (right), vertical +z (down) -> identity
+    np.testing.assert_allclose(body_axes([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]), np.eye(3), atol=1e-15)
+    # a normal that is not perpendicular to the vertical: x0 = unit(n x z0), y0 = z0 x x0
+    matrix = body_axes([0.0, 1.0, 0.5], [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(matrix, np.eye(3), atol=1e-15)
+    # the sensor's x axis points right, its y axis back: rows are body axes in the sensor frame
+    matrix = body_axes([1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(matrix, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-15)
+    assert np.linalg.det(matrix) == pytest.approx(1.0)
