@@ -1,1 +1,35 @@
-"""The method: calibration (eqs. 1-6), rotation comparisons (eqs. 11-16), Figure 5 segmentation, correlations (eqs. 7-10) and bout finding in unlabelled recordings."""
+"""The method: what turns IMU recordings into anatomical calibrations.
+
+``calibration`` (eqs. 1-6: the vertical from quiet stance, the sagittal plane by PCA on the
+samples and their negatives, additive per-repetition moments, quality figures and the paper's
+three requirements), ``rotations`` (eqs. 11-16: angles between calibrations and the subset
+enumerations of Objectives 3-5), ``segmentation`` (Figure 5 trimming), ``correlation``
+(eqs. 7-10: time alignment and correlation of calibrated signals) and ``bouts`` (quiet stance,
+straight walking, sit-to-stand found in unlabelled recordings, gated on the requirements).
+These modules import only the base layer (:mod:`analysis.frames`, :mod:`analysis.errors`,
+:mod:`analysis.checks`, :mod:`analysis.protocol`), never the study, paper or real-data code.
+"""
+
+from analysis._lazy import lazy_exports
+
+_PUBLIC = {
+    **{name: "analysis.method.calibration" for name in (
+        "Calibration", "CalibrationOptions", "MotionMoments", "body_axes", "calibrate", "calibrate_from_moments",
+        "combine", "estimate_vertical", "fit_plane", "geometric_median", "reduce_repetition",
+    )},
+    **{name: "analysis.method.rotations" for name in (
+        "SubsetCalibrations", "angle_between", "cross_test_angles", "incremental_angles", "retest_angles",
+        "rotation_angle_deg", "to_last_angles",
+    )},
+    **{name: "analysis.method.segmentation" for name in (
+        "activity_curves", "activity_mask", "active_runs", "close_mask", "moving_std", "segmentation_drivers",
+        "trim_span",
+    )},
+    **{name: "analysis.method.correlation" for name in ("CorrelationResult", "align", "correlate_calibrated",
+                                                         "estimate_lag")},
+    **{name: "analysis.method.bouts" for name in ("Bout", "bout_table", "find_bouts", "gate", "gate_calibration",
+                                                   "quiet_stance_windows", "sit_to_stand_transitions", "turns",
+                                                   "walking_bouts")},
+}
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())

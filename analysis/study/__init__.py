@@ -1,1 +1,25 @@
-"""The paper study on any study folder: reduction, the five objectives, statistics, tables, figures and their writers."""
+"""The paper's study on any study folder, from loaded recordings to tables and figures.
+
+``reduce`` (the one pass over the samples: verticals from T0, Figure 5 trimming, per-repetition
+moments), ``objectives`` (the five objectives: calibrations of every site, test and subset,
+correlations, convergence, test-retest, cross-test, set comparisons), ``pipeline`` (a study
+folder to calibrations in one call), ``stats`` (summaries and tests), ``tables`` and ``figures``
+(the paper's layouts and the one figure style; builders compute nothing beyond what they draw),
+``outputs`` (atomic CSV/Markdown/PNG/PDF writers) and ``bench`` (``make bench``).
+"""
+
+from analysis._lazy import lazy_exports
+
+_PUBLIC = {
+    **{name: "analysis.study.reduce" for name in ("ReducedStudy", "SegmentationSettings", "reduce_recording",
+                                                   "reduce_study")},
+    **{name: "analysis.study.objectives" for name in (
+        "StudyCalibrations", "calibrate_study", "convergence_table", "correlation_table", "cross_test_table",
+        "measured_extraction", "quality_table", "resettable_table", "set_comparison",
+    )},
+    **{name: "analysis.study.pipeline" for name in ("Prepared", "prepare", "resolve")},
+    **{name: "analysis.study.stats" for name in ("format_mean_sd", "mean_sd", "paired_t_test", "summarise")},
+    **{name: "analysis.study.outputs" for name in ("rounded", "save_figure", "write_table")},
+}
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())
