@@ -1,6 +1,6 @@
 """Shared check for the simulator tests: an analytic derivative against numerical ones.
 
-Imported by the test modules of this folder (pytest puts the folder on ``sys.path``).
+Imported by the test modules of this folder as ``tests.simulate.derivative_checks``.
 """
 
 import numpy as np

@@ -31,7 +31,7 @@ from analysis.simulate.protocol import (
 from analysis.simulate.trajectory import Signal, phase_warp, smoothstep, sum_of_sines
 from analysis.simulate.protocol import FEET_PLANTED_TESTS, plant_feet
 
-from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
 
 SIDES = ("right", "left")
 SUFFIX = {"right": "_r", "left": "_l"}

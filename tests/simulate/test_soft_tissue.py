@@ -21,7 +21,7 @@ from analysis.simulate.sensors import lever_arm_m, outward_normal
 from analysis.simulate.soft_tissue import SoftTissueParameters, TissueContext, soft_tissue_motion
 from analysis.simulate.trajectory import Signal, pulse, smoothstep, sum_of_sines
 
-from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
 
 SIDES = ("right", "left")
 OPTIONS = SimulationOptions()

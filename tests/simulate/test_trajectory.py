@@ -21,7 +21,7 @@ from analysis.simulate.trajectory import (
     sum_of_sines,
 )
 
-from derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
 
 
 
