@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+import scipy.stats as sps
 
 from analysis.layout import load_study
 from analysis.protocol import paper_extraction
@@ -83,10 +84,28 @@ def test_clock_offsets_are_found_by_the_alignment(realistic):
 def test_segment_pairs_and_set_comparison(realistic):
     _, _, cals = realistic
     table = correlation_table(cals, kind="segments")
-    assert set(table["pair"]) <= {"head-chest", "thighs-shanks"}
-    assert set(table.loc[table.pair == "head-chest", "tap"]) <= {"T1", "T2"}
-    result = set_comparison(table, value="r", pair_on=["subject_id", "side", "tex", "tap", "repetition"], by=["pair"])
-    assert (result["n"] > 0).all()
+    # both of Objective 2's pairs, each applied to exactly its tests (T1, T2 not simulated here)
+    assert set(table["pair"]) == {"head-chest", "thighs-shanks"}
+    assert set(table.loc[table.pair == "head-chest", "tap"]) == {"T1"}
+    assert set(table.loc[table.pair == "thighs-shanks", "tap"]) == {"T5"}
+    assert set(table["set"]) == {"frontal", "lateral"}
+    assert table["r"].between(-1.0, 1.0).all()
+    # head and chest bow together in T1 (the paper's Table 6: 0.956 ± 0.037); the thigh and
+    # shank swing together in T5, less tightly in this simulation (README: 0.76-0.82)
+    assert table.loc[table.pair == "head-chest", "r"].median() > 0.9
+    assert table.loc[table.pair == "thighs-shanks", "r"].min() > 0.5
+    pair_on = ["subject_id", "side", "tex", "tap", "repetition"]
+    result = set_comparison(table, value="r", pair_on=pair_on, by=["pair"])
+    assert result["pair"].tolist() == ["head-chest", "thighs-shanks"]
+    for row in result.itertuples():
+        # the same paired t-test computed here directly
+        group = table[table.pair == row.pair]
+        wide = group.pivot_table(index=pair_on, columns="set", values="r", aggfunc="mean").dropna()
+        expected = sps.ttest_rel(wide["frontal"], wide["lateral"])
+        assert row.n == len(wide) >= 2
+        assert row.t == pytest.approx(expected.statistic)
+        assert row.p_value == pytest.approx(expected.pvalue)
+        assert row.mean_frontal == pytest.approx(wide["frontal"].mean())
 
 
 def test_quality_and_measured_table2(realistic):
