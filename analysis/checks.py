@@ -104,11 +104,14 @@ def _as_float_array(data: object, name: str, error: type[AnalysisError]) -> np.n
         raise error(f"{name}: not a numeric array ({exc})") from None
 
 
-def _require_finite(array: np.ndarray, name: str, error: type[AnalysisError]) -> None:
+def _enough_finite_samples(array: np.ndarray, name: str, min_samples: int, error: type[AnalysisError]) -> np.ndarray:
+    if array.shape[0] < min_samples:
+        raise error(f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed")
     bad = ~np.isfinite(array)
     if bad.any():
-        rows = np.flatnonzero(bad.reshape(array.shape[0], -1).any(axis=1))
+        rows = np.flatnonzero(bad.any(axis=1))
         raise error(f"{name}: {rows.size} samples with NaN or infinite values (first at row {rows[0]})")
+    return array
 
 
 def vectors(
@@ -116,29 +119,12 @@ def vectors(
 ) -> np.ndarray:
     """Samples of a 3-axis sensor: a finite ``(N, 3)`` array with ``N >= min_samples``.
 
-    Parameters
-    ----------
-    data : array_like
-        The samples, one row per sample.
-    name : str
-        The argument's name, used in the message.
-    min_samples : int
-        The least number of samples accepted.
-    error : type
-        The :class:`~analysis.errors.AnalysisError` subclass to raise.
-
-    Returns
-    -------
-    numpy.ndarray
-        A new float64 array of shape ``(N, 3)``.
+    The parameters are those of :func:`signal`; the result is a float64 ``(N, 3)`` array.
     """
     array = _as_float_array(data, name, error)
     if array.ndim != 2 or array.shape[1] != 3:
         raise error(f"{name}: expected an (N, 3) array, got shape {array.shape}")
-    if array.shape[0] < min_samples:
-        raise error(f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed")
-    _require_finite(array, name, error)
-    return array
+    return _enough_finite_samples(array, name, min_samples, error)
 
 
 def signal(
@@ -167,10 +153,7 @@ def signal(
         array = array[:, None]
     if array.ndim != 2 or array.shape[1] == 0:
         raise error(f"{name}: expected an (N,) or (N, k) array, got shape {np.shape(data)}")
-    if array.shape[0] < min_samples:
-        raise error(f"{name}: {array.shape[0]} samples, fewer than the {min_samples} needed")
-    _require_finite(array, name, error)
-    return array
+    return _enough_finite_samples(array, name, min_samples, error)
 
 
 def runs(mask: object) -> np.ndarray:

@@ -95,43 +95,45 @@ def figure05_segmentation(examples: list[dict]) -> plt.Figure:
     return figure
 
 
+def _small_multiples(groups, height_in: float, draw, *, xlabel: str, ylabel: str, title: str) -> plt.Figure:
+    """One panel per group, sharing the y axis; ``draw(axis, name)`` fills a panel."""
+    figure, axes = plt.subplots(1, len(groups), figsize=(2.3 * len(groups), height_in), sharey=True, squeeze=False)
+    for axis, name in zip(axes[0], groups, strict=True):
+        draw(axis, name)
+        axis.set_title(name)
+        axis.set_xlabel(xlabel)
+        axis.legend(title="Tex", fontsize=6, title_fontsize=6)
+    axes[0, 0].set_ylabel(ylabel)
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    return figure
+
+
 def figure_correlation_by_test(frame: pd.DataFrame, *, group: str = "segment", value: str = "r",
                                title: str = "") -> plt.Figure:
     """Figures 6 and 8: correlation per applied test, by extraction test, per segment (pair)."""
     groups = _segments(frame, group) if group == "segment" else sorted(frame[group].unique())
-    n = len(groups)
-    figure, axes = plt.subplots(1, n, figsize=(2.3 * n, 3.2), sharey=True, squeeze=False)
-    for axis, name in zip(axes[0], groups):
+
+    def draw(axis, name):
         data = frame[frame[group] == name]
         sns.pointplot(data=data, x="tap", y=value, hue="tex", order=[t for t in MOTION_TESTS if t in set(data.tap)],
                       hue_order=sorted(data.tex.unique()), errorbar="sd", dodge=0.4, markersize=3,
                       linewidth=1, ax=axis)
-        axis.set_title(name)
-        axis.set_xlabel("Tap")
-        axis.legend(title="Tex", fontsize=6, title_fontsize=6)
-    axes[0, 0].set_ylabel("correlation")
-    if title:
-        figure.suptitle(title)
-    figure.tight_layout()
-    return figure
+
+    return _small_multiples(groups, 3.2, draw, xlabel="Tap", ylabel="correlation", title=title)
 
 
 def figure_angles_by_repetitions(frame: pd.DataFrame, *, title: str = "") -> plt.Figure:
     """Figures 9 and 10: mean error angle against the number of repetitions, per segment."""
-    groups = _segments(frame)
-    figure, axes = plt.subplots(1, len(groups), figsize=(2.3 * len(groups), 3.0), sharey=True, squeeze=False)
-    for axis, name in zip(axes[0], groups):
+
+    def draw(axis, name):
         data = frame[frame.segment == name]
         sns.pointplot(data=data, x="k", y="angle_deg", hue="tex", hue_order=sorted(data.tex.unique()),
                       errorbar=None, markersize=3, linewidth=1, ax=axis)
-        axis.set_title(name)
-        axis.set_xlabel("repetitions k")
-        axis.legend(title="Tex", fontsize=6, title_fontsize=6)
-    axes[0, 0].set_ylabel("mean error angle (deg)")
-    if title:
-        figure.suptitle(title)
-    figure.tight_layout()
-    return figure
+
+    return _small_multiples(_segments(frame), 3.0, draw, xlabel="repetitions k", ylabel="mean error angle (deg)",
+                            title=title)
 
 
 _BOUT_COLOURS = {"quiet_stance": "C2", "walking": "C0", "turn": "C3", "sit_to_stand": "C4",
