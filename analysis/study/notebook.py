@@ -1,0 +1,94 @@
+"""The common set-up of the study notebooks, as one call.
+
+Every notebook of the paper starts with the same cell::
+
+    %matplotlib inline
+    import matplotlib.pyplot as plt
+
+    from analysis.study.notebook import setup
+    from analysis.study.outputs import rounded, save_figure, write_table
+
+    figures, results, prepared, study = setup(study_dir, figures_dir, results_dir)
+
+:func:`setup` sets the notebook-wide options (warnings, pandas display, the figure
+style), resolves the output folders against the repository root, prepares the study
+(:func:`analysis.study.pipeline.prepare`) and prints one line describing it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import NamedTuple
+
+import pandas as pd
+
+from analysis.layout import Study
+from analysis.study.figures import use_style
+from analysis.study.pipeline import Prepared, prepare, resolve
+
+#: pandas display options of the notebooks (their text outputs are compared by nbval).
+DISPLAY_OPTIONS: dict[str, int] = {"display.width": 200, "display.max_columns": 30}
+
+
+class NotebookSetup(NamedTuple):
+    """What :func:`setup` returns; unpacks as ``figures, results, prepared, study``.
+
+    Attributes
+    ----------
+    figures
+        The folder of the tables and figures (absolute).
+    results
+        The folder of the large tidy result tables (absolute).
+    prepared
+        The loaded, reduced and calibrated study.
+    study
+        ``prepared.study``.
+    """
+
+    figures: Path
+    results: Path
+    prepared: Prepared
+    study: Study
+
+
+def describe(study: Study) -> str:
+    """``"<name> subjects: <n> sensors: <n> recordings: <n>"``."""
+    return (f"{study.name} subjects: {len(study.subjects)} sensors: {len(study.sensors)} "
+            f"recordings: {len(study.recordings)}")
+
+
+def apply_display_options() -> None:
+    """The notebook-wide options: FutureWarnings silenced, :data:`DISPLAY_OPTIONS`, the figure style.
+
+    These change process-wide state (the ``warnings`` filters, pandas options, matplotlib
+    rcParams); they are meant for a notebook's kernel.
+    """
+    warnings.simplefilter("ignore", category=FutureWarning)
+    for option, value in DISPLAY_OPTIONS.items():
+        pd.set_option(option, value)
+    use_style()
+
+
+def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Path) -> NotebookSetup:
+    """Set up a study notebook: options, output folders, the prepared study; print :func:`describe`.
+
+    Parameters
+    ----------
+    study_dir, figures_dir, results_dir
+        The notebook's parameters; relative paths are resolved against the repository root
+        (:func:`analysis.study.pipeline.resolve`).
+
+    Returns
+    -------
+    NotebookSetup
+        ``figures``, ``results``, ``prepared`` and ``study``.
+    """
+    apply_display_options()
+    prepared = prepare(study_dir)
+    print(describe(prepared.study))
+    return NotebookSetup(figures=resolve(figures_dir), results=resolve(results_dir), prepared=prepared,
+                         study=prepared.study)
+
+
+__all__ = ["DISPLAY_OPTIONS", "NotebookSetup", "apply_display_options", "describe", "setup"]
