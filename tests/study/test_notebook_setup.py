@@ -1,0 +1,56 @@
+"""The notebooks' common set-up cell as one call."""
+
+import warnings
+from pathlib import Path
+
+import matplotlib
+import pandas as pd
+import pytest
+
+from analysis import paths
+from analysis.study.notebook import DISPLAY_OPTIONS, NotebookSetup, describe, setup
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example_study"
+
+
+@pytest.fixture
+def restored_state():
+    """setup() changes process-wide options: put them back after the test."""
+    saved = {option: pd.get_option(option) for option in DISPLAY_OPTIONS}
+    with warnings.catch_warnings(), matplotlib.rc_context():
+        yield
+    for option, value in saved.items():
+        pd.set_option(option, value)
+
+
+def test_setup_prepares_the_study_and_prints_one_line(restored_state, tmp_path, capsys):
+    result = setup(EXAMPLE, tmp_path / "figures", "build/results")
+    assert capsys.readouterr().out == "example_study subjects: 1 sensors: 2 recordings: 3\n"
+    assert isinstance(result, NotebookSetup)
+    figures, results, prepared, study = result
+    assert figures == tmp_path / "figures"
+    assert results == paths.ROOT / "build" / "results"  # relative: against the repository root
+    assert study is prepared.study and study.root == EXAMPLE
+    assert prepared.reduced.verticals  # the study is reduced
+    assert ("S1", "chest_b", "T1") in prepared.calibrations.subsets  # and set up for calibration
+
+
+def test_setup_sets_the_notebook_options(restored_state, tmp_path, capsys):
+    setup(EXAMPLE, tmp_path, tmp_path)
+    for option, value in DISPLAY_OPTIONS.items():
+        assert pd.get_option(option) == value
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.warn("silenced", FutureWarning)
+        warnings.warn("kept", UserWarning)
+    assert [str(w.message) for w in caught] == ["kept"]
+    assert matplotlib.rcParams["svg.hashsalt"] == "kong2016"  # the project's figure style
+
+
+def test_describe_is_the_line_the_notebooks_print():
+    class Study:
+        name = "s"
+        subjects = [1, 2]
+        sensors = [1, 2, 3]
+        recordings = [1] * 7
+
+    assert describe(Study()) == "s subjects: 2 sensors: 3 recordings: 7"
