@@ -53,7 +53,18 @@ class NotebookSetup(NamedTuple):
 
 
 def describe(study: Study) -> str:
-    """``"<name> subjects: <n> sensors: <n> recordings: <n>"``."""
+    """The line a notebook prints about its study.
+
+    Parameters
+    ----------
+    study
+        A loaded study (name, subjects, sensors, recordings).
+
+    Returns
+    -------
+    str
+        ``"<name> subjects: <n> sensors: <n> recordings: <n>"``.
+    """
     return (f"{study.name} subjects: {len(study.subjects)} sensors: {len(study.sensors)} "
             f"recordings: {len(study.recordings)}")
 

@@ -62,7 +62,18 @@ def plane_normals(samples) -> dict[str, np.ndarray]:
 
 
 def axis_angle_deg(normal, axis) -> float:
-    """Angle in degrees between the lines of two unit vectors (sign-free, 0-90 deg)."""
+    """Angle between the lines of two unit vectors, sign-free.
+
+    Parameters
+    ----------
+    normal, axis
+        Unit 3-vectors (a plane normal's sign is arbitrary).
+
+    Returns
+    -------
+    float
+        ``arccos |normal . axis|`` in degrees, 0-90.
+    """
     cosine = abs(float(np.asarray(normal, dtype=float) @ np.asarray(axis, dtype=float)))
     return float(np.degrees(np.arccos(min(1.0, cosine))))
 

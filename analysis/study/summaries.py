@@ -54,7 +54,18 @@ def requirement_medians(quality: pd.DataFrame) -> pd.DataFrame:
 
 
 def median_abs_lag_samples(correlations: pd.DataFrame) -> float:
-    """Median absolute lag (samples) of the alignments of :func:`analysis.study.objectives.correlation_table`."""
+    """Median absolute clock offset found when aligning two sensors.
+
+    Parameters
+    ----------
+    correlations
+        From :func:`analysis.study.objectives.correlation_table` (column ``lag_samples``).
+
+    Returns
+    -------
+    float
+        The median of ``|lag_samples|``, in samples.
+    """
     return float(correlations["lag_samples"].abs().median())
 
 

@@ -45,7 +45,18 @@ TrueCalibrations = dict[tuple[str, str], np.ndarray]
 
 
 def sensor_truth_path(study_root: str | Path) -> Path:
-    """``<study_root>/truth/sensors.csv`` (whether or not it exists)."""
+    """Where a study keeps its true sensor rotations.
+
+    Parameters
+    ----------
+    study_root
+        The study folder.
+
+    Returns
+    -------
+    pathlib.Path
+        ``<study_root>/truth/sensors.csv``, whether or not it exists.
+    """
     return Path(study_root) / TRUTH_FOLDER / SENSOR_TRUTH_FILE
 
 
