@@ -5,7 +5,10 @@ moments), ``objectives`` (the five objectives: calibrations of every site, test 
 correlations, convergence, test-retest, cross-test, set comparisons), ``pipeline`` (a study
 folder to calibrations in one call), ``stats`` (summaries and tests), ``tables`` and ``figures``
 (the paper's layouts and the one figure style; builders compute nothing beyond what they draw),
-``outputs`` (atomic CSV/Markdown/PNG/PDF writers) and ``bench`` (``make bench``).
+``outputs`` (atomic CSV/Markdown/PNG/PDF writers), ``truth`` (a simulated study's ground truth and
+the accuracy against it), ``plane_fit`` (Figure 2's two normals), ``summaries`` (small summaries
+shown by the notebooks), ``notebook`` (the one setup call of every notebook) and ``bench``
+(``make bench``).
 """
 
 from analysis._lazy import lazy_exports
@@ -20,6 +23,9 @@ _PUBLIC = {
     **{name: "analysis.study.pipeline" for name in ("Prepared", "prepare", "resolve")},
     **{name: "analysis.study.stats" for name in ("format_mean_sd", "mean_sd", "paired_t_test", "summarise")},
     **{name: "analysis.study.outputs" for name in ("rounded", "save_figure", "write_table")},
+    **{name: "analysis.study.truth" for name in ("accuracy_table", "read_true_calibrations")},
+    **{name: "analysis.study.stats" for name in ("ols_anova",)},
+    **{name: "analysis.study.notebook" for name in ("setup",)},
 }
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())
