@@ -50,6 +50,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from analysis.atomic import atomic_write
 from analysis.errors import StudyError
 from analysis.frames import (
     ACC_UNIT_TO_M_S2,
@@ -87,7 +88,6 @@ __all__ = [
     "StudyError",
     "load_study",
     "read_recording",
-    "atomic_write",
     "write_recording",
     "write_table",
 ]
@@ -1163,20 +1163,6 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
 # --------------------------------------------------------------------------------------
 # Writing (atomic: a failed write leaves any previous file intact)
 # --------------------------------------------------------------------------------------
-
-
-def atomic_write(path: Path, write) -> Path:
-    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def write_table(path: str | Path, frame: pd.DataFrame) -> None:

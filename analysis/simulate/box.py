@@ -19,17 +19,17 @@ applied the matrices to ``B1`` and ``B2``.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
+from analysis.atomic import staged_folder
 from analysis.protocol import BOX_TESTS, STATIC_TEST
 from analysis.layout import write_recording, write_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
-from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns, _replace_folder
+from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns
 from analysis.simulate.imu import DeviceModel, device_readings, skin_imu_signals
 from analysis.simulate.rigid import SegmentMotion
 from analysis.simulate.sensors import paper_layout
@@ -151,9 +151,13 @@ def _box_motion(test: str, plan: dict, time_s: np.ndarray) -> tuple[SegmentMotio
 def generate_box_study(out_dir: str | Path, options: SimulationOptions = SimulationOptions()) -> Path:
     """Write the box experiment as a study (same layout; ``truth/`` with the box calibration)."""
     out_dir = Path(out_dir)
-    tmp = out_dir.with_name(f".{out_dir.name}.tmp")
-    if tmp.exists():
-        shutil.rmtree(tmp)
+    with staged_folder(out_dir) as tmp:
+        _write_box(tmp, options)
+    return out_dir
+
+
+def _write_box(tmp: Path, options: SimulationOptions) -> None:
+    """Everything :func:`generate_box_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
     sensors = box_sensors(options)
     write_table(tmp / "subjects.csv", pd.DataFrame([{"subject_id": "BOX", "age": "", "height_cm": "", "weight_kg": ""}]))
@@ -202,8 +206,6 @@ def generate_box_study(out_dir: str | Path, options: SimulationOptions = Simulat
         "box_size_m": BOX_SIZE_M, "positions_m": {s["spec"].sensor_id: s["position_m"] for s in sensors},
         "plans": {f"{t}/r{r}": _plan(t, r, options) for t, r in jobs},
     }), encoding="utf-8")
-    _replace_folder(tmp, out_dir)
-    return out_dir
 
 
 __all__ = ["BOX_SIZE_M", "generate_box_study", "box_sensors"]

@@ -21,7 +21,6 @@ a previous study intact.
 from __future__ import annotations
 
 import json
-import shutil
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
@@ -29,6 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
+from analysis.atomic import staged_folder
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.paper.published import table1
 from analysis.protocol import MOTION_TESTS, STATIC_TEST
@@ -336,9 +336,13 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
                    progress: bool = False) -> Path:
     """Write the simulated study (see the module docstring); returns its folder."""
     out_dir = Path(out_dir)
-    tmp = out_dir.with_name(f".{out_dir.name}.tmp")
-    if tmp.exists():
-        shutil.rmtree(tmp)
+    with staged_folder(out_dir) as tmp:
+        _write_cohort(tmp, options, progress=progress, name=out_dir.name)
+    return out_dir
+
+
+def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name: str) -> None:
+    """Everything :func:`generate_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
     subjects = [make_subject(row, index, options) for index, row in enumerate(subject_table(options))]
     write_table(tmp / "subjects.csv", pd.DataFrame(subject_table(options)))
@@ -352,7 +356,7 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(jobs, desc=f"simulate {out_dir.name}")
+        iterator = tqdm(jobs, desc=f"simulate {name}")
     for subject, test, rep in iterator:
         columns, plan, offset = simulate_recording(subject, test, rep, options)
         relative = f"recordings/{subject.subject_id}/{test}_r{rep}.parquet"
@@ -396,16 +400,3 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
         },
     }
     (tmp / "truth" / "parameters.json").write_text(_json(parameters), encoding="utf-8")
-    _replace_folder(tmp, out_dir)
-    return out_dir
-
-
-def _replace_folder(tmp: Path, out_dir: Path) -> None:
-    old = out_dir.with_name(f".{out_dir.name}.old")
-    if old.exists():
-        shutil.rmtree(old)
-    if out_dir.exists():
-        out_dir.rename(old)
-    tmp.rename(out_dir)
-    if old.exists():
-        shutil.rmtree(old)

@@ -26,7 +26,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from analysis import paths
-from analysis.layout import atomic_write, load_study
+from analysis.atomic import atomic_write
+from analysis.layout import load_study
 from analysis.study.objectives import calibrate_study, convergence_table, cross_test_table
 from analysis.study.reduce import ReducedStudy, reduce_recording
 

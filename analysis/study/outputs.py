@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.layout import atomic_write
+from analysis.atomic import atomic_write
 from analysis.study.stats import to_markdown
 
 #: Decimals kept in CSV tables (the paper prints 2-3).
