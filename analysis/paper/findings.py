@@ -533,8 +533,18 @@ def _chk_higher_than(tables):
 
 
 def _chk_cells(tables, *, where, relation, bound):
-    """Every Table 11 cell at ``where`` is ``relation`` (">", "<", "<=") ``bound``."""
+    """Every Table 11 cell at ``where`` is ``relation`` (">", "<", "<=") ``bound``; each value
+    ``where`` lists must be in the table (the pairs for each listed segment)."""
     cells = _select(tables, "table11", **where)
+    for column, value in where.items():
+        listed = value if isinstance(value, tuple) else (value,)
+        missing = [v for v in listed if v not in set(cells[column])]
+        if column == "tex_pair" and "segment" in where:
+            segments = where["segment"] if isinstance(where["segment"], tuple) else (where["segment"],)
+            present = set(zip(cells["tex_pair"], cells["segment"]))
+            missing = [f"{p} {s}" for s in segments for p in listed if (p, s) not in present]
+        if missing:
+            raise Undecidable(f"table11 has no cell for {', '.join(map(str, missing))}")
     values = _values(cells, "table11", "mean")
     compare = {">": values > bound, "<": values < bound, "<=": values <= bound}[relation]
     return Verdict(bool(compare.all()), ", ".join(f"{r.tex_pair} {r.segment} {r.mean:.2f}" for r in cells.itertuples()))

@@ -1,6 +1,8 @@
 """Tests for analysis.paper.published (the published values of Kong et al. 2016, Tables 1-11).
 
-Spot values below are read again from the paper's text, independently of the module.
+The values are checked against the paper's text (``paper.SOURCE_TEXT``), read again here with
+this file's own parsing and column labels, independently of the module's transcription; those
+tests skip, with the reason, where the text is not available.
 """
 
 from __future__ import annotations
@@ -8,11 +10,11 @@ from __future__ import annotations
 import math
 import re
 
-import numpy as np
 import pandas as pd
 import pytest
 
 from analysis.paper import published as paper
+
 TABLE_FUNCTIONS = {
     "table1": paper.table1,
     "table1_summary": paper.table1_summary,
@@ -31,7 +33,6 @@ TABLE_FUNCTIONS = {
     "table11": paper.table11,
     "printed_rows": paper.printed_rows,
     "reference_values": paper.reference_values,
-    "findings": paper.findings,
 }
 
 SHAPES = {
@@ -69,15 +70,6 @@ COLUMNS = {
     "table10_p": ["segment", "p_label", "p_value", "p_upper"],
     "table11": ["tex_pair", "tex_a", "tex_b", "segment", "mean", "sd"],
 }
-
-
-def cell(frame, value="mean", **keys):
-    mask = np.ones(len(frame), dtype=bool)
-    for k, v in keys.items():
-        mask &= (frame[k] == v).to_numpy()
-    selected = frame.loc[mask, value]
-    assert len(selected) == 1, keys
-    return selected.iloc[0]
 
 
 # ---- constants ------------------------------------------------------------------------
@@ -120,17 +112,6 @@ def test_returned_frames_are_independent_copies(name):
     pd.testing.assert_frame_equal(again, reference)
 
 
-def test_findings_claims_are_independent():
-    first = paper.findings()
-    claim = next(c for c in first["claim"] if isinstance(c, dict) and "where" in c)
-    claim["where"]["segment"] = "mutated"
-    claim["value"] = -1
-    assert all(
-        c is None or (c.get("value") != -1 and c.get("where", {}).get("segment") != "mutated")
-        for c in paper.findings()["claim"]
-    )
-
-
 def test_tidy_keys_are_unique():
     keys = {
         "table2": ["test", "imu"],
@@ -159,16 +140,65 @@ def test_vocabularies():
     assert set(paper.table4()["test"]) == set(paper.BOX_TESTS) == {"around_one_edge", "random_rotation"}
 
 
-# ---- Table 1 --------------------------------------------------------------------------
+# ---- the paper's text, read again here ---------------------------------------------------
+
+#: The text's column labels, mapped by this file (independently of the module's own labels).
+SEGMENT_OF_LABEL = {"Head": "head", "Chest": "chest", "Waist": "waist", "Thighs": "thigh", "Shanks": "shank",
+                    "Feet": "foot"}
+PM = re.compile(r"(\d+\.\d+)±\s*(\d+\.\d+)")
 
 
-def test_table1_values():
+def source_lines():
+    if not paper.SOURCE_TEXT.is_file():
+        pytest.skip(f"source text not available at {paper.SOURCE_TEXT}")
+    return [line.strip() for line in paper.SOURCE_TEXT.read_text(encoding="utf-8").splitlines()]
+
+
+def text_table(number, labels):
+    """The rest of the first line starting with each label after the caption "Table <number>."."""
+    lines = source_lines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"Table {number}. "))
+    out = {}
+    for label in labels:
+        line = next(line for line in lines[start:] if line.startswith(label + " "))
+        out[label] = line[len(label) + 1:]
+    return out
+
+
+def pm_cells(text):
+    cells = [(float(m), float(s)) for m, s in PM.findall(text)]
+    assert cells and not PM.sub("", text).strip(), text
+    return cells
+
+
+def text_legend(number):
+    """The p-value legend after Table <number>: {"**": 0.01} for "** p < 0.01"."""
+    lines = source_lines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"Table {number}. "))
+    line = next(line for line in lines[start:] if re.match(r"^\*+ p < ", line))
+    stars, bound = re.match(r"^(\*+) p < (\d\.\d+)", line).groups()
+    return {stars: float(bound)}
+
+
+def test_imu_segments_as_in_the_header_of_table_3():
+    header = text_table(3, ["Head", "Tap"])
+    segments = [SEGMENT_OF_LABEL[label] for label in ("Head " + header["Head"]).split()]
+    imus = header["Tap"].split()
+    mapping = {int(i): segment for group, segment in zip(imus, segments, strict=True)
+               for i in group.removeprefix("IMU").split(",")}
+    assert mapping == paper.IMU_SEGMENT
+    assert list(segments) == list(paper.SEGMENTS)
+
+
+def test_table1_as_in_the_text():
+    rows = text_table(1, ["Subject", "Age", "Height (cm)", "Weight (kg)", "BMI"])
+    assert rows["Subject"].split() == ["S1", "S2", "S3", "S4", "S5", "Mean", "SD"]
     t1 = paper.table1().set_index("subject")
-    assert list(t1.index) == ["S1", "S2", "S3", "S4", "S5"]
-    assert list(t1["age"]) == [27, 23, 23, 22, 26]
-    assert list(t1["height_cm"]) == [174, 173, 166, 169, 187]
-    assert list(t1["weight_kg"]) == [90, 80, 68, 56, 84]
-    assert t1.loc["S4", "bmi"] == 19.6
+    summary = paper.table1_summary().set_index("statistic")
+    for label, column in (("Age", "age"), ("Height (cm)", "height_cm"), ("Weight (kg)", "weight_kg"), ("BMI", "bmi")):
+        values = [float(v) for v in rows[label].split()]
+        assert list(t1[column]) == values[:5], label
+        assert [summary.loc["mean", column], summary.loc["sd", column]] == values[5:], label
 
 
 def test_table1_bmi_consistent_with_height_and_weight():
@@ -180,8 +210,6 @@ def test_table1_bmi_consistent_with_height_and_weight():
 def test_table1_summary_is_sample_mean_and_sd():
     t1 = paper.table1()
     summary = paper.table1_summary().set_index("statistic")
-    assert summary.loc["mean", "age"] == 24.2
-    assert summary.loc["sd", "weight_kg"] == 13.6
     # BMI from the unrounded height and weight: the mean of the five printed BMIs is 24.94,
     # the printed mean 25.0 is the rounded mean of the unrounded BMIs (24.95).
     values = t1.assign(bmi=t1["weight_kg"] / (t1["height_cm"] / 100.0) ** 2)
@@ -192,33 +220,24 @@ def test_table1_summary_is_sample_mean_and_sd():
         assert abs(values[column].std(ddof=0) - summary.loc["sd", column]) > 0.05, column
 
 
-# ---- Table 2 --------------------------------------------------------------------------
-
-
-def test_table2_yes_cells_exactly_as_published():
-    t2 = paper.table2()
-    yes = {(r.test, r.imu) for r in t2.itertuples() if r.resettable}
-    expected = (
-        {("T1", i) for i in (1, 2, 3)}
-        | {("T2", i) for i in (1, 2, 3)}
-        | {("T3", i) for i in (1, 2, 3, 4, 7)}
-        | {("T4", i) for i in (5, 6, 8, 9)}
-        | {("T5", i) for i in range(4, 10)}
-        | {("T6", i) for i in range(4, 10)}
-    )
-    assert yes == expected
-    assert t2["resettable"].dtype == bool
+def test_table2_as_in_the_text():
+    rows = text_table(2, ["Tex", *paper.TESTS])
+    assert rows["Tex"].split() == [f"IMU{i}" for i in range(1, 10)]
+    t2 = paper.table2().set_index(["test", "imu"])["resettable"]
+    assert t2.dtype == bool
+    for test in paper.TESTS:
+        cells = rows[test].split()
+        assert len(cells) == 9 and set(cells) <= {"Yes", "No"}
+        assert [t2[(test, imu)] for imu in range(1, 10)] == [c == "Yes" for c in cells], test
 
 
 def test_table2_segments_and_sides():
     t2 = paper.table2()
     assert all(t2["segment"] == t2["imu"].map(paper.IMU_SEGMENT))
     assert all(t2["side"] == t2["imu"].map(paper.IMU_SIDE))
+    # "Upper Body Right Leg Left Leg" over IMU1-3, IMU4-6, IMU7-9
     assert set(t2.loc[t2["side"] == "right", "imu"]) == {4, 5, 6}
     assert set(t2.loc[t2["side"] == "left", "imu"]) == {7, 8, 9}
-
-
-# ---- correlation tables ---------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name,column", [
@@ -230,73 +249,90 @@ def test_correlations_in_unit_interval(name, column):
     assert values.between(0.0, 1.0).all()
 
 
-def test_table3_spot_values():
-    t3 = paper.table3()
-    assert cell(t3, tap="T6", segment="foot") == 0.803
-    assert cell(t3, "sd", tap="T6", segment="foot") == 0.069
-    assert cell(t3, tap="T2", segment="waist") == 0.841
-    assert cell(t3, "sd", tap="T2", segment="waist") == 0.287
-    assert cell(t3, tap="T6", segment="head") == 0.986
-    assert cell(t3, tap="T4", segment="waist") == 0.950
-    assert cell(t3, "sd", tap="T1", segment="shank") == 0.0
+def test_table3_as_in_the_text():
+    rows = text_table(3, ["Head", *paper.TESTS])
+    segments = [SEGMENT_OF_LABEL[label] for label in ("Head " + rows["Head"]).split()]
+    t3 = paper.table3().set_index(["tap", "segment"])
+    compared = 0
+    for tap in paper.TESTS:
+        for segment, (mean, sd) in zip(segments, pm_cells(rows[tap]), strict=True):
+            assert (t3.loc[(tap, segment), "mean"], t3.loc[(tap, segment), "sd"]) == (mean, sd), (tap, segment)
+            compared += 1
+    assert compared == len(t3) == 36
     assert (t3["sd"] >= 0).all()
 
 
-def test_table4_and_5_spot_values():
-    t4, t5 = paper.table4(), paper.table5()
-    assert cell(t4, "correlation", test="random_rotation", imu=9) == 0.947
-    assert cell(t4, "correlation", test="around_one_edge", imu=2) == 0.999
-    assert cell(t5, "correlation", test="random_rotation", imu=6) == 0.988
-    assert cell(t5, "correlation", test="around_one_edge", imu=5) == 0.996
-    assert sorted(t4["imu"].unique()) == list(range(1, 10))
+def test_tables_4_and_5_as_in_the_text():
+    for number, table in ((4, paper.table4()), (5, paper.table5())):
+        rows = text_table(number, ["Tap", "Around one edge", "Random rotation"])
+        assert rows["Tap"].split() == [f"IMU{i}" for i in range(1, 10)]
+        values = table.set_index(["test", "imu"])["correlation"]
+        for label, test in (("Around one edge", "around_one_edge"), ("Random rotation", "random_rotation")):
+            cells = [float(v) for v in rows[label].split()]
+            assert [values[(test, imu)] for imu in range(1, 10)] == cells, (number, label)
+        assert len(values) == 18
 
 
-def test_table6_only_the_three_published_cells():
+def test_table6_as_in_the_text():
+    rows = text_table(6, ["Segments Pair", "Head-Chest", "Thighs-Shanks"])
+    assert rows["Segments Pair"].split() == ["T1", "T2", "T5"]
     t6 = paper.table6()
+    # The placement of the three printed cells (module docstring): head-chest T1, T2; thighs-shanks T5.
     assert set(zip(t6["segment_pair"], t6["tap"])) == {
         ("head-chest", "T1"), ("head-chest", "T2"), ("thighs-shanks", "T5")
     }
-    assert cell(t6, segment_pair="head-chest", tap="T1") == 0.956
-    assert cell(t6, "sd", segment_pair="head-chest", tap="T2") == 0.015
-    assert cell(t6, segment_pair="thighs-shanks", tap="T5") == 0.977
+    for label, pair in (("Head-Chest", "head-chest"), ("Thighs-Shanks", "thighs-shanks")):
+        cells = t6[t6["segment_pair"] == pair].sort_values("tap")
+        assert list(zip(cells["mean"], cells["sd"])) == pm_cells(rows[label]), label
 
 
-def test_table7_values_and_p():
-    t7 = paper.table7()
-    assert cell(t7, segment_pair="head-chest", set="frontal") == 0.966
-    assert cell(t7, "sd", segment_pair="head-chest", set="lateral") == 0.033
-    assert cell(t7, "sd", segment_pair="thighs-shanks", set="lateral") == 0.021
+def test_table7_as_in_the_text():
+    rows = text_table(7, ["Type", "Frontal/back Set", "Lateral set", "p value"])
+    pairs = {"Head-Chest": "head-chest", "Thighs-Shanks": "thighs-shanks"}
+    columns = [pairs[label] for label in rows["Type"].split()]
+    t7 = paper.table7().set_index(["segment_pair", "set"])
+    for label, set_name in (("Frontal/back Set", "frontal"), ("Lateral set", "lateral")):
+        for pair, (mean, sd) in zip(columns, pm_cells(rows[label]), strict=True):
+            assert (t7.loc[(pair, set_name), "mean"], t7.loc[(pair, set_name), "sd"]) == (mean, sd)
+    legend = text_legend(7)
     p = paper.table7_p().set_index("segment_pair")
-    assert p.loc["head-chest", "p_label"] == "**"
-    assert math.isnan(p.loc["head-chest", "p_value"])
-    assert p.loc["head-chest", "p_upper"] == 0.01
-    assert p.loc["thighs-shanks", "p_label"] == "0.682"
-    assert p.loc["thighs-shanks", "p_value"] == 0.682
-    assert math.isnan(p.loc["thighs-shanks", "p_upper"])
+    for pair, token in zip(columns, rows["p value"].split(), strict=True):
+        assert p.loc[pair, "p_label"] == token
+        if token in legend:
+            assert math.isnan(p.loc[pair, "p_value"]) and p.loc[pair, "p_upper"] == legend[token]
+        else:
+            assert p.loc[pair, "p_value"] == float(token) and math.isnan(p.loc[pair, "p_upper"])
 
 
-# ---- angle tables ---------------------------------------------------------------------
+def test_tables_8_and_10_as_in_the_text():
+    for number, table, p in ((8, paper.table8(), paper.table8_p()), (10, paper.table10(), paper.table10_p())):
+        rows = text_table(number, ["Head", "Frontal/back set", "Lateral set", "p value"])
+        segments = [SEGMENT_OF_LABEL[label] for label in ("Head " + rows["Head"]).split()]
+        values = table.set_index(["segment", "set"])["mean_angle_deg"]
+        for label, set_name in (("Frontal/back set", "frontal"), ("Lateral set", "lateral")):
+            cells = [float(v) for v in rows[label].split()]
+            assert [values[(s, set_name)] for s in segments] == cells, (number, label)
+        legend = text_legend(number)
+        p = p.set_index("segment")
+        for segment, token in zip(segments, rows["p value"].split(), strict=True):
+            assert p.loc[segment, "p_label"] == token and p.loc[segment, "p_upper"] == legend[token]
+            assert math.isnan(p.loc[segment, "p_value"])
 
 
-def test_tables_8_and_10_spot_values_and_p():
-    t8, t10 = paper.table8(), paper.table10()
-    assert cell(t8, "mean_angle_deg", segment="foot", set="frontal") == 1.280
-    assert cell(t8, "mean_angle_deg", segment="waist", set="lateral") == 0.833
-    assert cell(t10, "mean_angle_deg", segment="shank", set="frontal") == 1.011
-    assert cell(t10, "mean_angle_deg", segment="waist", set="lateral") == 1.137
-    for p in (paper.table8_p(), paper.table10_p()):
-        assert list(p["segment"]) == list(paper.SEGMENTS)
-        assert (p["p_label"] == "***").all()
-        assert p["p_value"].isna().all()
-        assert (p["p_upper"] == 0.001).all()
+def sparse_as_in_the_text(number, table, key, labels):
+    """A sparse table's printed cells, in the text's order, are the tidy cells of the row in
+    the paper's column order (which columns they fill is checked against Table 2)."""
+    rows = text_table(number, labels)
+    order = {s: i for i, s in enumerate(paper.SEGMENTS)}
+    for label in labels:
+        cells = table[table[key] == label].sort_values("segment", key=lambda s: s.map(order))
+        assert list(zip(cells["mean"], cells["sd"])) == pm_cells(rows[label]), label
+    assert sorted(table[key].unique()) == sorted(labels)
 
 
-def test_table9_spot_values_and_layout():
+def test_table9_as_in_the_text_and_layout():
     t9 = paper.table9()
-    assert cell(t9, tex="T5", segment="foot") == 1.635
-    assert cell(t9, "sd", tex="T5", segment="foot") == 2.689
-    assert cell(t9, tex="T3", segment="thigh") == 0.384
-    assert cell(t9, tex="T4", segment="shank") == 0.770
+    sparse_as_in_the_text(9, t9, "tex", list(paper.TESTS))
     # Each test's cells are the segments it can reset (Table 2).
     t2 = paper.table2()
     for tex, group in t9.groupby("tex"):
@@ -304,13 +340,10 @@ def test_table9_spot_values_and_layout():
         assert set(group["segment"]) == resettable, tex
 
 
-def test_table11_spot_values_and_layout():
+def test_table11_as_in_the_text_and_layout():
     t11 = paper.table11()
-    assert cell(t11, tex_pair="T3-T5", segment="thigh") == 13.66
-    assert cell(t11, "sd", tex_pair="T3-T5", segment="thigh") == 5.50
-    assert cell(t11, tex_pair="T5-T6", segment="shank") == 5.12
-    assert cell(t11, tex_pair="T4-T6", segment="foot") == 9.84
-    assert cell(t11, tex_pair="T1-T3", segment="waist") == 5.39
+    pairs = ["T1-T2", "T1-T3", "T2-T3", "T3-T5", "T3-T6", "T4-T5", "T4-T6", "T5-T6"]
+    sparse_as_in_the_text(11, t11, "tex_pair", pairs)
     assert (t11["tex_pair"] == t11["tex_a"] + "-" + t11["tex_b"]).all()
     # A segment appears in a pair only if both tests can reset it (Table 2).
     t2 = paper.table2()
@@ -356,86 +389,4 @@ def test_printed_rows_appear_verbatim_in_the_source_text():
     rows = paper.printed_rows()
     assert len(rows) == 45
     missing = [r.text for r in rows.itertuples() if r.text not in text]
-    assert not missing
-
-
-# ---- findings -------------------------------------------------------------------------
-
-
-REQUIRED_FINDINGS = {
-    "obj1_high_correlation",
-    "obj1_minimum_about_0_8",
-    "obj1_tap_segment_not_tex",
-    "obj1_head_highest",
-    "obj1_waist_and_fast_tests_lower",
-    "obj1_box_around_one_edge",
-    "obj1_box_random_rotation",
-    "obj1_box_gyro_higher",
-    "obj2_head_chest_lateral_better",
-    "obj3_incremental_max_2_5",
-    "obj3_incremental_below_1_after_3",
-    "obj3_to_last_lower_limbs_larger",
-    "obj3_to_last_waist_feet_highest",
-    "obj3_t6_smaller_than_t5",
-    "obj3_frontal_upper_lateral_lower",
-    "obj3_thighs_t3_exception",
-    "obj4_t5_and_feet_over_1",
-    "obj5_head_chest_small",
-    "obj5_thighs_t3_over_10",
-    "obj5_thighs_t5_t6_below_5",
-    "obj5_shanks_below_5_except_t5_t6",
-    "obj5_feet_8_to_10",
-    "obj5_recommendation",
-}
-
-
-def test_findings_structure():
-    f = paper.findings()
-    assert list(f.columns) == [
-        "id", "objective", "objectives", "section", "text", "evidence", "claim", "check", "note"
-    ]
-    assert f["id"].is_unique
-    assert REQUIRED_FINDINGS <= set(f["id"])
-    assert set(f["objective"]) == {1, 2, 3, 4, 5}
-    assert all(o == os[0] and set(os) <= {1, 2, 3, 4, 5} for o, os in zip(f["objective"], f["objectives"]))
-    assert set(f["section"]) <= {"3.1", "3.2", "3.3", "3.4", "3.5", "4", "5"}
-    assert all(isinstance(t, str) and t for t in f["text"])
-    assert all(c is None or callable(c) for c in f["check"])
-
-
-def test_every_checkable_finding_holds_on_the_tables():
-    f = paper.findings()
-    checkable = f[f["check"].notna()]
-    assert len(checkable) >= 25
-    failed = [fid for fid, check in zip(checkable["id"], checkable["check"]) if check() is not True]
-    assert not failed
-
-
-def test_findings_numbers_are_quoted_as_printed():
-    text = paper.findings().set_index("id")["text"]
-    assert "over 0.95" in text["obj1_high_correlation"]
-    assert "0.986 in T6" in text["obj1_head_highest"]
-    assert "larger or equal to 0.998" in text["obj1_box_around_one_edge"]
-    assert "around 0.97" in text["obj1_box_random_rotation"]
-    assert "2.5°" in text["obj3_incremental_max_2_5"]
-    assert "less than 3 degrees" in text["obj3_to_last_lower_limbs_larger"]
-    assert "over 10 degrees" in text["obj5_thighs_t3_over_10"]
-    assert "8 to 10 degrees" in text["obj5_feet_8_to_10"]
-    assert "(T3)" in text["obj5_recommendation"] and "(T6)" in text["obj5_recommendation"]
-
-
-def test_finding_texts_are_quotes_from_the_source_text():
-    if not paper.SOURCE_TEXT.is_file():
-        pytest.skip(f"source text not available at {paper.SOURCE_TEXT}")
-    source = re.sub(r"\s+", " ", paper.SOURCE_TEXT.read_text(encoding="utf-8"))
-    # Extraction artefacts: the text prints 0_i R over two lines ("0 i R"), vectors as
-    # "~x0", the degree sign as "\u25e6" and a curly apostrophe; the findings write "R",
-    # "x0", "\u00b0" and "'".
-    source = re.sub(r"0 i R", "R", source)
-    source = source.replace("~", "").replace("\u25e6", "\u00b0").replace("\u2019", "'")
-    missing = []
-    for fid, text in zip(paper.findings()["id"], paper.findings()["text"]):
-        for part in text.split(" ... "):
-            if part.strip() not in source:
-                missing.append((fid, part))
     assert not missing
