@@ -6,7 +6,7 @@ import pytest
 
 import analysis
 
-PACKAGES = ["analysis", "analysis.method", "analysis.study"]
+PACKAGES = ["analysis", "analysis.method", "analysis.study", "analysis.paper"]
 
 
 @pytest.mark.parametrize("package", PACKAGES)
@@ -29,3 +29,12 @@ def test_the_names_a_user_needs_are_top_level():
     from analysis import AnalysisError, CalibrationError, StudyError, calibrate, load_study  # noqa: F401
 
     assert issubclass(StudyError, AnalysisError) and issubclass(CalibrationError, AnalysisError)
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_export_shadows_a_submodule(package):
+    import pkgutil
+
+    module = importlib.import_module(package)
+    submodules = {info.name for info in pkgutil.iter_modules(module.__path__)}
+    assert not submodules & set(module.__all__), package

@@ -39,13 +39,14 @@ import numpy as np
 import pandas as pd
 
 from analysis.paper import findings as paper_findings
+from analysis import protocol
 from analysis.paper import published as paper
 from analysis.study.objectives import set_comparison
 from analysis.study.stats import summarise
 
 __all__ = ["compare_all", "findings_check", "reproduced_tables"]
 
-_BOX_TEST = {"B1": "around_one_edge", "B2": "random_rotation"}
+_BOX_TEST = dict(zip(protocol.BOX_TESTS, paper.BOX_TESTS, strict=True))
 
 
 def _read(folder: Path, name: str) -> pd.DataFrame | None:

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import protocol
 from analysis.paper import published as paper
 
 __all__ = [
@@ -61,8 +62,8 @@ __all__ = [
     "recommendation_table",
 ]
 
-UPPER_BODY: tuple[str, ...] = tuple(s for s in paper.SEGMENTS if paper.SEGMENT_REGION[s] == "upper_body")
-LOWER_BODY: tuple[str, ...] = tuple(s for s in paper.SEGMENTS if paper.SEGMENT_REGION[s] == "lower_body")
+UPPER_BODY: tuple[str, ...] = protocol.UPPER_BODY
+LOWER_BODY: tuple[str, ...] = protocol.LOWER_BODY
 
 
 # --------------------------------------------------------------------------------------

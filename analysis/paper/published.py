@@ -87,6 +87,7 @@ import re
 
 import pandas as pd
 
+from analysis import protocol
 from analysis.paths import SHARED_DIR
 
 __all__ = [
@@ -128,17 +129,10 @@ DOI = "10.3390/s16122011"
 #: The extracted text the values were transcribed from (outside the repository).
 SOURCE_TEXT = SHARED_DIR / "seeds" / "000_26d82d0d697a5043.txt"
 
-#: Body segments, in the paper's column order (Tables 3, 8-11).
-SEGMENTS: tuple[str, ...] = ("head", "chest", "waist", "thigh", "shank", "foot")
+#: Body segments, in the paper's column order (Tables 3, 8-11): :data:`analysis.protocol.SEGMENTS`.
+SEGMENTS: tuple[str, ...] = protocol.SEGMENTS
 #: The paper's "Upper Body" / "Lower Body" column groups.
-SEGMENT_REGION: dict[str, str] = {
-    "head": "upper_body",
-    "chest": "upper_body",
-    "waist": "upper_body",
-    "thigh": "lower_body",
-    "shank": "lower_body",
-    "foot": "lower_body",
-}
+SEGMENT_REGION: dict[str, str] = {s: "upper_body" if s in protocol.UPPER_BODY else "lower_body" for s in SEGMENTS}
 #: Segment of each IMU number (1-9) of one sensor set.
 IMU_SEGMENT: dict[int, str] = {
     1: "head", 2: "chest", 3: "waist",
@@ -152,13 +146,13 @@ IMU_SIDE: dict[int, str] = {
     7: "left", 8: "left", 9: "left",
 }
 #: Motion tests T1-T6 (T0, quiet standing, gives only the vertical).
-TESTS: tuple[str, ...] = ("T1", "T2", "T3", "T4", "T5", "T6")
+TESTS: tuple[str, ...] = protocol.MOTION_TESTS
 #: Sensor sets: the paper's "Frontal/back Set" and "Lateral Set".
-SETS: tuple[str, ...] = ("frontal", "lateral")
+SETS: tuple[str, ...] = protocol.SETS
 #: Segment pairs of Objective 2 (Tables 6-7).
-SEGMENT_PAIRS: tuple[str, ...] = ("head-chest", "thighs-shanks")
-#: The two aluminium-box tests (Tables 4-5).
-BOX_TESTS: tuple[str, ...] = ("around_one_edge", "random_rotation")
+SEGMENT_PAIRS: tuple[str, ...] = tuple(protocol.SEGMENT_PAIRS)
+#: The two aluminium-box tests (Tables 4-5), as keys of the published tables.
+BOX_TESTS: tuple[str, ...] = tuple(label.replace(" ", "_") for label in protocol.BOX_TESTS.values())
 
 # --------------------------------------------------------------------------------------
 # The published rows, as printed.  This is the only place the numbers are typed in.
