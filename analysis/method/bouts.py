@@ -384,21 +384,6 @@ def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
 # --------------------------------------------------------------------------- attitude
 
 
-def _quat_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product of (…, 4) scalar-last quaternions (scipy's order), ``p ⊗ q``."""
-    px, py, pz, pw = np.moveaxis(p, -1, 0)
-    qx, qy, qz, qw = np.moveaxis(q, -1, 0)
-    return np.stack(
-        (
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-            pw * qw - px * qx - py * qy - pz * qz,
-        ),
-        axis=-1,
-    )
-
-
 def _attitude_quaternions(gyr: np.ndarray, rate: float) -> np.ndarray:
     """(N, 4) quaternions of ``C(t)`` (sensor frame at sample t -> frame at sample 0)."""
     n = gyr.shape[0]
@@ -408,11 +393,12 @@ def _attitude_quaternions(gyr: np.ndarray, rate: float) -> np.ndarray:
     steps[1:] = Rotation.from_rotvec(midpoint / rate).as_quat()
     # Inclusive parallel-prefix (Hillis-Steele) product: after the pass with offset k,
     # steps[i] = Δ_{i-2k+1} ... Δ_i; composition is associative, so log2(N) vectorised
-    # passes give C(t) = Δ_1 Δ_2 ... Δ_t.
+    # passes give C(t) = Δ_1 Δ_2 ... Δ_t (scipy's ``p * q`` applies q first; it
+    # returns unit quaternions).
     offset = 1
     while offset < n:
-        steps[offset:] = _quat_multiply(steps[:-offset].copy(), steps[offset:])
-        steps /= np.linalg.norm(steps, axis=1, keepdims=True)
+        composed = Rotation.from_quat(steps[:-offset]) * Rotation.from_quat(steps[offset:])
+        steps[offset:] = composed.as_quat()
         offset *= 2
     return steps
 
@@ -548,8 +534,7 @@ def _twist_deg(q_start: np.ndarray, q_stop: np.ndarray, down_ref: np.ndarray) ->
     second (reference-frame coordinates); its twist about the down axis is the heading
     change, positive to the right, wrapped to (-180, 180].
     """
-    conj = q_start * np.array([-1.0, -1.0, -1.0, 1.0])
-    relative = _quat_multiply(q_stop, conj)
+    relative = (Rotation.from_quat(q_stop) * Rotation.from_quat(q_start).inv()).as_quat()
     along = np.einsum("...j,...j->...", relative[..., :3], down_ref)
     angle = 2.0 * np.arctan2(along, relative[..., 3])
     return np.degrees((angle + np.pi) % (2.0 * np.pi) - np.pi)
