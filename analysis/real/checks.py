@@ -1,7 +1,8 @@
 """Checks of the method on real recordings that have no ground-truth calibration.
 
-Each function takes arrays (from :mod:`analysis.real.readers` and :mod:`analysis.method.bouts`) and
-returns a tidy table; the real-data notebook only calls them.
+Each function takes arrays (from the readers of :mod:`analysis.real` and the bouts of
+:mod:`analysis.method.bouts`) and returns a tidy table or a row;
+:mod:`analysis.real.analyses` calls them on the example data sets.
 
 * :func:`equivariance` — rotate a recording by known random rotations; the calibration must
   change by exactly that rotation.  Measures how far each vertical estimator is off.
@@ -71,7 +72,23 @@ def equivariance(static_acc: np.ndarray, moments: MotionMoments | Sequence[Motio
 
 def split_half(vertical: np.ndarray, bout_moments: Sequence[MotionMoments], *, right_axis=None,
                sign_rule: str | None = None, plane_source: str = "acc") -> dict:
-    """Calibration from the first half of the bouts against the second half (in time order)."""
+    """Calibration from the first half of the bouts against the second half (in time order).
+
+    Parameters
+    ----------
+    vertical
+        ``i_z0`` used for both halves.
+    bout_moments
+        The bouts' moments in time order, at least 2; the first ``n // 2`` against the rest.
+    right_axis, sign_rule, plane_source
+        Of :func:`analysis.method.calibration.calibrate_from_moments`.
+
+    Returns
+    -------
+    dict
+        ``bouts_first``, ``bouts_second``, ``angle_deg`` (eq. 14 between the two
+        calibrations), ``meets_requirements_first``, ``meets_requirements_second``.
+    """
     n = len(bout_moments)
     if n < 2:
         raise CalibrationError(f"split-half needs at least 2 bouts, got {n}")
@@ -84,14 +101,40 @@ def split_half(vertical: np.ndarray, bout_moments: Sequence[MotionMoments], *, r
 
 
 def vertical_agreement(verticals: Mapping[str, np.ndarray], references: Mapping[str, np.ndarray]) -> pd.DataFrame:
-    """Angle between each sensor's quiet-stance vertical and a reference down axis (deg)."""
+    """Angle between each sensor's quiet-stance vertical and a reference down axis (deg).
+
+    Parameters
+    ----------
+    verticals, references
+        Sensor id -> down axis in the sensor frame (any length); sensors without a
+        reference are left out.
+
+    Returns
+    -------
+    pandas.DataFrame
+        sensor_id (sorted), angle_deg.
+    """
     rows = [{"sensor_id": sensor_id, "angle_deg": _angle_deg(verticals[sensor_id], references[sensor_id])}
             for sensor_id in sorted(verticals) if sensor_id in references]
     return pd.DataFrame(rows, columns=["sensor_id", "angle_deg"])
 
 
 def heading_deg(forward_global: np.ndarray, up_global=(0.0, 0.0, 1.0)) -> float:
-    """Heading (deg, about the global up axis) of a forward axis given in a z-up global frame."""
+    """Heading (deg, about the global up axis) of a forward axis given in a z-up global frame.
+
+    Parameters
+    ----------
+    forward_global
+        (3,) the axis in the global frame.
+    up_global
+        The global up axis (unit).
+
+    Returns
+    -------
+    float
+        ``atan2(y, x)`` of the horizontal part, deg in (-180, 180]: counter-clockwise seen
+        from above, from global ``x`` toward global ``y``.
+    """
     up = np.asarray(up_global, dtype=float)
     horizontal = forward_global - (forward_global @ up) * up
     return float(np.degrees(np.arctan2(horizontal[1], horizontal[0])))

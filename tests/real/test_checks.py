@@ -1,4 +1,4 @@
-"""Validation helpers on constructed data with known answers."""
+"""Tests of :mod:`analysis.real.checks` on constructed data with known answers."""
 
 import numpy as np
 import pandas as pd
@@ -6,8 +6,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from analysis.method.calibration import CalibrationError, reduce_repetition
+from analysis.real.checks import (
+    equivariance,
+    heading_deg,
+    heading_spread,
+    split_half,
+    vertical_agreement,
+)
 from analysis.simulate.rigid import at_rest, hinge_swing, imu_signals
-from analysis.real.validation import equivariance, heading_deg, heading_spread, split_half, vertical_agreement
 
 
 def _recording(seed=0, noise=0.2):
