@@ -82,8 +82,18 @@ _TRANSITION_KINDS = ("sit_to_stand", "stand_to_sit", "transition")
 def available(folder: str | Path = SHARED_DATASETS) -> bool:
     """True if the three example data sets are present under ``folder``.
 
-    Checks for at least one ``opensense_example/MT_*.txt``, the gaitmap IMU, motion
-    capture and stride-event files, and at least one ``mobgap_example/*.csv``.
+    Parameters
+    ----------
+    folder
+        The folder holding ``opensense_example``, ``gaitmap_example`` and
+        ``mobgap_example`` (default :data:`analysis.paths.SHARED_DATASETS`).
+
+    Returns
+    -------
+    bool
+        At least one ``opensense_example/MT_*.txt``, the gaitmap IMU, motion capture and
+        stride-event files (:data:`analysis.real.gaitmap.GAITMAP_EXAMPLE_FILES`), and at
+        least one ``mobgap_example/*.csv``.
     """
     root = Path(folder)
     gaitmap = root / GAITMAP_FOLDER.name
@@ -188,7 +198,17 @@ def _info(recording: RealRecording, sensor_id: str) -> pd.Series:
 def quiet_window(recording: RealRecording, reference_sensor: str, **kwargs) -> bt.Bout:
     """The longest quiet-stance window of the reference sensor (the first if equal).
 
-    ``kwargs`` go to :func:`analysis.method.bouts.quiet_stance_windows` (e.g. ``window_s``).
+    Parameters
+    ----------
+    recording, reference_sensor
+        The recording and the sensor the window is found on.
+    **kwargs
+        Passed on to :func:`analysis.method.bouts.quiet_stance_windows` (e.g. ``window_s``).
+
+    Returns
+    -------
+    analysis.method.bouts.Bout
+        The window (sample indices valid for every sensor of the recording).
 
     Raises
     ------
@@ -203,7 +223,20 @@ def quiet_window(recording: RealRecording, reference_sensor: str, **kwargs) -> b
 
 
 def walking_windows(recording: RealRecording, reference_sensor: str, **kwargs) -> list[bt.Bout]:
-    """Straight walking bouts and turns (rejected) on the reference sensor."""
+    """Straight walking bouts and turns (rejected) on the reference sensor.
+
+    Parameters
+    ----------
+    recording, reference_sensor
+        The recording and the sensor the bouts are found on.
+    **kwargs
+        Passed on to :func:`analysis.method.bouts.walking_bouts` (e.g. ``min_duration_s``).
+
+    Returns
+    -------
+    list of analysis.method.bouts.Bout
+        Walking bouts (rejected ones included, with the reason) and turns, in time order.
+    """
     acc, gyr = _arrays(recording, reference_sensor)
     return bt.walking_bouts(acc, gyr, recording.sampling_rate_hz, include_rejected=True, include_turns=True,
                             **kwargs)
@@ -221,6 +254,22 @@ def straight_between_turns(windows: Sequence[bt.Bout], quiet: bt.Bout, n_samples
     For recordings that walk back and forth over a few metres, where no straight part lasts
     the 3 s / 4 steps of :func:`analysis.method.bouts.walking_bouts`; the turns themselves are
     excluded, and each candidate is still gated on the paper's requirements per sensor.
+
+    Parameters
+    ----------
+    windows
+        Bouts of :func:`walking_windows` (only the turns are used).
+    quiet
+        The quiet-stance window; candidates start after it.
+    n_samples, sampling_rate_hz
+        Of the recording.
+    min_duration_s
+        Shortest stretch kept, s (:data:`SHORT_WALK_MIN_DURATION_S`).
+
+    Returns
+    -------
+    list of analysis.method.bouts.Bout
+        ``walking`` candidates (not yet gated), in time order.
     """
     turns = sorted((b for b in windows if b.kind == "turn"), key=lambda b: b.start)
     edges = [quiet.stop] + [x for b in turns for x in (b.start, b.stop)] + [n_samples]
@@ -293,6 +342,16 @@ def calibrate_sensor(recording: RealRecording, sensor_id: str, quiet: bt.Bout, c
 def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, turn_reference: str | None = None,
                       quiet_reference: str | None = None) -> dict:
     """All OpenSense checks: vertical vs Xsens, calibration per sensor, headings, split-half, equivariance.
+
+    Parameters
+    ----------
+    recording
+        From :func:`analysis.real.opensense.read_opensense` (with orientations).
+    rng
+        For the random rotations of the equivariance check.
+    turn_reference, quiet_reference
+        Sensor ids the turns and walking / the quiet stance are found on (default the
+        pelvis / the right shank).
 
     Returns
     -------
@@ -375,6 +434,15 @@ def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFr
     Each foot is its own reference: quiet stance (:data:`GAITMAP_QUIET_WINDOW_S` windows;
     the recording starts walking at once, its only quiet stance, 1.8 s, is at the end) and
     straight walking found on the foot, gated with the documented right axis.
+
+    Parameters
+    ----------
+    raw, rotated
+        :func:`analysis.real.gaitmap.read_gaitmap` of the device frame and of the foot
+        frame (the fixed rotation between them gives gaitmap's foot axis).
+    mocap, strides
+        :func:`~analysis.real.gaitmap.read_gaitmap_mocap`,
+        :func:`~analysis.real.gaitmap.read_gaitmap_stride_events`.
 
     Returns
     -------
@@ -475,6 +543,15 @@ def _horizontal_angle(a: np.ndarray, b: np.ndarray, vertical: np.ndarray) -> flo
 
 def analyse_mobgap(recordings: Sequence[RealRecording]) -> dict:
     """Lower back: calibration from sit-to-stand transitions vs from walking (Objective 5 for the waist).
+
+    Bouts are found by :func:`analysis.method.bouts.find_bouts`; the vertical is that of the
+    quiet window closest to the median vertical of all of them (the upright one);
+    transitions use the ``forward_lean`` sign rule.
+
+    Parameters
+    ----------
+    recordings
+        From :func:`analysis.real.mobilised.read_mobgap` (one sensor each).
 
     Returns
     -------

@@ -205,7 +205,20 @@ class RealRecording:
 
 
 def frozen(array, dtype=np.float64) -> np.ndarray:
-    """A read-only, contiguous copy of ``array`` as ``dtype`` (the arrays of a recording)."""
+    """A read-only, contiguous copy of ``array`` as ``dtype`` (the arrays of a recording).
+
+    Parameters
+    ----------
+    array
+        Anything :func:`numpy.ascontiguousarray` takes.
+    dtype
+        float64 by default (``bool`` for the interpolation flags).
+
+    Returns
+    -------
+    numpy.ndarray
+        A copy with ``flags.writeable`` false.
+    """
     out = np.ascontiguousarray(array, dtype=dtype).copy()
     out.setflags(write=False)
     return out
@@ -264,6 +277,18 @@ def sensor_table(
 def read_csv_table(path: Path, what: str) -> pd.DataFrame:
     """Read a CSV with one header row; column names stripped.
 
+    Parameters
+    ----------
+    path
+        The file.
+    what
+        What the file should be (for the message when it is missing).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table as pandas reads it.
+
     Raises
     ------
     ReaderError
@@ -281,6 +306,22 @@ def read_csv_table(path: Path, what: str) -> pd.DataFrame:
 
 def numeric_block(frame: pd.DataFrame, columns: list, path: Path, allow_nan: bool) -> np.ndarray:
     """The given columns as a float array; text that is not a number raises.
+
+    Parameters
+    ----------
+    frame
+        The table as read.
+    columns
+        The columns to convert, in order.
+    path
+        The file (for the messages).
+    allow_nan
+        Whether empty cells (NaN) are allowed.
+
+    Returns
+    -------
+    numpy.ndarray
+        (rows, len(columns)) float64.
 
     Raises
     ------

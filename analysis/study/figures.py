@@ -146,7 +146,8 @@ def figure_bouts(panels: list[dict]) -> plt.Figure:
     ----------
     panels
         One dict per panel: ``title``, ``time_s``, ``acc`` (N, 3), ``gyr`` (N, 3), ``bouts``
-        (:class:`analysis.method.bouts.Bout` list; accepted ones solid, rejected hatched).
+        (:class:`analysis.method.bouts.Bout` list; accepted ones solid, rejected hatched),
+        as :func:`analysis.real.analyses.bout_panels` selects them for the real-data figure.
     """
     figure, axes = plt.subplots(len(panels), 1, figsize=(9, 2.0 * len(panels)), squeeze=False)
     for axis, panel in zip(axes[:, 0], panels):
