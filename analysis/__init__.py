@@ -58,6 +58,12 @@ _PUBLIC: dict[str, str] = {
     "find_bouts": "analysis.method.bouts",
     "gate": "analysis.method.bouts",
     "Bout": "analysis.method.bouts",
+    # real recordings into the layout
+    "read_opensense": "analysis.real.opensense",
+    "read_gaitmap": "analysis.real.gaitmap",
+    "read_mobgap": "analysis.real.mobilised",
+    "RealRecording": "analysis.real.recording",
+    "to_study": "analysis.real.recording",
     # the paper's study on any study folder
     "prepare": "analysis.study.pipeline",
     "calibrate_study": "analysis.study.objectives",

@@ -89,7 +89,7 @@ __all__ = [
     "load_study",
     "read_recording",
     "write_recording",
-    "write_table",
+    "write_metadata_table",
 ]
 
 # --------------------------------------------------------------------------------------
@@ -1165,7 +1165,7 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
 # --------------------------------------------------------------------------------------
 
 
-def write_table(path: str | Path, frame: pd.DataFrame) -> None:
+def write_metadata_table(path: str | Path, frame: pd.DataFrame) -> None:
     """Write a metadata table as CSV (no index, ``\\n`` line ends), atomically."""
     atomic_write(Path(path), lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n"))
 

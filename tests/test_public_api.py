@@ -6,7 +6,7 @@ import pytest
 
 import analysis
 
-PACKAGES = ["analysis", "analysis.method", "analysis.study", "analysis.paper"]
+PACKAGES = ["analysis", "analysis.method", "analysis.study", "analysis.paper", "analysis.real"]
 
 
 @pytest.mark.parametrize("package", PACKAGES)

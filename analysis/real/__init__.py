@@ -12,38 +12,16 @@ method and the checks on the three example data sets in ``../shared/datasets``
 (:func:`available`) for the real-data notebook.
 """
 
-from analysis.real.analyses import (
-    analyse_gaitmap,
-    analyse_mobgap,
-    analyse_opensense,
-    available,
-    bout_panels,
-    summary,
-)
-from analysis.real.gaitmap import (
-    read_gaitmap,
-    read_gaitmap_mocap,
-    read_gaitmap_stride_events,
-)
-from analysis.real.mobilised import mobgap_files, read_mobgap
-from analysis.real.opensense import read_opensense
-from analysis.real.recording import ReaderError, RealRecording, SensorInfo, to_study
+from analysis._lazy import lazy_exports
 
-__all__ = [
-    "ReaderError",
-    "RealRecording",
-    "SensorInfo",
-    "analyse_gaitmap",
-    "analyse_mobgap",
-    "analyse_opensense",
-    "available",
-    "bout_panels",
-    "mobgap_files",
-    "read_gaitmap",
-    "read_gaitmap_mocap",
-    "read_gaitmap_stride_events",
-    "read_mobgap",
-    "read_opensense",
-    "summary",
-    "to_study",
-]
+_PUBLIC = {
+    **{name: "analysis.real.analyses" for name in ("analyse_gaitmap", "analyse_mobgap", "analyse_opensense",
+                                                    "available", "bout_panels", "summary")},
+    **{name: "analysis.real.gaitmap" for name in ("read_gaitmap", "read_gaitmap_mocap",
+                                                   "read_gaitmap_stride_events")},
+    **{name: "analysis.real.mobilised" for name in ("mobgap_files", "read_mobgap")},
+    "read_opensense": "analysis.real.opensense",
+    **{name: "analysis.real.recording" for name in ("RealRecording", "SensorInfo", "to_study")},
+}
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())

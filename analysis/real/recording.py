@@ -20,9 +20,7 @@ The helpers :func:`frozen`, :func:`sensor_table`, :func:`read_csv_table` and
 from __future__ import annotations
 
 import json
-import os
 import re
-import shutil
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.atomic import staged_folder
+from analysis.errors import ReaderError, StudyError
 from analysis.frames import SENSOR_AXES
 from analysis.layout import (
     RECORDINGS_FILE,
@@ -37,10 +37,9 @@ from analysis.layout import (
     SENSORS_FILE,
     SUBJECTS_FILE,
     TIME_COLUMN,
-    StudyError,
     load_study,
     write_recording,
-    write_table,
+    write_metadata_table,
 )
 from analysis.paths import ROOT
 
@@ -61,10 +60,6 @@ PROVENANCE_FILE: str = "provenance.json"
 
 _SAFE_NAME = re.compile(r"[^A-Za-z0-9_-]+")
 _FILE_FORMATS = ("parquet", "csv")
-
-
-class ReaderError(ValueError):
-    """A file does not have the expected format; the message names the file and the problem."""
 
 
 # --------------------------------------------------------------------------------------
@@ -422,7 +417,7 @@ def to_study(
     }
 
     def write(folder: Path) -> None:
-        write_table(
+        write_metadata_table(
             folder / SUBJECTS_FILE,
             pd.DataFrame(
                 {
@@ -433,8 +428,8 @@ def to_study(
                 }
             ),
         )
-        write_table(folder / SENSORS_FILE, items[0][1].sensors)
-        write_table(folder / RECORDINGS_FILE, pd.DataFrame.from_records(index_rows))
+        write_metadata_table(folder / SENSORS_FILE, items[0][1].sensors)
+        write_metadata_table(folder / RECORDINGS_FILE, pd.DataFrame.from_records(index_rows))
         for row, (_, recording) in zip(index_rows, items):
             write_recording(folder / row["file"], recording.columns())
         (folder / PROVENANCE_FILE).write_text(
@@ -554,24 +549,10 @@ def _provenance(name: str, relative: str, recording: RealRecording) -> dict:
 
 
 def _write_study_atomically(target: Path, write: Callable[[Path], None]) -> None:
-    """``write`` into a temporary sibling folder, check it loads, then rename it onto ``target``."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = target.parent / f".{target.name}.tmp-{os.getpid()}"
-    if staging.exists():
-        shutil.rmtree(staging)
-    try:
-        staging.mkdir()
+    """``write`` into a staging folder, check it loads, then swap it onto ``target``."""
+    with staged_folder(target) as staging:
         write(staging)
         try:
             load_study(staging)
         except StudyError as exc:
             raise ReaderError(f"to_study: the written study does not load: {exc}") from exc
-        backup = target.parent / f".{target.name}.old-{os.getpid()}"
-        if target.exists():
-            target.replace(backup)
-        staging.replace(target)
-        if backup.exists():
-            shutil.rmtree(backup)
-    finally:
-        if staging.exists():
-            shutil.rmtree(staging)

@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from analysis.atomic import staged_folder
 from analysis.protocol import BOX_TESTS, STATIC_TEST
-from analysis.layout import write_recording, write_table
+from analysis.layout import write_recording, write_metadata_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns
 from analysis.simulate.imu import DeviceModel, device_readings, skin_imu_signals
@@ -160,8 +160,8 @@ def _write_box(tmp: Path, options: SimulationOptions) -> None:
     """Everything :func:`generate_box_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
     sensors = box_sensors(options)
-    write_table(tmp / "subjects.csv", pd.DataFrame([{"subject_id": "BOX", "age": "", "height_cm": "", "weight_kg": ""}]))
-    write_table(tmp / "sensors.csv", pd.DataFrame([{
+    write_metadata_table(tmp / "subjects.csv", pd.DataFrame([{"subject_id": "BOX", "age": "", "height_cm": "", "weight_kg": ""}]))
+    write_metadata_table(tmp / "sensors.csv", pd.DataFrame([{
         "sensor_id": s["spec"].sensor_id, "set": s["spec"].set, "segment": "box", "side": "none",
         "right_axis": "+y" if s["face"] == "front" else "+z", "acc_unit": "m/s^2", "gyr_unit": "rad/s",
         "acc_range_g": s["spec"].acc_range_g, "gyr_range_dps": s["spec"].gyr_range_dps,
@@ -196,9 +196,9 @@ def _write_box(tmp: Path, options: SimulationOptions) -> None:
     for sensor in sensors:
         truth.append({"subject_id": "BOX", "sensor_id": sensor["spec"].sensor_id,
                       **_matrix_columns(sensor["mounting"])})
-    write_table(tmp / "recordings.csv", pd.DataFrame(recordings))
-    write_table(tmp / "truth" / "sensors.csv", pd.DataFrame(truth))
-    write_table(tmp / "truth" / "clock_offsets.csv", pd.DataFrame(offsets))
+    write_metadata_table(tmp / "recordings.csv", pd.DataFrame(recordings))
+    write_metadata_table(tmp / "truth" / "sensors.csv", pd.DataFrame(truth))
+    write_metadata_table(tmp / "truth" / "clock_offsets.csv", pd.DataFrame(offsets))
     (tmp / "truth" / "parameters.json").write_text(_json({
         "generator": "analysis.simulate.box.generate_box_study",
         "options": {"seed": options.seed, "repetitions": options.repetitions, "sampling_rate_hz": fs,

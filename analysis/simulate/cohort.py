@@ -32,7 +32,7 @@ from analysis.atomic import staged_folder
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.paper.published import table1
 from analysis.protocol import MOTION_TESTS, STATIC_TEST
-from analysis.layout import write_recording, write_table
+from analysis.layout import write_recording, write_metadata_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
 from analysis.simulate.protocol import (
@@ -345,8 +345,8 @@ def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name
     """Everything :func:`generate_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
     subjects = [make_subject(row, index, options) for index, row in enumerate(subject_table(options))]
-    write_table(tmp / "subjects.csv", pd.DataFrame(subject_table(options)))
-    write_table(tmp / "sensors.csv", sensors_table())
+    write_metadata_table(tmp / "subjects.csv", pd.DataFrame(subject_table(options)))
+    write_metadata_table(tmp / "sensors.csv", sensors_table())
 
     recordings, offsets, trials, truth_sensors, truth_segments, mountings = [], [], {}, [], [], []
     jobs = [(s, STATIC_TEST, 1) for s in subjects] + [
@@ -380,11 +380,11 @@ def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name
                               "acc_bias_x_m_s2": sensor.device.acc_bias_m_s2[0],
                               "acc_bias_y_m_s2": sensor.device.acc_bias_m_s2[1],
                               "acc_bias_z_m_s2": sensor.device.acc_bias_m_s2[2]})
-    write_table(tmp / "recordings.csv", pd.DataFrame(recordings))
-    write_table(tmp / "truth" / "sensors.csv", pd.concat(truth_sensors, ignore_index=True))
-    write_table(tmp / "truth" / "segments.csv", pd.concat(truth_segments, ignore_index=True))
-    write_table(tmp / "truth" / "mountings.csv", pd.DataFrame(mountings))
-    write_table(tmp / "truth" / "clock_offsets.csv", pd.DataFrame(offsets))
+    write_metadata_table(tmp / "recordings.csv", pd.DataFrame(recordings))
+    write_metadata_table(tmp / "truth" / "sensors.csv", pd.concat(truth_sensors, ignore_index=True))
+    write_metadata_table(tmp / "truth" / "segments.csv", pd.concat(truth_segments, ignore_index=True))
+    write_metadata_table(tmp / "truth" / "mountings.csv", pd.DataFrame(mountings))
+    write_metadata_table(tmp / "truth" / "clock_offsets.csv", pd.DataFrame(offsets))
     (tmp / "truth" / "trials.json").write_text(_json(trials), encoding="utf-8")
     parameters = {
         "generator": "analysis.simulate.cohort.generate_study",

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from analysis.frames import parse_axis
-from analysis.real import ReaderError
+from analysis.errors import ReaderError
 from analysis.real.gaitmap import (
     GAITMAP_DEVICE_TO_FOOT,
     GAITMAP_FOLDER,

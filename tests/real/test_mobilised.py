@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from analysis.frames import STANDARD_GRAVITY_M_S2
-from analysis.real import ReaderError
+from analysis.errors import ReaderError
 from analysis.real.mobilised import MOBGAP_FOLDER, mobgap_files, read_mobgap
 
 QUIET_S = 2.0  # the first seconds of every recording are (nearly) still

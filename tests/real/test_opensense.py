@@ -15,7 +15,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from analysis.frames import parse_axis
-from analysis.real import ReaderError
+from analysis.errors import ReaderError
 from analysis.real.opensense import (
     OPENSENSE_FOLDER,
     OPENSENSE_SENSORS,

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from analysis.method.calibration import CalibrationError
 from analysis.frames import format_axis, parse_axis
-from analysis.layout import load_study, write_recording, write_table
+from analysis.layout import load_study, write_metadata_table, write_recording
 from analysis.study.reduce import ReducedStudy, reduce_study
 from analysis.method.rotations import SubsetCalibrations, angle_between
 from analysis.simulate.rigid import at_rest, hinge_swing, imu_signals
@@ -86,8 +86,8 @@ def simulated_study(tmp_path_factory):
             for sid, (seg, side) in SEGMENTS.items()
         ]
     )
-    write_table(root / "subjects.csv", pd.DataFrame([{"subject_id": "S1", "age": 30, "height_cm": 175, "weight_kg": 70}]))
-    write_table(root / "sensors.csv", sensors)
+    write_metadata_table(root / "subjects.csv", pd.DataFrame([{"subject_id": "S1", "age": 30, "height_cm": 175, "weight_kg": 70}]))
+    write_metadata_table(root / "sensors.csv", sensors)
     rows = []
     # T0: still; T1: the chest swings between 2 s still margins; T4: left shank swings, then right
     static = {sid: imu_signals(_still(5), lever_arm_m=(0, 0, 0.2), mounting=MOUNTINGS[sid]) for sid in SEGMENTS}
@@ -108,7 +108,7 @@ def simulated_study(tmp_path_factory):
             t4[sid] = _concat([imu_signals(p, lever_arm_m=(0, 0, 0.2), mounting=MOUNTINGS[sid]) for p in left + right])
         _write(root / "rec" / f"T4_{rep}.csv", t4)
         rows.append({"subject_id": "S1", "test": "T4", "repetition": rep, "file": f"rec/T4_{rep}.csv", "sampling_rate_hz": FS})
-    write_table(root / "recordings.csv", pd.DataFrame(rows))
+    write_metadata_table(root / "recordings.csv", pd.DataFrame(rows))
     return load_study(root)
 
 
