@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper notebooks data templates bench lab clean distclean
+.PHONY: help env lock test paper notebooks data templates bench lab clean distclean FORCE
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -28,9 +28,10 @@ lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with 
 	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 $(UPGRADE) \
 		-o environment.lock requirements.in
 
-# The paper's notebooks (notebooks/README.md); nbval re-runs them and compares with their stored outputs.
+# The paper's notebooks (notebooks/README.md): `analysis.notebooks run` checks the parameters, runs papermill
+# into a temporary file, strips it with nbstripout and renames it; make orders them by their metadata.
 NOTEBOOKS  := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
-# the real-data notebook's stored outputs need ../shared/datasets; without it nbval skips it
+# the real-data notebook's stored outputs need ../shared/datasets; without it nbval and make paper skip it
 ifeq ($(wildcard ../shared/datasets/opensense_example),)
 NOTEBOOKS  := $(filter-out notebooks/10_real_data_validation.ipynb,$(NOTEBOOKS))
 endif
@@ -38,7 +39,23 @@ NBVAL_ARGS ?=
 NBVAL      := $(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg \
 	-p no:cacheprovider $(NBVAL_ARGS) $(NOTEBOOKS)
 JOBS       ?= 2
-RUN_NOTEBOOKS := $(PY) -m analysis.notebook_runner --jobs $(JOBS)
+NAMES      := $(notdir $(NOTEBOOKS:.ipynb=))
+DEFAULT_STUDY := data/kong2016-sim
+STUDY      := $(DEFAULT_STUDY)
+BOX_STUDY  := $(STUDY)-box
+ifeq ($(STUDY),$(DEFAULT_STUDY))
+NB_OUT     := build/notebooks
+NB_PARAMS  :=
+PAPER      := $(NAMES)
+else # another study: all its outputs under build/studies/<name>/; notebook 10 reads no study
+NB_STUDY   := build/studies/$(notdir $(STUDY:/=))
+NB_OUT     := $(NB_STUDY)/notebooks
+NB_PARAMS  := -p study_dir $(STUDY) -p box_study_dir $(BOX_STUDY) -p figures_dir $(NB_STUDY)/figures \
+	-p results_dir $(NB_STUDY)/results
+PAPER      := $(filter-out 10_%,$(NAMES))
+endif
+# run the sub-make's notebooks $(JOBS) at a time unless `make -jN` was given; output grouped per notebook
+SUBMAKE    := $(MAKE) --no-print-directory --output-sync=target $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS))
 
 test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
 	$(PY) -m pytest $(PYTEST_ARGS)
@@ -48,19 +65,37 @@ else
 	$(NBVAL)
 endif
 
-paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/ (executed notebooks in build/notebooks/)
-	$(RUN_NOTEBOOKS)
+paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data) ## Run every notebook: figures/ and build/notebooks/ (STUDY=data/<s>: all into build/studies/<s>/)
+	@$(SUBMAKE) $(PAPER:%=$(NB_OUT)/%.ipynb)
 
-notebooks: $(STAMP) data ## Re-execute the notebooks and store their outputs in notebooks/ (for nbval)
-	$(RUN_NOTEBOOKS) --inplace
+notebooks: $(STAMP) data ## Re-execute the notebooks in place on the default study (their outputs are what nbval compares)
+	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks stores the default study's outputs: no STUDY=" >&2; exit 2; }
+	@$(SUBMAKE) $(NAMES:%=inplace/%)
 
-STUDY      := data/kong2016-sim
+# DEPS_<name> from each notebook's "kong": {"depends_on": [...]}, for the two rules below (in sub-makes only)
+ifneq ($(filter $(NB_OUT)/% inplace/%,$(MAKECMDGOALS)),)
+include build/notebooks.mk
+endif
+build/notebooks.mk: $(NOTEBOOKS) analysis/notebooks.py | $(STAMP)
+	@mkdir -p $(@D) && $(PY) -m analysis.notebooks deps $(NOTEBOOKS) > $@.tmp && mv $@.tmp $@
+
+.SECONDEXPANSION:
+$(NB_OUT)/%.ipynb: notebooks/%.ipynb $$(addprefix $(NB_OUT)/,$$(addsuffix .ipynb,$$(DEPS_$$*))) FORCE | $(STAMP)
+	@$(PY) -m analysis.notebooks run $< $@ $(NB_PARAMS)
+
+inplace/%: notebooks/%.ipynb $$(addprefix inplace/,$$(DEPS_$$*)) | $(STAMP)
+	@$(PY) -m analysis.notebooks run $< $<
+
+# atomic writes: nothing to delete on Ctrl-C, and a dependency built on the way is no intermediate file
+.PRECIOUS: $(NB_OUT)/%.ipynb
+FORCE:
+
 SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py
 
-data: $(STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
+data: $(DEFAULT_STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
 
-$(STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
-	$(PY) -m analysis.simulate --out $(STUDY) --box-out $(STUDY)-box --progress
+$(DEFAULT_STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
+	$(PY) -m analysis.simulate --out $(DEFAULT_STUDY) --box-out $(DEFAULT_STUDY)-box --progress
 
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
 	$(PY) -m analysis.simulate.fitting
