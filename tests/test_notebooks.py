@@ -1,0 +1,166 @@
+"""``analysis.notebooks``: dependency extraction, parameter check and the papermill wrapper.
+
+The notebooks are tiny ones written in tmp_path; the two tests that start a kernel take a
+few seconds each.
+"""
+
+from __future__ import annotations
+
+import json
+
+import nbformat
+import pytest
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+from analysis import notebooks
+from analysis.notebooks import NotebookError, check_parameters, read_dependencies
+
+PARAMETERS = 'study_dir = "data/kong2016-sim"\nseed = 0'
+
+
+def make_notebook(folder, name, *cells, depends_on=None, parameters=PARAMETERS):
+    """Write ``folder/name.ipynb``: a title, a ``parameters`` cell (unless None), then ``cells``."""
+    nb = new_notebook()
+    nb.metadata.kernelspec = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    if depends_on is not None:
+        nb.metadata.kong = {"depends_on": list(depends_on)}
+    nb.cells.append(new_markdown_cell(f"# {name}"))
+    if parameters is not None:
+        nb.cells.append(new_code_cell(parameters, metadata={"tags": ["parameters"]}))
+    nb.cells.extend(new_code_cell(source) for source in cells)
+    path = folder / f"{name}.ipynb"
+    nbformat.write(nb, path)
+    return path
+
+
+# --- dependencies ---------------------------------------------------------------------
+
+
+def test_dependencies_come_first(tmp_path):
+    paths = [
+        make_notebook(tmp_path, "00_late", depends_on=["02_early"]),
+        make_notebook(tmp_path, "01_free"),
+        make_notebook(tmp_path, "02_early", depends_on=[]),
+        make_notebook(tmp_path, "09_all", depends_on=["00_late", "01_free"]),
+    ]
+    deps = read_dependencies(paths)
+    assert deps == {"00_late": ["02_early"], "01_free": [], "02_early": [], "09_all": ["00_late", "01_free"]}
+    order = list(deps)
+    assert order.index("02_early") < order.index("00_late") < order.index("09_all")
+    assert order.index("01_free") < order.index("09_all")
+
+
+def test_unknown_dependency_is_named(tmp_path):
+    paths = [make_notebook(tmp_path, "00_a"), make_notebook(tmp_path, "01_b", depends_on=["00_a", "07_gone"])]
+    with pytest.raises(NotebookError, match=r"^01_b depends on 07_gone, which is not a notebook here$"):
+        read_dependencies(paths)
+
+
+def test_dependency_given_with_suffix_is_unknown(tmp_path):
+    paths = [make_notebook(tmp_path, "00_a"), make_notebook(tmp_path, "01_b", depends_on=["00_a.ipynb"])]
+    with pytest.raises(NotebookError, match="00_a.ipynb"):
+        read_dependencies(paths)
+
+
+def test_cycle_is_named(tmp_path):
+    paths = [
+        make_notebook(tmp_path, "00_a", depends_on=["01_b"]),
+        make_notebook(tmp_path, "01_b", depends_on=["02_c"]),
+        make_notebook(tmp_path, "02_c", depends_on=["00_a"]),
+        make_notebook(tmp_path, "03_free"),
+    ]
+    with pytest.raises(NotebookError, match="dependency cycle between notebooks: ") as info:
+        read_dependencies(paths)
+    cycle = str(info.value).split(": ", 1)[1].split(" -> ")
+    assert cycle[0] == cycle[-1] and sorted(cycle[1:]) == ["00_a", "01_b", "02_c"]
+
+
+def test_self_dependency_is_a_cycle(tmp_path):
+    with pytest.raises(NotebookError, match="dependency cycle between notebooks: 00_a -> 00_a"):
+        read_dependencies([make_notebook(tmp_path, "00_a", depends_on=["00_a"])])
+
+
+def test_deps_command_prints_make_variables(tmp_path, capsys):
+    paths = [make_notebook(tmp_path, "01_b", depends_on=["00_a"]), make_notebook(tmp_path, "00_a")]
+    assert notebooks.main(["deps", *map(str, paths)]) == 0
+    assert capsys.readouterr().out.splitlines() == ["DEPS_00_a := ", "DEPS_01_b := 00_a"]
+
+
+def test_deps_command_fails_on_a_cycle(tmp_path, capsys):
+    paths = [make_notebook(tmp_path, "00_a", depends_on=["01_b"]), make_notebook(tmp_path, "01_b", depends_on=["00_a"])]
+    assert notebooks.main(["deps", *map(str, paths)]) == 1
+    assert "dependency cycle" in capsys.readouterr().err
+
+
+# --- parameters -------------------------------------------------------------------------
+
+
+def test_declared_parameters_pass(tmp_path):
+    path = make_notebook(tmp_path, "00_a")
+    check_parameters(path, ["study_dir", "seed"])
+    check_parameters(path, [])
+
+
+def test_parameters_refused_without_parameters_cell(tmp_path):
+    path = make_notebook(tmp_path, "00_a", 'study_dir = "x"', parameters=None)
+    with pytest.raises(NotebookError, match=r"^00_a has no cell tagged 'parameters': study_dir would be overridden"):
+        check_parameters(path, ["study_dir"])
+    check_parameters(path, [])  # nothing to inject: fine
+
+
+def test_unknown_parameter_is_named_with_the_notebook(tmp_path):
+    path = make_notebook(tmp_path, "03_c")
+    with pytest.raises(NotebookError, match=r"^03_c has no parameter figures_dri \(its parameters: study_dir, seed\)$"):
+        check_parameters(path, ["seed", "figures_dri"])
+
+
+def test_parameter_values_are_literals_or_strings():
+    assert notebooks._value("7") == 7 and notebooks._value("2.5") == 2.5
+    assert notebooks._value("True") is True and notebooks._value("None") is None
+    assert notebooks._value("data/other-study") == "data/other-study"
+    assert notebooks._value("'quoted'") == "quoted"
+
+
+def test_run_refuses_unknown_parameter_before_executing(tmp_path):
+    source = make_notebook(tmp_path, "00_a", "raise SystemExit('must not run')")
+    target = tmp_path / "out" / "00_a.ipynb"
+    with pytest.raises(NotebookError, match="00_a has no parameter nope"):
+        notebooks.run(source, target, {"nope": 1})
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+# --- execution (starts kernels) -----------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_run_writes_a_stripped_deterministic_notebook(tmp_path):
+    source = make_notebook(tmp_path, "00_a", "print(study_dir, seed)", "seed * 2")
+    target = tmp_path / "out" / "00_a.ipynb"
+    notebooks.run(source, target, {"study_dir": "data/other", "seed": 7})
+    first = target.read_bytes()
+    notebooks.run(source, target, {"study_dir": "data/other", "seed": 7})
+    assert target.read_bytes() == first
+    assert sorted(p.name for p in target.parent.iterdir()) == ["00_a.ipynb"]  # no temporary file left
+    nb = json.loads(first)
+    assert "papermill" not in nb["metadata"]
+    injected = nb["cells"][2]
+    assert injected["id"] == "injected-parameters" and injected["metadata"] == {"tags": ["injected-parameters"]}
+    assert all(cell["metadata"] == {} for i, cell in enumerate(nb["cells"]) if i not in (1, 2))
+    assert nb["cells"][3]["outputs"][0]["text"] == ["data/other 7\n"]
+    assert nb["cells"][4]["outputs"][0]["data"]["text/plain"] == ["14"]
+    assert [cell.get("execution_count") for cell in nb["cells"][1:]] == [1, 2, 3, 4]
+
+
+@pytest.mark.slow
+def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path):
+    good = make_notebook(tmp_path, "02_b", "x = 1")
+    target = tmp_path / "out" / "02_b.ipynb"
+    notebooks.run(good, target)
+    before = target.read_bytes()
+    make_notebook(tmp_path, "02_b", "x = 1", "table = {'S1': 1}\ntable['S7']")
+    with pytest.raises(NotebookError) as info:
+        notebooks.run(good, target)
+    assert str(info.value).splitlines()[-2] == "02_b failed at In [3] \"table = {'S1': 1}\": KeyError: 'S7'"
+    assert target.read_bytes() == before
+    partial = nbformat.read(tmp_path / "out" / "02_b.failed.ipynb", as_version=4)
+    assert any(o.get("ename") == "KeyError" for cell in partial.cells for o in cell.get("outputs", []))
