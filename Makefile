@@ -55,7 +55,7 @@ NB_PARAMS  := -p study_dir $(STUDY) -p box_study_dir $(BOX_STUDY) -p figures_dir
 PAPER      := $(filter-out 10_%,$(NAMES))
 endif
 # run the sub-make's notebooks $(JOBS) at a time unless `make -jN` was given; output grouped per notebook
-SUBMAKE    := $(MAKE) --no-print-directory --output-sync=target $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS))
+SUBMAKE     = $(MAKE) --no-print-directory --output-sync=target $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS))
 
 test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -138,9 +138,10 @@ def run(source, target, parameters: dict | None = None) -> None:
     except papermill.PapermillExecutionError as exc:
         failed.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp, failed)
+        print(str(exc).strip(), file=sys.stderr)  # the cell's traceback, as papermill formats it
         first = next((line for line in exc.source.splitlines() if line.strip()), "")
-        raise NotebookError(f"{exc}\n{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: "
-                            f"{exc.evalue}\n(partial run: {os.path.relpath(failed)})") from None
+        raise NotebookError(f"{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: {exc.evalue} "
+                            f"(partial run: {os.path.relpath(failed)})") from None
     finally:
         Path(tmp).unlink(missing_ok=True)
 

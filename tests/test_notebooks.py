@@ -134,7 +134,7 @@ def test_run_refuses_unknown_parameter_before_executing(tmp_path):
 
 @pytest.mark.slow
 def test_run_writes_a_stripped_deterministic_notebook(tmp_path):
-    source = make_notebook(tmp_path, "00_a", "print(study_dir, seed)", "seed * 2")
+    source = make_notebook(tmp_path, "00_a", "import os\nprint(study_dir, seed, os.path.basename(os.getcwd()))", "seed * 2")
     target = tmp_path / "out" / "00_a.ipynb"
     notebooks.run(source, target, {"study_dir": "data/other", "seed": 7})
     first = target.read_bytes()
@@ -146,13 +146,13 @@ def test_run_writes_a_stripped_deterministic_notebook(tmp_path):
     injected = nb["cells"][2]
     assert injected["id"] == "injected-parameters" and injected["metadata"] == {"tags": ["injected-parameters"]}
     assert all(cell["metadata"] == {} for i, cell in enumerate(nb["cells"]) if i not in (1, 2))
-    assert nb["cells"][3]["outputs"][0]["text"] == ["data/other 7\n"]
+    assert nb["cells"][3]["outputs"][0]["text"] == ["data/other 7 notebooks\n"]  # runs in notebooks/
     assert nb["cells"][4]["outputs"][0]["data"]["text/plain"] == ["14"]
     assert [cell.get("execution_count") for cell in nb["cells"][1:]] == [1, 2, 3, 4]
 
 
 @pytest.mark.slow
-def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path):
+def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path, capsys):
     good = make_notebook(tmp_path, "02_b", "x = 1")
     target = tmp_path / "out" / "02_b.ipynb"
     notebooks.run(good, target)
@@ -160,7 +160,8 @@ def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path):
     make_notebook(tmp_path, "02_b", "x = 1", "table = {'S1': 1}\ntable['S7']")
     with pytest.raises(NotebookError) as info:
         notebooks.run(good, target)
-    assert str(info.value).splitlines()[-2] == "02_b failed at In [3] \"table = {'S1': 1}\": KeyError: 'S7'"
+    assert str(info.value).startswith("02_b failed at In [3] \"table = {'S1': 1}\": KeyError: 'S7' (partial run: ")
+    assert "table['S7']" in capsys.readouterr().err  # papermill's traceback of the cell
     assert target.read_bytes() == before
     partial = nbformat.read(tmp_path / "out" / "02_b.failed.ipynb", as_version=4)
     assert any(o.get("ename") == "KeyError" for cell in partial.cells for o in cell.get("outputs", []))
