@@ -43,19 +43,13 @@ NAMES      := $(notdir $(NOTEBOOKS:.ipynb=))
 DEFAULT_STUDY := data/kong2016-sim
 STUDY      := $(DEFAULT_STUDY)
 BOX_STUDY  := $(STUDY)-box
-ifeq ($(STUDY),$(DEFAULT_STUDY))
 NB_OUT     := build/notebooks
-NB_PARAMS  :=
-PAPER      := $(NAMES)
-else # another study: all its outputs under build/studies/<name>/; notebook 10 reads no study
+ifneq ($(STUDY),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 reads no study
 NB_STUDY   := build/studies/$(notdir $(STUDY:/=))
 NB_OUT     := $(NB_STUDY)/notebooks
-NB_PARAMS  := -p study_dir $(STUDY) -p box_study_dir $(BOX_STUDY) -p figures_dir $(NB_STUDY)/figures \
-	-p results_dir $(NB_STUDY)/results
-PAPER      := $(filter-out 10_%,$(NAMES))
+NB_PARAMS  := study_dir=$(STUDY) box_study_dir=$(BOX_STUDY) figures_dir=$(NB_STUDY)/figures results_dir=$(NB_STUDY)/results
+NAMES      := $(filter-out 10_%,$(NAMES))
 endif
-# run the sub-make's notebooks $(JOBS) at a time unless `make -jN` was given; output grouped per notebook
-SUBMAKE     = $(MAKE) --no-print-directory --output-sync=target $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS))
 
 test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
 	$(PY) -m pytest $(PYTEST_ARGS)
@@ -65,29 +59,26 @@ else
 	$(NBVAL)
 endif
 
-paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data) ## Run every notebook: figures/ and build/notebooks/ (STUDY=data/<s>: all into build/studies/<s>/)
-	@$(SUBMAKE) $(PAPER:%=$(NB_OUT)/%.ipynb)
+# a sub-make runs the notebooks, $(JOBS) at a time unless make got -jN, each one's output in one piece
+paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data) ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/)
+	@$(MAKE) --no-print-directory -Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) $(NAMES:%=$(NB_OUT)/%.ipynb)
 
-notebooks: $(STAMP) data ## Re-execute the notebooks in place on the default study (their outputs are what nbval compares)
-	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks stores the default study's outputs: no STUDY=" >&2; exit 2; }
-	@$(SUBMAKE) $(NAMES:%=inplace/%)
+notebooks: ## Re-execute the notebooks on the default study and store them in notebooks/ (what nbval compares)
+	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks: the stored outputs are the default study's" >&2; exit 2; }
+	@$(MAKE) --no-print-directory paper
+	@for n in $(NAMES); do cmp -s $(NB_OUT)/$$n.ipynb notebooks/$$n.ipynb || { cp $(NB_OUT)/$$n.ipynb \
+		notebooks/.$$n.tmp && mv notebooks/.$$n.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
 
-# DEPS_<name> from each notebook's "kong": {"depends_on": [...]}, for the two rules below (in sub-makes only)
-ifneq ($(filter $(NB_OUT)/% inplace/%,$(MAKECMDGOALS)),)
+# in the sub-make: prerequisites from each notebook's "kong": {"depends_on": [...]}, as DEPS_<name> := ...
+ifneq ($(filter $(NB_OUT)/%,$(MAKECMDGOALS)),)
 include build/notebooks.mk
+$(foreach n,$(NAMES),$(eval $(NB_OUT)/$(n).ipynb: $(DEPS_$(n):%=$(NB_OUT)/%.ipynb)))
 endif
 build/notebooks.mk: $(NOTEBOOKS) analysis/notebooks.py | $(STAMP)
 	@mkdir -p $(@D) && $(PY) -m analysis.notebooks deps $(NOTEBOOKS) > $@.tmp && mv $@.tmp $@
 
-.SECONDEXPANSION:
-$(NB_OUT)/%.ipynb: notebooks/%.ipynb $$(addprefix $(NB_OUT)/,$$(addsuffix .ipynb,$$(DEPS_$$*))) FORCE | $(STAMP)
+$(NB_OUT)/%.ipynb: notebooks/%.ipynb FORCE | $(STAMP)
 	@$(PY) -m analysis.notebooks run $< $@ $(NB_PARAMS)
-
-inplace/%: notebooks/%.ipynb $$(addprefix inplace/,$$(DEPS_$$*)) | $(STAMP)
-	@$(PY) -m analysis.notebooks run $< $<
-
-# atomic writes: nothing to delete on Ctrl-C, and a dependency built on the way is no intermediate file
-.PRECIOUS: $(NB_OUT)/%.ipynb
 FORCE:
 
 SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py

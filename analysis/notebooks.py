@@ -1,127 +1,78 @@
-"""What make, papermill and nbstripout do not do for the paper's notebooks (notebooks/README.md).
+"""What make, papermill and nbstripout leave to do for the paper's notebooks (notebooks/README.md).
 
-``python -m analysis.notebooks deps NOTEBOOK...`` prints ``DEPS_<name> := <names>`` for make
-from each notebook's ``metadata["kong"]["depends_on"]``, refusing unknown names and cycles
-(make would only warn about a cycle and drop an edge).
-
-``python -m analysis.notebooks run SOURCE TARGET [-p NAME VALUE]...`` checks the parameters,
-executes SOURCE with papermill (kernel ``python3``, in ``notebooks/``) into a temporary file
-beside TARGET, strips the run metadata with nbstripout and renames the file to TARGET only
-on success (TARGET may be SOURCE).  A failure names the notebook, the cell and the error and
-keeps the partial run beside TARGET (in place: in ``build/notebooks/``) as ``<name>.failed.ipynb``.
+``python -m analysis.notebooks deps NOTEBOOK...`` prints make's ``DEPS_<name> := <names>``;
+``python -m analysis.notebooks run SOURCE TARGET [NAME=VALUE...]`` checks and runs one notebook
+(VALUEs are YAML, as papermill's ``-y``: ``7``, ``true``, ``null``, else text).
 """
 
-from __future__ import annotations
-
-import argparse
-import ast
 import graphlib
 import os
 import sys
-import time
 from pathlib import Path
 
 import nbformat
+import papermill
+import yaml
+from nbstripout import strip_output
 
-from analysis.paths import BUILD_DIR, ROOT
+from analysis.paths import ROOT
 
-__all__ = ["NotebookError", "read_dependencies", "check_parameters", "run", "main"]
+__all__ = ["NotebookError", "check_parameters", "main", "read_dependencies", "run"]
 
-#: Volatile metadata stripped from executed notebooks: papermill's run records, plus
-#: nbstripout's own defaults (its command line adds them; its ``strip_output`` does not).
-STRIP_KEYS = [
-    "metadata.papermill", "cell.metadata.papermill", "metadata.signature", "metadata.widgets",
-    "cell.metadata.collapsed", "cell.metadata.ExecuteTime", "cell.metadata.execution",
-    "cell.metadata.heading_collapsed", "cell.metadata.hidden", "cell.metadata.scrolled",
-]
-
-#: The kernel's own log (ipykernel warns about TCP without encryption, and logs the interrupt
-#: jupyter_client sends at shutdown); cell errors, warnings and prints are in the outputs.
+#: Stripped from executed notebooks: papermill's run records and nbstripout's command-line defaults.
+STRIP_KEYS = ["metadata.papermill", "metadata.signature", "metadata.widgets"] + [f"cell.metadata.{key}" for key in (
+    "papermill", "collapsed", "ExecuteTime", "execution", "heading_collapsed", "hidden", "scrolled")]
+#: Silences the kernel's own log (a warning about TCP without encryption, and the interrupt
+#: jupyter_client sends at shutdown); what cells print, warn or raise is in their outputs.
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=CRITICAL"]
 
 
 class NotebookError(Exception):
-    """A notebook's dependencies, parameters or execution are wrong (the message says which)."""
-
-
-def _tagged(nb, tag: str) -> list:
-    return [cell for cell in nb.cells if tag in cell.metadata.get("tags", [])]
+    """Bad dependencies or parameters, or a failing cell (the message names the notebook)."""
 
 
 def read_dependencies(paths) -> dict[str, list[str]]:
-    """The ``depends_on`` of each notebook, keyed by name (file stem), in execution order.
+    """Map each notebook's name (file stem) to its ``metadata["kong"]["depends_on"]``, dependencies first.
 
-    Parameters
-    ----------
-    paths : iterable of str or Path
-        The notebooks; every dependency must be one of them.
-
-    Returns
-    -------
-    dict of str to list of str
-        Notebook name to the names it depends on, ordered so that dependencies come first.
-
-    Raises
-    ------
-    NotebookError
-        For a dependency that is not one of ``paths`` and for a cycle (naming it).
+    Raises `NotebookError` for a dependency that is not one of ``paths`` and for a cycle.
     """
-    deps = {Path(p).stem: nbformat.read(p, as_version=4).metadata.get("kong", {}).get("depends_on", [])
-            for p in paths}
+    deps = {Path(p).stem: nbformat.read(p, as_version=4).metadata.get("kong", {}).get("depends_on", []) for p in paths}
     for name, names in deps.items():
-        unknown = sorted(set(names) - deps.keys())
-        if unknown:
+        if unknown := sorted(set(names) - deps.keys()):
             raise NotebookError(f"{name} depends on {', '.join(unknown)}, which is not a notebook here")
     try:
-        order = graphlib.TopologicalSorter(deps).static_order()
-        return {name: deps[name] for name in order}
+        return {name: deps[name] for name in graphlib.TopologicalSorter(deps).static_order()}
     except graphlib.CycleError as exc:
         raise NotebookError("dependency cycle between notebooks: " + " -> ".join(exc.args[1])) from None
 
 
 def check_parameters(path, names) -> None:
-    """Refuse ``names`` as papermill parameters of the notebook ``path`` unless it declares each.
+    """Raise `NotebookError` (naming notebook and parameter) unless ``path`` declares every name.
 
-    Without a cell tagged ``parameters`` papermill would inject the values at the top of the
-    notebook, where its own assignments would silently override them.
-
-    Raises
-    ------
-    NotebookError
-        Naming the notebook and the parameter.
+    Without a cell tagged ``parameters`` papermill injects them at the top, where the
+    notebook's own assignments silently win.
     """
-    from papermill import inspect_notebook
-
-    name, nb = Path(path).stem, nbformat.read(path, as_version=4)
-    if names and not _tagged(nb, "parameters"):
+    nb, name = nbformat.read(path, as_version=4), Path(path).stem
+    if names and not any("parameters" in cell.metadata.get("tags", []) for cell in nb.cells):
         raise NotebookError(f"{name} has no cell tagged 'parameters': {', '.join(names)} would be overridden")
-    declared = inspect_notebook(str(path))
-    unknown = [key for key in names if key not in declared]
-    if unknown:
+    declared = papermill.inspect_notebook(str(path))
+    if unknown := [key for key in names if key not in declared]:
         raise NotebookError(f"{name} has no parameter {', '.join(unknown)} (its parameters: {', '.join(declared)})")
 
 
 def run(source, target, parameters: dict | None = None) -> None:
-    """Execute ``source`` with ``parameters`` and write it, stripped, to ``target`` atomically.
+    """Execute ``source`` (kernel ``python3``, in ``notebooks/``) and write it to ``target`` atomically.
 
-    Outputs and execution counts are kept; papermill's metadata is dropped and its injected
-    cell gets the fixed id ``injected-parameters`` so that equal outputs give equal bytes.
+    papermill writes a temporary file beside ``target``, renamed only on success.  Outputs and
+    execution counts are kept; papermill's metadata and empty tags are dropped and its injected
+    cell gets the id ``injected-parameters``: equal outputs give equal bytes.
 
-    Raises
-    ------
-    NotebookError
-        For bad parameters (nothing runs) and for a failing cell (``target`` is left as it was).
+    Raises `NotebookError` for bad parameters (nothing runs) or a failing cell (naming both).
     """
-    import papermill
-    from nbstripout import strip_output
-
     source, target, parameters = Path(source), Path(target), parameters or {}
     check_parameters(source, list(parameters))
-    before = source.read_bytes()
+    tmp = target.with_name(f".{target.stem}.running.ipynb")  # in the target's folder: os.replace is atomic
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.stem}.running.ipynb")  # beside the target: os.replace is atomic
-    inplace = target.resolve() == source.resolve()
-    failed = (BUILD_DIR / "notebooks" if inplace else target.parent) / f"{source.stem}.failed.ipynb"
     try:
         nb = papermill.execute_notebook(source, tmp, parameters, kernel_name="python3", cwd=ROOT / "notebooks",
                                         progress_bar=False, extra_arguments=KERNEL_ARGUMENTS)
@@ -131,47 +82,27 @@ def run(source, target, parameters: dict | None = None) -> None:
             if cell.metadata.get("tags") == []:
                 del cell.metadata["tags"]
         nbformat.write(strip_output(nb, keep_output=True, keep_count=True, keep_id=True, extra_keys=STRIP_KEYS), tmp)
-        if inplace and source.read_bytes() != before:
-            raise NotebookError(f"{source} was edited during the run; not overwritten")
         os.replace(tmp, target)
-        failed.unlink(missing_ok=True)
     except papermill.PapermillExecutionError as exc:
-        failed.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(tmp, failed)
         print(str(exc).strip(), file=sys.stderr)  # the cell's traceback, as papermill formats it
         first = next((line for line in exc.source.splitlines() if line.strip()), "")
-        raise NotebookError(f"{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: {exc.evalue} "
-                            f"(partial run: {os.path.relpath(failed)})") from None
+        raise NotebookError(f"{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: {exc.evalue}") from None
     finally:
-        Path(tmp).unlink(missing_ok=True)
-
-
-def _value(text: str):
-    """A ``-p`` value: a Python literal (``7``, ``True``, ``None``) or else the string itself."""
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        return text
+        tmp.unlink(missing_ok=True)
 
 
 def main(argv=None) -> int:
-    """The command line (see the module docstring); returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m analysis.notebooks", description=__doc__.split("\n")[0])
-    commands = parser.add_subparsers(dest="command", required=True)
-    commands.add_parser("deps", help="print make variables DEPS_<name>").add_argument("notebooks", nargs="+")
-    runner = commands.add_parser("run", help="execute SOURCE into TARGET")
-    runner.add_argument("source")
-    runner.add_argument("target")
-    runner.add_argument("-p", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"), dest="parameters")
-    args = parser.parse_args(argv)
+    """The command line of the module docstring; returns the exit status."""
+    command, *args = (sys.argv[1:] if argv is None else argv) or ["help"]
     try:
-        if args.command == "deps":
-            for name, names in read_dependencies(args.notebooks).items():
+        if command == "deps" and args:
+            for name, names in read_dependencies(args).items():
                 print(f"DEPS_{name} := {' '.join(names)}")
+        elif command == "run" and len(args) >= 2 and all("=" in arg for arg in args[2:]):
+            run(args[0], args[1], {k: yaml.safe_load(v) for k, v in (arg.split("=", 1) for arg in args[2:])})
+            print(f"{args[0]} -> {args[1]}")
         else:
-            start = time.monotonic()
-            run(args.source, args.target, {key: _value(value) for key, value in args.parameters})
-            print(f"{args.source} -> {args.target} ({time.monotonic() - start:.0f} s)")
+            raise SystemExit(__doc__)
     except NotebookError as exc:
         print(f"analysis.notebooks: {exc}", file=sys.stderr)
         return 1

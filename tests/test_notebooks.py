@@ -114,11 +114,14 @@ def test_unknown_parameter_is_named_with_the_notebook(tmp_path):
         check_parameters(path, ["seed", "figures_dri"])
 
 
-def test_parameter_values_are_literals_or_strings():
-    assert notebooks._value("7") == 7 and notebooks._value("2.5") == 2.5
-    assert notebooks._value("True") is True and notebooks._value("None") is None
-    assert notebooks._value("data/other-study") == "data/other-study"
-    assert notebooks._value("'quoted'") == "quoted"
+def test_command_line_reads_values_as_yaml(tmp_path, monkeypatch):
+    seen = {}
+    monkeypatch.setattr(notebooks, "run", lambda source, target, parameters: seen.update(parameters))
+    argv = ["run", "a.ipynb", "b.ipynb", "seed=7", "scale=2.5", "flag=true", "none=null", "study_dir=data/x=y"]
+    assert notebooks.main(argv) == 0
+    assert seen == {"seed": 7, "scale": 2.5, "flag": True, "none": None, "study_dir": "data/x=y"}
+    with pytest.raises(SystemExit):  # a parameter without "=": usage
+        notebooks.main(["run", "a.ipynb", "b.ipynb", "seed"])
 
 
 def test_run_refuses_unknown_parameter_before_executing(tmp_path):
@@ -160,8 +163,7 @@ def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path, ca
     make_notebook(tmp_path, "02_b", "x = 1", "table = {'S1': 1}\ntable['S7']")
     with pytest.raises(NotebookError) as info:
         notebooks.run(good, target)
-    assert str(info.value).startswith("02_b failed at In [3] \"table = {'S1': 1}\": KeyError: 'S7' (partial run: ")
+    assert str(info.value) == "02_b failed at In [3] \"table = {'S1': 1}\": KeyError: 'S7'"
     assert "table['S7']" in capsys.readouterr().err  # papermill's traceback of the cell
     assert target.read_bytes() == before
-    partial = nbformat.read(tmp_path / "out" / "02_b.failed.ipynb", as_version=4)
-    assert any(o.get("ename") == "KeyError" for cell in partial.cells for o in cell.get("outputs", []))
+    assert sorted(p.name for p in target.parent.iterdir()) == ["02_b.ipynb"]  # no temporary file left
