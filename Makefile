@@ -60,12 +60,13 @@ else
 endif
 
 # a sub-make runs the notebooks, $(JOBS) at a time unless make got -jN, each one's output in one piece
-paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data) ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/)
+paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data,$(STUDY)) ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/)
 	@$(MAKE) --no-print-directory -Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) $(NAMES:%=$(NB_OUT)/%.ipynb)
 
 notebooks: ## Re-execute the notebooks on the default study and store them in notebooks/ (what nbval compares)
 	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks: the stored outputs are the default study's" >&2; exit 2; }
-	@$(MAKE) --no-print-directory paper
+	@mkdir -p build && touch build/notebooks.started && $(MAKE) --no-print-directory paper
+	@! find $(NOTEBOOKS) -newer build/notebooks.started | grep . || { echo "saved during the run: nothing stored" >&2; exit 1; }
 	@for n in $(NAMES); do cmp -s $(NB_OUT)/$$n.ipynb notebooks/$$n.ipynb || { cp $(NB_OUT)/$$n.ipynb \
 		notebooks/.$$n.tmp && mv notebooks/.$$n.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
 
