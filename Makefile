@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper notebooks data templates bench lab clean distclean
+.PHONY: help env lock test paper notebooks data templates bench lab clean distclean FORCE
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -28,9 +28,10 @@ lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with 
 	.tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 $(UPGRADE) \
 		-o environment.lock requirements.in
 
-# The paper's notebooks (notebooks/README.md); nbval re-runs them and compares with their stored outputs.
+# The paper's notebooks (notebooks/README.md): `analysis.notebooks run` checks the parameters, runs papermill
+# into a temporary file, strips it with nbstripout and renames it; make orders them by their metadata.
 NOTEBOOKS  := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
-# the real-data notebook's stored outputs need ../shared/datasets; without it nbval skips it
+# the real-data notebook's stored outputs need ../shared/datasets; without it nbval and make paper skip it
 ifeq ($(wildcard ../shared/datasets/opensense_example),)
 NOTEBOOKS  := $(filter-out notebooks/10_real_data_validation.ipynb,$(NOTEBOOKS))
 endif
@@ -38,7 +39,17 @@ NBVAL_ARGS ?=
 NBVAL      := $(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg \
 	-p no:cacheprovider $(NBVAL_ARGS) $(NOTEBOOKS)
 JOBS       ?= 2
-RUN_NOTEBOOKS := $(PY) -m analysis.notebook_runner --jobs $(JOBS)
+NAMES      := $(notdir $(NOTEBOOKS:.ipynb=))
+DEFAULT_STUDY := data/kong2016-sim
+STUDY      := $(DEFAULT_STUDY)
+BOX_STUDY  := $(STUDY)-box
+NB_OUT     := build/notebooks
+ifneq ($(STUDY),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 reads no study
+NB_STUDY   := build/studies/$(notdir $(STUDY:/=))
+NB_OUT     := $(NB_STUDY)/notebooks
+NB_PARAMS  := study_dir=$(STUDY) box_study_dir=$(BOX_STUDY) figures_dir=$(NB_STUDY)/figures results_dir=$(NB_STUDY)/results
+NAMES      := $(filter-out 10_%,$(NAMES))
+endif
 
 test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
 	$(PY) -m pytest $(PYTEST_ARGS)
@@ -48,19 +59,35 @@ else
 	$(NBVAL)
 endif
 
-paper: $(STAMP) data ## Regenerate every table and figure of the paper into figures/ (executed notebooks in build/notebooks/)
-	$(RUN_NOTEBOOKS)
+# a sub-make runs the notebooks, $(JOBS) at a time unless make got -jN, each one's output in one piece
+paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data,$(STUDY)) ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/)
+	@$(MAKE) --no-print-directory -Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) $(NAMES:%=$(NB_OUT)/%.ipynb)
 
-notebooks: $(STAMP) data ## Re-execute the notebooks and store their outputs in notebooks/ (for nbval)
-	$(RUN_NOTEBOOKS) --inplace
+notebooks: ## Re-execute the notebooks on the default study and store them in notebooks/ (what nbval compares)
+	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks: the stored outputs are the default study's" >&2; exit 2; }
+	@mkdir -p build && touch build/notebooks.started && $(MAKE) --no-print-directory paper
+	@! find $(NOTEBOOKS) -newer build/notebooks.started | grep . || { echo "saved during the run: nothing stored" >&2; exit 1; }
+	@for n in $(NAMES); do cmp -s $(NB_OUT)/$$n.ipynb notebooks/$$n.ipynb || { cp $(NB_OUT)/$$n.ipynb \
+		notebooks/.$$n.tmp && mv notebooks/.$$n.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
 
-STUDY      := data/kong2016-sim
+# in the sub-make: prerequisites from each notebook's "kong": {"depends_on": [...]}, as DEPS_<name> := ...
+ifneq ($(filter $(NB_OUT)/%,$(MAKECMDGOALS)),)
+include build/notebooks.mk
+$(foreach n,$(NAMES),$(eval $(NB_OUT)/$(n).ipynb: $(DEPS_$(n):%=$(NB_OUT)/%.ipynb)))
+endif
+build/notebooks.mk: $(NOTEBOOKS) analysis/notebooks.py | $(STAMP)
+	@mkdir -p $(@D) && $(PY) -m analysis.notebooks deps $(NOTEBOOKS) > $@.tmp && mv $@.tmp $@
+
+$(NB_OUT)/%.ipynb: notebooks/%.ipynb FORCE | $(STAMP)
+	@$(PY) -m analysis.notebooks run $< $@ $(NB_PARAMS)
+FORCE:
+
 SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py
 
-data: $(STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
+data: $(DEFAULT_STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
 
-$(STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
-	$(PY) -m analysis.simulate --out $(STUDY) --box-out $(STUDY)-box --progress
+$(DEFAULT_STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
+	$(PY) -m analysis.simulate --out $(DEFAULT_STUDY) --box-out $(DEFAULT_STUDY)-box --progress
 
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
 	$(PY) -m analysis.simulate.fitting
