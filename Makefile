@@ -82,7 +82,8 @@ $(NB_OUT)/%.ipynb: notebooks/%.ipynb FORCE | $(STAMP)
 	@$(PY) -m analysis.notebooks run $< $@ $(NB_PARAMS)
 FORCE:
 
-SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py
+SIM_INPUTS := $(wildcard analysis/simulate/*.py analysis/simulate/templates/*) analysis/layout.py analysis/frames.py \
+	analysis/protocol.py analysis/atomic.py analysis/errors.py analysis/checks.py analysis/paper/published.py
 
 data: $(DEFAULT_STUDY)/recordings.csv ## Generate the default simulated study (and the box experiment) into data/
 
