@@ -20,7 +20,7 @@ from pathlib import Path
 __all__ = ["atomic_write", "staged_folder"]
 
 
-def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
+def atomic_write(path: str | Path, write: Callable[[Path], object], *, suffix: str = ".tmp") -> Path:
     """Write a file through a temporary file renamed onto ``path`` on success.
 
     Parameters
@@ -29,6 +29,8 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
         The file to (re)place.  Its folder is created if needed.
     write : callable
         ``write(tmp_path)`` writes the whole content to ``tmp_path``.
+    suffix : str
+        The temporary file's ending (for writers that choose a format by it, e.g. ``.ipynb``).
 
     Returns
     -------
@@ -38,7 +40,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     os.close(handle)
     tmp = Path(name)
     try:

@@ -6,7 +6,6 @@
 """
 
 import graphlib
-import os
 import sys
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import papermill
 import yaml
 from nbstripout import strip_output
 
+from analysis.atomic import atomic_write
 from analysis.paths import ROOT
 
 __all__ = ["NotebookError", "check_parameters", "main", "read_dependencies", "run"]
@@ -63,7 +63,8 @@ def check_parameters(path, names) -> None:
 def run(source, target, parameters: dict | None = None) -> None:
     """Execute ``source`` (kernel ``python3``, in ``notebooks/``) and write it to ``target`` atomically.
 
-    papermill writes a temporary file beside ``target``, renamed only on success.  Outputs and
+    papermill writes a temporary file beside ``target`` (:func:`analysis.atomic.atomic_write`), renamed
+    only on success.  Outputs and
     execution counts are kept; papermill's metadata and empty tags are dropped and its injected
     cell gets the id ``injected-parameters``: equal outputs give equal bytes.
 
@@ -71,9 +72,8 @@ def run(source, target, parameters: dict | None = None) -> None:
     """
     source, target, parameters = Path(source), Path(target), parameters or {}
     check_parameters(source, list(parameters))
-    tmp = target.with_name(f".{target.stem}.running.ipynb")  # in the target's folder: os.replace is atomic
-    target.parent.mkdir(parents=True, exist_ok=True)
-    try:
+
+    def execute(tmp: Path) -> None:
         nb = papermill.execute_notebook(source, tmp, parameters, kernel_name="python3", cwd=ROOT / "notebooks",
                                         progress_bar=False, extra_arguments=KERNEL_ARGUMENTS)
         for cell in nb.cells:  # what nbstripout cannot strip: papermill's random id and empty tags
@@ -82,14 +82,13 @@ def run(source, target, parameters: dict | None = None) -> None:
             if cell.metadata.get("tags") == []:
                 del cell.metadata["tags"]
         nbformat.write(strip_output(nb, keep_output=True, keep_count=True, keep_id=True, extra_keys=STRIP_KEYS), tmp)
-        os.replace(tmp, target)
+
+    try:
+        atomic_write(target, execute, suffix=".ipynb")
     except papermill.PapermillExecutionError as exc:
         print(str(exc).strip(), file=sys.stderr)  # the cell's traceback, as papermill formats it
         first = next((line for line in exc.source.splitlines() if line.strip()), "")
         raise NotebookError(f"{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: {exc.evalue}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
-
 
 def main(argv=None) -> int:
     """The command line of the module docstring; returns the exit status."""
