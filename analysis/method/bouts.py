@@ -89,6 +89,7 @@ import pandas as pd
 from scipy import ndimage, signal
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.method.calibration import (
     MIN_PITCH_FRACTION,
     MIN_RANGE_OF_MOTION_DEG,
@@ -101,7 +102,6 @@ from analysis.method.calibration import (
     reduce_repetition,
 )
 from analysis.method.segmentation import active_runs, close_mask, moving_std
-from analysis import checks
 
 __all__ = [
     "BOUT_KINDS",
@@ -247,7 +247,7 @@ _DESCRIPTIONS = {
 
 
 def _plain(value):
-    """numpy scalars and arrays -> Python numbers and tuples (for tidy tables)."""
+    """NumPy scalars and arrays -> Python numbers and tuples (for tidy tables)."""
     if isinstance(value, np.ndarray):
         return tuple(_plain(v) for v in value.tolist())
     if isinstance(value, (list, tuple)):
@@ -325,7 +325,7 @@ class Bout:
         """``slice(start, stop)``, to index the recording's arrays."""
         return slice(self.start, self.stop)
 
-    def with_figures(self, **figures) -> "Bout":
+    def with_figures(self, **figures) -> Bout:
         """A copy with more (or replaced) figures."""
         return replace(self, figures={**self.figures, **figures})
 

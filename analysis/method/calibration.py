@@ -55,9 +55,9 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from analysis import checks
 from analysis.errors import CalibrationError, InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
-from analysis import checks
 
 #: Requirement 1 of the paper: at least this share of the motion in the sagittal plane.
 MIN_SAGITTAL_FRACTION = 0.8
@@ -212,7 +212,7 @@ class MotionMoments:
     acc_sum: np.ndarray | None = None
     gyr_third_moment: np.ndarray | None = None
 
-    def __add__(self, other: "MotionMoments") -> "MotionMoments":
+    def __add__(self, other: MotionMoments) -> MotionMoments:
         if not isinstance(other, MotionMoments):
             return NotImplemented
         if (self.gyr_second_moment is None) != (other.gyr_second_moment is None):
@@ -232,7 +232,7 @@ class MotionMoments:
             gyr_third_moment=_add_optional(self.gyr_third_moment, other.gyr_third_moment) if gyr is not None else None,
         )
 
-    def rotated(self, rotation: np.ndarray) -> "MotionMoments":
+    def rotated(self, rotation: np.ndarray) -> MotionMoments:
         """Moments of the same data expressed in another frame, ``d' = rotation @ d``."""
         rotation = np.asarray(rotation, dtype=float)
         gyr = None

@@ -25,8 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from analysis import checks
 from scipy import signal
+
+from analysis import checks
 
 __all__ = [
     "MIN_SAMPLES",

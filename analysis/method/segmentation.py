@@ -39,9 +39,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
+
 from analysis import checks
 from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
-from scipy import ndimage
 
 __all__ = [
     "DEFAULT_WINDOW_S",

@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.paper import findings as paper_findings
 from analysis import protocol
+from analysis.paper import findings as paper_findings
 from analysis.paper import published as paper
 from analysis.study.objectives import set_comparison
 from analysis.study.stats import summarise
@@ -56,7 +56,8 @@ def _read(folder: Path, name: str) -> pd.DataFrame | None:
 
 def _p_frame(frame: pd.DataFrame, key: str) -> pd.DataFrame:
     """The p values of a reproduced set comparison (one per ``key``), as the paper's
-    ``tableN_p()``: exact p, no printed bound."""
+    ``tableN_p()``: exact p, no printed bound.
+    """
     first = frame.drop_duplicates(key)
     return pd.DataFrame({key: first[key].to_numpy(), "p_label": first["label"].astype(str).to_numpy(),
                          "p_value": first["p_value"].astype(float).to_numpy(), "p_upper": np.nan})
@@ -74,7 +75,8 @@ def _sets(frame: pd.DataFrame) -> pd.DataFrame:
 
 def _pairs_by_tex(frame: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The set comparison of per-subset angles per segment and Tex (paired on every
-    identifying column but the set and the sensor)."""
+    identifying column but the set and the sensor).
+    """
     pair_on = [c for c in frame.columns if c not in ("set", "sensor_id", "angle_deg", "segment", "tex")]
     tests = set_comparison(frame, value="angle_deg", pair_on=pair_on, by=["segment", "tex"])
     means = tests.melt(id_vars=["segment", "tex"], value_vars=["mean_frontal", "mean_lateral"],

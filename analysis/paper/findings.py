@@ -163,7 +163,8 @@ def _around_or_below(value: float, printed: str) -> bool:
 
 def _select(tables: Mapping[str, pd.DataFrame], name: str, **where) -> pd.DataFrame:
     """Rows of ``tables[name]`` whose columns equal (scalar) or are in (tuple) ``where``;
-    :class:`Undecidable` when none."""
+    :class:`Undecidable` when none.
+    """
     frame = tables[name]
     mask = np.ones(len(frame), dtype=bool)
     for column, value in where.items():
@@ -200,7 +201,8 @@ def _values(frame: pd.DataFrame, name: str, column: str) -> pd.Series:
 
 def _p_below(tables: Mapping[str, pd.DataFrame], name: str, bound: float, **keys) -> tuple[bool, str]:
     """Whether p < ``bound`` at ``keys``: from the exact p where known, else from the
-    printed upper bound (``**``: p < 0.01)."""
+    printed upper bound (``**``: p < 0.01).
+    """
     row = _select(tables, name, **keys).iloc[0]
     if pd.notna(row["p_value"]):
         return bool(row["p_value"] < bound), f"p = {row['p_value']:.3g}"
@@ -219,7 +221,8 @@ def _means_by(frame: pd.DataFrame, by: str, column: str = "mean") -> pd.Series:
 
 def _spread(frame: pd.DataFrame, name: str, factor: str, within: tuple[str, ...]) -> float:
     """Mean, over the groups of ``within``, of the SD of ``mean`` across the levels of
-    ``factor`` (groups with at least two levels)."""
+    ``factor`` (groups with at least two levels).
+    """
     sd = frame.groupby(list(within))["mean"].agg(lambda s: s.std(ddof=1) if s.size >= 2 else np.nan)
     if sd.isna().all():
         raise Undecidable(f"{name}: no {'/'.join(within)} group has two {factor} levels")
@@ -228,7 +231,8 @@ def _spread(frame: pd.DataFrame, name: str, factor: str, within: tuple[str, ...]
 
 def _sets_split(tables: Mapping[str, pd.DataFrame], name: str) -> tuple[bool, str]:
     """Frontal set smaller angle for every upper-body segment, lateral smaller for every
-    lower-limb segment (Tables 8, 10: angles, smaller is better)."""
+    lower-limb segment (Tables 8, 10: angles, smaller is better).
+    """
     ok, parts = True, []
     for segment in paper.SEGMENTS:
         frontal = _value(tables, name, "mean_angle_deg", segment=segment, set="frontal")
@@ -270,7 +274,8 @@ RECOMMENDED_LIMIT_DEG = "5"
 
 def _recommendation_rows(tables: Mapping[str, pd.DataFrame], segments=None) -> list[dict]:
     """Per recommended segment, the Table 11 cells of the recommended test against the
-    designed tests (the pairs the table has: T4 cannot reset the thighs)."""
+    designed tests (the pairs the table has: T4 cannot reset the thighs).
+    """
     rows = []
     for segment, tex in RECOMMENDED_TEX.items():
         if segments is not None and segment not in segments:
@@ -535,7 +540,8 @@ def _chk_higher_than(tables):
 
 def _chk_cells(tables, *, where, relation, bound):
     """Every Table 11 cell at ``where`` is ``relation`` (">", "<", "<=") ``bound``; each value
-    ``where`` lists must be in the table (the pairs for each listed segment)."""
+    ``where`` lists must be in the table (the pairs for each listed segment).
+    """
     cells = _select(tables, "table11", **where)
     for column, value in where.items():
         listed = value if isinstance(value, tuple) else (value,)
@@ -718,7 +724,8 @@ class Finding:
 
     def evaluate(self, tables: Mapping[str, pd.DataFrame | None]) -> Verdict:
         """The verdict on ``tables``; ``holds`` None with the reason when a table, a column
-        or a cell the check needs is missing."""
+        or a cell the check needs is missing.
+        """
         for name in self.needs:
             frame = tables.get(name)
             if frame is None:

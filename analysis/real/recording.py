@@ -38,8 +38,8 @@ from analysis.layout import (
     SUBJECTS_FILE,
     TIME_COLUMN,
     load_study,
-    write_recording,
     write_metadata_table,
+    write_recording,
 )
 from analysis.paths import ROOT
 

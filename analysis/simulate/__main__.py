@@ -1,5 +1,7 @@
 """Command line: write the simulated default study (and the box experiment).
 
+Usage::
+
     python -m analysis.simulate [--out DIR] [--box-out DIR] [--subjects N] [--seed S]
                                 [--sampling-rate-hz F] [--no-box] [--progress]
 """

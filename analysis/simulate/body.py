@@ -99,9 +99,9 @@ origin (e.g. :meth:`Anthropometry.surface_point`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -275,7 +275,7 @@ class Anthropometry:
         object.__setattr__(self, "sections", MappingProxyType(dict(self.sections)))
 
     @classmethod
-    def from_height(cls, height_m: float) -> "Anthropometry":
+    def from_height(cls, height_m: float) -> Anthropometry:
         """Standard proportions of a body of height ``height_m``.
 
         Vertical landmarks and foot size are Winter, D. A. (2009) *Biomechanics and Motor
@@ -524,12 +524,12 @@ class CoordinateTrajectories:
         object.__setattr__(self, "coordinates", MappingProxyType(frozen))
 
     @classmethod
-    def from_dict(cls, time_s, coordinates: Mapping[str, tuple]) -> "CoordinateTrajectories":
+    def from_dict(cls, time_s, coordinates: Mapping[str, tuple]) -> CoordinateTrajectories:
         """Build from ``{name: (q, q_dot, q_ddot)}`` (see the class docstring)."""
         return cls(time_s=time_s, coordinates=coordinates)
 
     @classmethod
-    def constant(cls, time_s, values: Mapping[str, float] | None = None) -> "CoordinateTrajectories":
+    def constant(cls, time_s, values: Mapping[str, float] | None = None) -> CoordinateTrajectories:
         """A still pose: each named coordinate held at its value, zero derivatives."""
         time_s = np.asarray(time_s, dtype=float)
         zeros = np.zeros(time_s.shape)

@@ -26,8 +26,8 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from analysis.atomic import staged_folder
+from analysis.layout import write_metadata_table, write_recording
 from analysis.protocol import BOX_TESTS, STATIC_TEST
-from analysis.layout import write_recording, write_metadata_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.cohort import SimulationOptions, _json, _matrix_columns
 from analysis.simulate.imu import DeviceModel, device_readings, skin_imu_signals
@@ -87,7 +87,8 @@ def box_sensors(options: SimulationOptions) -> list[dict]:
 
 def _edge_motion(time_s: np.ndarray, rng_values: dict) -> tuple[SegmentMotion, np.ndarray]:
     """Tilt about the bottom front edge: returns the motion of a frame at the edge, and the
-    edge's position relative to the box centre."""
+    edge's position relative to the box centre.
+    """
     amplitude = rng_values["amplitude_rad"]
     shape = pulse(time_s, STILL_S, rng_values["rise_s"], rng_values["hold_s"], rng_values["fall_s"])
     angle = shape * (-amplitude)  # forward tilt: the top goes forward, rotation about -y
@@ -105,7 +106,8 @@ def _edge_motion(time_s: np.ndarray, rng_values: dict) -> tuple[SegmentMotion, n
 
 def _random_motion(time_s: np.ndarray, rng_values: dict) -> SegmentMotion:
     """Hand-held random rotation: the box is the root segment of the body model's chain
-    (pelvis coordinates as yaw/pitch/roll and translation), for exact kinematics."""
+    (pelvis coordinates as yaw/pitch/roll and translation), for exact kinematics.
+    """
     envelope = pulse(time_s, STILL_S, 0.8, rng_values["duration_s"] - 1.6, 0.8)
     coords = {}
     for name, values in rng_values["angles"].items():
@@ -138,7 +140,8 @@ def _plan(test: str, repetition: int, options: SimulationOptions) -> dict:
 
 def _box_motion(test: str, plan: dict, time_s: np.ndarray) -> tuple[SegmentMotion, np.ndarray]:
     """Motion of the frame the sensor positions are measured from, and that frame's origin
-    relative to the box centre."""
+    relative to the box centre.
+    """
     if test == "B1":
         return _edge_motion(time_s, plan)
     if test == "B2":

@@ -30,22 +30,28 @@ from scipy.spatial.transform import Rotation
 
 from analysis.atomic import staged_folder
 from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.layout import write_metadata_table, write_recording
 from analysis.paper.published import table1
 from analysis.protocol import MOTION_TESTS, STATIC_TEST
-from analysis.layout import write_recording, write_metadata_table
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
-from analysis.simulate.imu import DeviceModel, device_readings, sensor_orientation, skin_imu_signals, specific_force_in_segment
+from analysis.simulate.imu import (
+    DeviceModel,
+    device_readings,
+    sensor_orientation,
+    skin_imu_signals,
+    specific_force_in_segment,
+)
 from analysis.simulate.protocol import (
     FEET_PLANTED_TESTS,
     SubjectStyle,
     TrialPlan,
+    plant_feet,
     quiet_stance,
     seated_bow,
     seated_shank_lift,
     sit_to_stand,
     standing_bow,
     standing_leg_swing,
-    plant_feet,
     walking,
 )
 from analysis.simulate.sensors import (
@@ -120,14 +126,15 @@ class SimulationOptions:
     soft_tissue_scale_sd: float = 0.3
     sagittal_only: bool = False
 
-    def rigid(self) -> "SimulationOptions":
+    def rigid(self) -> SimulationOptions:
         """The same cohort without artefacts, device errors or clock offsets (for tests)."""
         return replace(self, soft_tissue=False, device_errors=False, clock_offset_max_s=0.0)
 
-    def sagittal(self) -> "SimulationOptions":
+    def sagittal(self) -> SimulationOptions:
         """Rigid, and every out-of-plane coordinate held at zero (:data:`OUT_OF_PLANE_COORDINATES`):
         every segment then moves in planes parallel to the body's sagittal plane, so the
-        paper's method must recover the true calibration exactly (a test of the pipeline)."""
+        paper's method must recover the true calibration exactly (a test of the pipeline).
+        """
         return replace(self.rigid(), sagittal_only=True)
 
 

@@ -50,11 +50,11 @@ class SoftTissueMotion:
     rates_rad_s: np.ndarray
 
     @classmethod
-    def zero(cls, n: int) -> "SoftTissueMotion":
+    def zero(cls, n: int) -> SoftTissueMotion:
         z = np.zeros((n, 3))
         return cls(z, z, z, z, z)
 
-    def __add__(self, other: "SoftTissueMotion") -> "SoftTissueMotion":
+    def __add__(self, other: SoftTissueMotion) -> SoftTissueMotion:
         # Translations add exactly.  Angles add as Euler angles of one sequence: exact
         # for the angles, and the rates are the rates of those summed angles.
         return SoftTissueMotion(

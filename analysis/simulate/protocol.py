@@ -78,7 +78,7 @@ class SubjectStyle:
     sway_scale: float
 
     @classmethod
-    def draw(cls, rng: np.random.Generator) -> "SubjectStyle":
+    def draw(cls, rng: np.random.Generator) -> SubjectStyle:
         return cls(
             bow_deg=float(rng.uniform(35.0, 55.0)),
             bow_lumbar_share=float(rng.uniform(0.15, 0.3)),
@@ -153,7 +153,8 @@ def _corrected(posture: dict[str, float]) -> dict[str, float]:
 
 def standing_posture() -> dict[str, float]:
     """Mean quiet-stance posture (real, from the template), heading and position removed,
-    hip rotation corrected (:func:`hip_rotation_correction`)."""
+    hip rotation corrected (:func:`hip_rotation_correction`).
+    """
     posture = load_posture("quiet_stance").as_dict()
     posture = {k: v for k, v in posture.items() if k in COORDINATE_NAMES}
     posture.update(pelvis_tx=0.0, pelvis_tz=0.0, pelvis_rotation=0.0)

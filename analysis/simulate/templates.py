@@ -230,7 +230,7 @@ class MotionTemplate:
 
         return f
 
-    def sample(self, rng: np.random.Generator, *, spread_scale: float = 1.0) -> "MotionTemplate":
+    def sample(self, rng: np.random.Generator, *, spread_scale: float = 1.0) -> MotionTemplate:
         """One cycle drawn from the between-cycle spread of the source cycles.
 
         Every coefficient is drawn independently as ``mean + spread_scale · sd · N(0, 1)``
@@ -270,7 +270,7 @@ class MotionTemplate:
             duration = max(duration, np.finfo(float).tiny)
         return replace(self, mean=coefficients, drift_per_cycle=drift, cycle_duration_s=duration)
 
-    def scaled(self, coordinate_gains: Mapping[str, float]) -> "MotionTemplate":
+    def scaled(self, coordinate_gains: Mapping[str, float]) -> MotionTemplate:
         """Scale the oscillating part (``a_k``, ``b_k``, k ≥ 1, and their SDs) of some coordinates.
 
         ``a0`` (the cycle mean) and the drift are kept, so a gain changes the amplitude of

@@ -30,7 +30,7 @@ class Signal:
     accel: np.ndarray
 
     @classmethod
-    def constant(cls, value: float, n: int) -> "Signal":
+    def constant(cls, value: float, n: int) -> Signal:
         return cls(np.full(n, float(value)), np.zeros(n), np.zeros(n))
 
     def __add__(self, other):
@@ -40,7 +40,7 @@ class Signal:
 
     __radd__ = __add__
 
-    def __neg__(self) -> "Signal":
+    def __neg__(self) -> Signal:
         return Signal(-self.value, -self.rate, -self.accel)
 
     def __sub__(self, other):

@@ -12,9 +12,8 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from analysis.protocol import MOTION_TESTS, SEGMENTS
 from analysis.method.segmentation import DEFAULT_THRESHOLD, activity_curves
-
+from analysis.protocol import MOTION_TESTS, SEGMENTS
 
 
 def use_style() -> None:

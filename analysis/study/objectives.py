@@ -24,14 +24,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+
 import numpy as np
 import pandas as pd
 
+from analysis.layout import Study
 from analysis.method.calibration import Calibration, CalibrationError
 from analysis.method.correlation import CorrelationResult, correlate_calibrated
-from analysis.layout import Study
-from analysis.protocol import SEGMENT_PAIRS, STATIC_TEST, paper_extraction
-from analysis.study.reduce import ReducedStudy, SegmentationSettings, sensor_masks
 from analysis.method.rotations import (
     SubsetCalibrations,
     cross_test_angles,
@@ -40,6 +39,8 @@ from analysis.method.rotations import (
     to_last_angles,
 )
 from analysis.method.segmentation import trim_span
+from analysis.protocol import SEGMENT_PAIRS, STATIC_TEST, paper_extraction
+from analysis.study.reduce import ReducedStudy, SegmentationSettings, sensor_masks
 from analysis.study.stats import paired_t_test
 
 _UNDEFINED = CorrelationResult(pooled=float("nan"), per_axis=np.full(3, np.nan), lag_samples=0, n_samples=0)
@@ -148,7 +149,8 @@ def quality_table(study: Study, reduced: ReducedStudy, tests: Iterable[str] | No
 
 def measured_extraction(quality: pd.DataFrame, *, min_share: float = 0.5) -> dict[tuple[str, str], tuple[str, ...]]:
     """Tests that meet the paper's requirements for a site in at least ``min_share`` of its
-    (subject, set) calibrations: the data's own Table 2."""
+    (subject, set) calibrations: the data's own Table 2.
+    """
     share = (quality.assign(ok=quality["meets_requirements"].astype(bool))
              .groupby(["segment", "side", "test"])["ok"].mean())
     allowed: dict[tuple[str, str], list[str]] = {}

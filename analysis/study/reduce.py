@@ -25,9 +25,8 @@ from functools import cached_property
 import numpy as np
 import pandas as pd
 
-from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
 from analysis.layout import Recording, Study
-from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
+from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
@@ -35,6 +34,7 @@ from analysis.method.segmentation import (
     activity_mask,
     segmentation_drivers,
 )
+from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
 
 MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetition
 
@@ -42,7 +42,8 @@ MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetitio
 @dataclass(frozen=True)
 class SegmentationSettings:
     """Parameters of the Figure 5 trimming (the paper's values and drivers by default,
-    plus the box experiment's drivers)."""
+    plus the box experiment's drivers).
+    """
 
     window_s: float = DEFAULT_WINDOW_S
     threshold: float = DEFAULT_THRESHOLD
@@ -71,7 +72,7 @@ class ReducedStudy:
     active_fraction: Mapping[MomentsKey, float]
 
     @classmethod
-    def concat(cls, parts: Iterable["ReducedStudy"]) -> "ReducedStudy":
+    def concat(cls, parts: Iterable[ReducedStudy]) -> ReducedStudy:
         """The union of reductions of disjoint recordings (e.g. from parallel workers)."""
         verticals: dict = {}
         moments: dict = {}

@@ -14,7 +14,6 @@ from analysis.protocol import BOX_TESTS, MOTION_TESTS, SEGMENTS
 from analysis.study.stats import summarise
 
 
-
 def _layout(summary: pd.DataFrame, index: str, columns: str, column_order=None, index_order=None) -> pd.DataFrame:
     wide = summary.pivot(index=index, columns=columns, values="formatted").fillna("")
     if column_order is not None:
@@ -64,7 +63,8 @@ def table02_resettable(share: pd.DataFrame, paper: pd.DataFrame | None = None, *
 def table_by_segment(frame: pd.DataFrame, *, index: str, value: str, decimals: int = 3,
                      segment: str = "segment") -> tuple[pd.DataFrame, pd.DataFrame]:
     """Mean ± SD of ``value`` with ``index`` (Tap, Tex or test pair) as rows and segments as columns
-    (Tables 3, 9, 11)."""
+    (Tables 3, 9, 11).
+    """
     summary = summarise(frame, [index, segment], value, decimals)
     order = MOTION_TESTS if index in ("tap", "tex") else sorted(frame[index].unique())
     return summary, _layout(summary, index, segment, SEGMENTS, order)

@@ -7,7 +7,7 @@ between two simulated walks, hinge and cone motions for the gating).
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pandas as pd
@@ -28,12 +28,12 @@ FS = OPTIONS.sampling_rate_hz
 E_Z = np.array([0.0, 0.0, 1.0])  # world down
 
 
-@lru_cache(maxsize=None)
+@cache
 def _subject():
     return make_subject(subject_table(OPTIONS)[0], 0, OPTIONS)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _recording(test: str, repetition: int = 1):
     columns, plan, _ = simulate_recording(_subject(), test, repetition, OPTIONS)
     return columns, plan
@@ -78,7 +78,7 @@ def turn_signals(down, gyr_bias, *, angle_rad=np.pi, duration_s=2.0, bounce_m_s2
     return acc + rng.normal(0.0, 0.012, acc.shape), gyr + gyr_bias + rng.normal(0.0, 0.0017, gyr.shape)
 
 
-@lru_cache(maxsize=None)
+@cache
 def walk_turn_walk(sensor_id: str):
     """Walk (T6 r1 up to the end of its ramp-down), a 180-deg turn, walk (T6 r2 from its
     ramp-up): the activity never stops, only the turn separates the two walks.
@@ -295,7 +295,7 @@ def test_no_transitions_in_quiet_stance_or_walking():
 # --------------------------------------------------------------------------- mounting invariance
 
 
-@lru_cache(maxsize=None)
+@cache
 def _mixed_recording():
     """Quiet stance, sit-to-stand, walk-turn-walk of the waist sensor, concatenated."""
     parts = [sensor("T0", "fb_waist")[:2], sensor("T3", "fb_waist")[:2], walk_turn_walk("fb_waist")[:2]]

@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from analysis.frames import STANDARD_GRAVITY_M_S2 as G
 from analysis.method.calibration import (
     MAX_HINT_ANGLE_DEG,
     Calibration,
@@ -17,7 +18,6 @@ from analysis.method.calibration import (
     fit_plane,
     reduce_repetition,
 )
-from analysis.frames import STANDARD_GRAVITY_M_S2 as G
 from analysis.method.rotations import angle_between
 from analysis.simulate.rigid import at_rest, hinge_swing, imu_signals
 

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from analysis.method.correlation import MIN_SAMPLES, CorrelationResult, align, correlate_calibrated, estimate_lag
 from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.method.correlation import MIN_SAMPLES, CorrelationResult, align, correlate_calibrated, estimate_lag
 
 GRAVITY_SPECIFIC_FORCE = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2])  # body frame, at rest
 

@@ -8,18 +8,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from analysis.method.calibration import calibrate, estimate_vertical, reduce_repetition
 from analysis.frames import STANDARD_GRAVITY_M_S2 as G
+from analysis.method.calibration import calibrate, estimate_vertical, reduce_repetition
 from analysis.method.rotations import (
     SubsetCalibrations,
     angle_between,
     cross_test_angles,
     incremental_angles,
     incremental_pairs,
-    rotation_angle_deg,
-    subsets_of_size,
     retest_angles,
     retest_pairs,
+    rotation_angle_deg,
+    subsets_of_size,
     to_last_angles,
     to_last_pairs,
 )

@@ -10,7 +10,6 @@ from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
 from analysis.method import segmentation as seg
-from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
@@ -23,6 +22,7 @@ from analysis.method.segmentation import (
     segmentation_drivers,
     trim_span,
 )
+from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
 
 FS = 100.0  # Hz
 WINDOW = round(DEFAULT_WINDOW_S * FS)  # samples

@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.frames import parse_axis
 from analysis.errors import ReaderError
+from analysis.frames import parse_axis
 from analysis.real.gaitmap import (
     GAITMAP_DEVICE_TO_FOOT,
     GAITMAP_FOLDER,

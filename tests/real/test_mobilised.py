@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.errors import ReaderError
+from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.real.mobilised import MOBGAP_FOLDER, mobgap_files, read_mobgap
 
 QUIET_S = 2.0  # the first seconds of every recording are (nearly) still

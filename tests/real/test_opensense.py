@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from analysis.frames import parse_axis
 from analysis.errors import ReaderError
+from analysis.frames import parse_axis
 from analysis.real.opensense import (
     OPENSENSE_FOLDER,
     OPENSENSE_SENSORS,

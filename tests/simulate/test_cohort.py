@@ -7,10 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.layout import load_study
 from analysis.method.calibration import CalibrationError
 from analysis.method.correlation import estimate_lag
-from analysis.layout import load_study
-from analysis.study.reduce import reduce_study
 from analysis.method.rotations import SubsetCalibrations, angle_between
 from analysis.simulate.box import generate_box_study
 from analysis.simulate.cohort import (
@@ -21,6 +20,7 @@ from analysis.simulate.cohort import (
     simulate_recording,
     subject_table,
 )
+from analysis.study.reduce import reduce_study
 
 SMALL = SimulationOptions(n_subjects=1, repetitions=2)
 

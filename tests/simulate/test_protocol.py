@@ -8,7 +8,7 @@ central differences of the rates, allowing the O(dt) error at the joins of quint
 (``dt/2 · max|jerk|``); both also by integration (cumulative trapezoid).
 """
 
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 import pytest
@@ -17,6 +17,7 @@ from scipy.integrate import cumulative_trapezoid
 from analysis.simulate.body import COORDINATE_NAMES, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.cohort import SimulationOptions, make_subject, subject_table, trial_plan
 from analysis.simulate.protocol import (
+    FEET_PLANTED_TESTS,
     SEATED_LOAD,
     STILL_AFTER_S,
     STILL_BEFORE_S,
@@ -25,13 +26,12 @@ from analysis.simulate.protocol import (
     _ramped_phase,
     _smooth_indicator,
     _swing_shape,
+    plant_feet,
     seated_posture,
     standing_posture,
 )
 from analysis.simulate.trajectory import Signal, phase_warp, smoothstep, sum_of_sines
-from analysis.simulate.protocol import FEET_PLANTED_TESTS, plant_feet
-
-from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative
 
 SIDES = ("right", "left")
 SUFFIX = {"right": "_r", "left": "_l"}
@@ -54,7 +54,7 @@ def subject():
     return make_subject(subject_table(OPTIONS)[0], 0, OPTIONS)
 
 
-@lru_cache(maxsize=None)
+@cache
 def evaluated(test: str, repetition: int, fs: float = FS):
     plan = trial_plan(subject(), test, repetition, OPTIONS)
     time_s = np.arange(int(round(plan.duration_s * fs))) / fs

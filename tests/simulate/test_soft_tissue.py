@@ -8,7 +8,7 @@ on the context, so differences are exactly the other mechanisms).
 """
 
 from dataclasses import replace
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 import pytest
@@ -20,8 +20,7 @@ from analysis.simulate.imu import specific_force_in_segment
 from analysis.simulate.sensors import lever_arm_m, outward_normal
 from analysis.simulate.soft_tissue import SoftTissueParameters, TissueContext, soft_tissue_motion
 from analysis.simulate.trajectory import Signal, pulse, smoothstep, sum_of_sines
-
-from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative
 
 SIDES = ("right", "left")
 OPTIONS = SimulationOptions()
@@ -51,7 +50,7 @@ def sensor(sensor_id):
     return next(s for s in subject().sensors if s.spec.sensor_id == sensor_id)
 
 
-@lru_cache(maxsize=None)
+@cache
 def trial(test, repetition=1):
     plan = trial_plan(subject(), test, repetition, OPTIONS)
     time_s = np.arange(int(round(plan.duration_s * FS))) / FS

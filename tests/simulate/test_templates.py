@@ -10,8 +10,8 @@ import pytest
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
-from analysis.simulate.fitting import fit_templates as fit
 from analysis.simulate import templates
+from analysis.simulate.fitting import fit_templates as fit
 from analysis.simulate.templates import (
     MotionTemplate,
     available_postures,

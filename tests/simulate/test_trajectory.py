@@ -20,9 +20,7 @@ from analysis.simulate.trajectory import (
     smoothstep,
     sum_of_sines,
 )
-
-from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
-
+from tests.simulate.derivative_checks import DT, assert_derivative
 
 
 def assert_exact_signal(signal: Signal, dt=DT, *, name="", rate_rtol=1e-3, accel_rtol=3e-3):

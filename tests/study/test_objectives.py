@@ -7,6 +7,7 @@ import scipy.stats as sps
 
 from analysis.layout import load_study
 from analysis.protocol import paper_extraction
+from analysis.simulate.cohort import SimulationOptions, generate_study
 from analysis.study.objectives import (
     calibrate_study,
     convergence_table,
@@ -18,7 +19,6 @@ from analysis.study.objectives import (
     set_comparison,
 )
 from analysis.study.reduce import reduce_study
-from analysis.simulate.cohort import SimulationOptions, generate_study
 from analysis.study.stats import format_mean_sd, mean_sd, significance_label, summarise, to_markdown
 
 

@@ -8,12 +8,12 @@ import pandas as pd
 import pytest
 from scipy.spatial.transform import Rotation
 
-from analysis.method.calibration import CalibrationError
 from analysis.frames import format_axis, parse_axis
 from analysis.layout import load_study, write_metadata_table, write_recording
-from analysis.study.reduce import ReducedStudy, reduce_study
+from analysis.method.calibration import CalibrationError
 from analysis.method.rotations import SubsetCalibrations, angle_between
 from analysis.simulate.rigid import at_rest, hinge_swing, imu_signals
+from analysis.study.reduce import ReducedStudy, reduce_study
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example_study"
 FS = 100.0
