@@ -55,8 +55,9 @@ def _read(folder: Path, name: str) -> pd.DataFrame | None:
 
 
 def _p_frame(frame: pd.DataFrame, key: str) -> pd.DataFrame:
-    """The p values of a reproduced set comparison (one per ``key``), as the paper's
-    ``tableN_p()``: exact p, no printed bound.
+    """The p values of a reproduced set comparison, one per ``key``.
+
+    In the layout of the paper's ``tableN_p()``: the exact p, no printed bound.
     """
     first = frame.drop_duplicates(key)
     return pd.DataFrame({key: first[key].to_numpy(), "p_label": first["label"].astype(str).to_numpy(),
@@ -74,8 +75,9 @@ def _sets(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def _pairs_by_tex(frame: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The set comparison of per-subset angles per segment and Tex (paired on every
-    identifying column but the set and the sensor).
+    """The set comparison of per-subset angles per segment and Tex.
+
+    Paired on every identifying column but the set and the sensor.
     """
     pair_on = [c for c in frame.columns if c not in ("set", "sensor_id", "angle_deg", "segment", "tex")]
     tests = set_comparison(frame, value="angle_deg", pair_on=pair_on, by=["segment", "tex"])
@@ -87,8 +89,9 @@ def _pairs_by_tex(frame: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def reproduced_tables(figures_dir: str | Path, results_dir: str | Path | None = None) -> dict[str, pd.DataFrame | None]:
-    """The reproduced tables in the layout of the paper's (names of
-    :data:`analysis.paper.findings.TABLES`, plus ``table3_pooled``).
+    """The reproduced tables in the layout of the paper's.
+
+    Named as in :data:`analysis.paper.findings.TABLES`, plus ``table3_pooled``.
 
     Parameters
     ----------

@@ -162,8 +162,9 @@ def _around_or_below(value: float, printed: str) -> bool:
 
 
 def _select(tables: Mapping[str, pd.DataFrame], name: str, **where) -> pd.DataFrame:
-    """Rows of ``tables[name]`` whose columns equal (scalar) or are in (tuple) ``where``;
-    :class:`Undecidable` when none.
+    """Rows of ``tables[name]`` whose columns equal (scalar) or are in (tuple) ``where``.
+
+    Raises :class:`Undecidable` when there are none.
     """
     frame = tables[name]
     mask = np.ones(len(frame), dtype=bool)
@@ -200,8 +201,9 @@ def _values(frame: pd.DataFrame, name: str, column: str) -> pd.Series:
 
 
 def _p_below(tables: Mapping[str, pd.DataFrame], name: str, bound: float, **keys) -> tuple[bool, str]:
-    """Whether p < ``bound`` at ``keys``: from the exact p where known, else from the
-    printed upper bound (``**``: p < 0.01).
+    """Whether p < ``bound`` at ``keys``.
+
+    From the exact p where known, else from the printed upper bound (``**``: p < 0.01).
     """
     row = _select(tables, name, **keys).iloc[0]
     if pd.notna(row["p_value"]):
@@ -220,8 +222,9 @@ def _means_by(frame: pd.DataFrame, by: str, column: str = "mean") -> pd.Series:
 
 
 def _spread(frame: pd.DataFrame, name: str, factor: str, within: tuple[str, ...]) -> float:
-    """Mean, over the groups of ``within``, of the SD of ``mean`` across the levels of
-    ``factor`` (groups with at least two levels).
+    """Mean, over the groups of ``within``, of the SD of ``mean`` across the levels of ``factor``.
+
+    Only groups with at least two levels count.
     """
     sd = frame.groupby(list(within))["mean"].agg(lambda s: s.std(ddof=1) if s.size >= 2 else np.nan)
     if sd.isna().all():
@@ -230,8 +233,9 @@ def _spread(frame: pd.DataFrame, name: str, factor: str, within: tuple[str, ...]
 
 
 def _sets_split(tables: Mapping[str, pd.DataFrame], name: str) -> tuple[bool, str]:
-    """Frontal set smaller angle for every upper-body segment, lateral smaller for every
-    lower-limb segment (Tables 8, 10: angles, smaller is better).
+    """Frontal set smaller for every upper-body segment, lateral smaller for every lower-limb one.
+
+    Tables 8 and 10: angles, smaller is better.
     """
     ok, parts = True, []
     for segment in paper.SEGMENTS:
@@ -273,8 +277,9 @@ RECOMMENDED_LIMIT_DEG = "5"
 
 
 def _recommendation_rows(tables: Mapping[str, pd.DataFrame], segments=None) -> list[dict]:
-    """Per recommended segment, the Table 11 cells of the recommended test against the
-    designed tests (the pairs the table has: T4 cannot reset the thighs).
+    """Per recommended segment, the Table 11 cells of the recommended test against the designed tests.
+
+    Only the pairs the table has (T4 cannot reset the thighs).
     """
     rows = []
     for segment, tex in RECOMMENDED_TEX.items():
@@ -415,7 +420,8 @@ def _chk_box_random(tables, *, test, versus, mean_around):
     edge = _values(_select(tables, "table4", test=versus), "table4", "correlation")
     holds = around(rand.mean(), mean_around) and rand.mean() < edge.mean()
     return Verdict(bool(holds), f"mean {test.replace('_', ' ')} {rand.mean():.4f} "
-                                f"(range {rand.min():.3f}-{rand.max():.3f}), {versus.replace('_', ' ')} {edge.mean():.4f}")
+                                f"(range {rand.min():.3f}-{rand.max():.3f}), "
+                                f"{versus.replace('_', ' ')} {edge.mean():.4f}")
 
 
 def _chk_box_gyro(tables, *, test):
@@ -539,8 +545,9 @@ def _chk_higher_than(tables):
 
 
 def _chk_cells(tables, *, where, relation, bound):
-    """Every Table 11 cell at ``where`` is ``relation`` (">", "<", "<=") ``bound``; each value
-    ``where`` lists must be in the table (the pairs for each listed segment).
+    """Every Table 11 cell at ``where`` is ``relation`` (">", "<", "<=") ``bound``.
+
+    Each value ``where`` lists must be in the table (the pairs for each listed segment).
     """
     cells = _select(tables, "table11", **where)
     for column, value in where.items():
@@ -578,7 +585,8 @@ def _chk_between(tables, *, segment, pairs, low, high):
     missing = [p for p in pairs if p not in cells.index]
     if missing:
         raise Undecidable(f"table11 has no {segment} cell for {', '.join(missing)}")
-    return Verdict(bool(cells.between(low, high).all()), f"{segment} " + ", ".join(f"{p} {_f(v)}" for p, v in cells.items()))
+    return Verdict(bool(cells.between(low, high).all()),
+                   f"{segment} " + ", ".join(f"{p} {_f(v)}" for p, v in cells.items()))
 
 
 def _chk_recommended_max(tables, *, segments, at_most):
@@ -592,7 +600,8 @@ def _chk_not_recommendable(tables, *, segment, tex):
     if cells.empty:
         raise Undecidable(f"table11 has no {segment} cell involving {tex}")
     beyond = [not _around_or_below(v, RECOMMENDED_LIMIT_DEG) for v in cells["mean"]]
-    return Verdict(bool(all(beyond)), f"{segment} " + ", ".join(f"{r.tex_pair} {_f(r.mean)}" for r in cells.itertuples())
+    return Verdict(bool(all(beyond)),
+                   f"{segment} " + ", ".join(f"{r.tex_pair} {_f(r.mean)}" for r in cells.itertuples())
                    + f" (the recommendation's limit: around or below {RECOMMENDED_LIMIT_DEG} deg)")
 
 
@@ -613,8 +622,8 @@ def _chk_lowest_two(tables, *, lowest, over):
     two = set(by_segment.nsmallest(2).index)
     between = pd.concat([_values(tables["table6"], "table6", "mean"), _values(tables["table7"], "table7", "mean")])
     holds = two == set(lowest) and bool((between > over).all())
-    return Verdict(holds, f"two lowest Tap-averaged segments {', '.join(f'{s} {by_segment[s]:.4f}' for s in sorted(two))}; "
-                          f"Tables 6-7 min {between.min():.3f}")
+    lowest_text = ", ".join(f"{s} {by_segment[s]:.4f}" for s in sorted(two))
+    return Verdict(holds, f"two lowest Tap-averaged segments {lowest_text}; Tables 6-7 min {between.min():.3f}")
 
 
 def _chk_sets_both(tables, *, names):
@@ -723,8 +732,10 @@ class Finding:
         return bool(self.needs)
 
     def evaluate(self, tables: Mapping[str, pd.DataFrame | None]) -> Verdict:
-        """The verdict on ``tables``; ``holds`` None with the reason when a table, a column
-        or a cell the check needs is missing.
+        """The verdict on ``tables``.
+
+        ``holds`` is None, with the reason, when a table, a column or a cell the check needs
+        is missing.
         """
         for name in self.needs:
             frame = tables.get(name)

@@ -340,8 +340,9 @@ def table1() -> pd.DataFrame:
 
 
 def table1_summary() -> pd.DataFrame:
-    """Table 1, the printed Mean and SD (sample SD, n - 1): ``statistic`` ("mean", "sd"),
-    ``age``, ``height_cm``, ``weight_kg``, ``bmi``.
+    """Table 1, the printed Mean and SD (sample SD, n - 1).
+
+    Columns ``statistic`` ("mean", "sd"), ``age``, ``height_cm``, ``weight_kg``, ``bmi``.
     """
     data: dict[str, list] = {"statistic": ["mean", "sd"]}
     for _label, column, printed in _T1_ROWS:
@@ -371,8 +372,9 @@ def table2() -> pd.DataFrame:
 
 
 def table3() -> pd.DataFrame:
-    """Table 3, frontal/lateral acceleration correlation per Tap and segment (averaged over
-    Tex): ``tap``, ``segment``, ``mean``, ``sd``; 36 rows.
+    """Table 3, frontal/lateral acceleration correlation per Tap and segment (averaged over Tex).
+
+    Columns ``tap``, ``segment``, ``mean``, ``sd``; 36 rows.
     """
     return _pm_frame("tap", _T3_ROWS, "segment", SEGMENTS)
 
@@ -386,8 +388,9 @@ def _box_frame(rows) -> pd.DataFrame:
 
 
 def table4() -> pd.DataFrame:
-    """Table 4, acceleration correlation of the sensor pairs on the aluminium box:
-    ``test`` ("around_one_edge", "random_rotation"), ``imu`` (1-9), ``correlation``.
+    """Table 4, acceleration correlation of the sensor pairs on the aluminium box.
+
+    Columns ``test`` ("around_one_edge", "random_rotation"), ``imu`` (1-9), ``correlation``.
     """
     return _box_frame(_T4_ROWS)
 
@@ -398,15 +401,19 @@ def table5() -> pd.DataFrame:
 
 
 def table6() -> pd.DataFrame:
-    """Table 6, acceleration correlation between body segments: ``segment_pair``, ``tap``,
-    ``mean``, ``sd``; only the three published cells (head-chest T1, T2; thighs-shanks T5).
+    """Table 6, acceleration correlation between body segments.
+
+    Columns ``segment_pair``, ``tap``, ``mean``, ``sd``; only the three published cells
+    (head-chest T1, T2; thighs-shanks T5).
     """
     return _pm_frame("segment_pair", _T6_ROWS, "tap", None)
 
 
 def table7() -> pd.DataFrame:
-    """Table 7, correlation per segment pair and sensor set: ``segment_pair``, ``set``
-    ("frontal", "lateral"), ``mean``, ``sd``; p values in :func:`table7_p`.
+    """Table 7, correlation per segment pair and sensor set.
+
+    Columns ``segment_pair``, ``set`` ("frontal", "lateral"), ``mean``, ``sd``; p values in
+    :func:`table7_p`.
     """
     out = []
     for _label, set_name, printed in _T7_ROWS:
@@ -416,15 +423,18 @@ def table7() -> pd.DataFrame:
 
 
 def table7_p() -> pd.DataFrame:
-    """Table 7, paired t-test frontal vs lateral: ``segment_pair``, ``p_label`` (as printed:
-    "**", "0.682"), ``p_value`` (0.682 or NaN), ``p_upper`` (0.01 for "**", else NaN).
+    """Table 7, paired t-test frontal vs lateral.
+
+    Columns ``segment_pair``, ``p_label`` (as printed: "**", "0.682"), ``p_value`` (0.682 or
+    NaN), ``p_upper`` (0.01 for "**", else NaN).
     """
     return _p_frame("segment_pair", SEGMENT_PAIRS, _T7_P)
 
 
 def table8() -> pd.DataFrame:
-    """Table 8, averaged "incremental" error angle (Objective 3) per segment and set:
-    ``segment``, ``set``, ``mean_angle_deg``; p values in :func:`table8_p`.
+    """Table 8, averaged "incremental" error angle (Objective 3) per segment and set.
+
+    Columns ``segment``, ``set``, ``mean_angle_deg``; p values in :func:`table8_p`.
     """
     return _angle_frame(_T8_ROWS)
 
@@ -435,15 +445,17 @@ def table8_p() -> pd.DataFrame:
 
 
 def table9() -> pd.DataFrame:
-    """Table 9, error angle (deg) between different subsets of three repetitions (Objective 4):
-    ``tex``, ``segment``, ``mean``, ``sd``; only the 18 published cells.
+    """Table 9, error angle (deg) between different subsets of three repetitions (Objective 4).
+
+    Columns ``tex``, ``segment``, ``mean``, ``sd``; only the 18 published cells.
     """
     return _pm_frame("tex", _T9_ROWS, "segment", None)
 
 
 def table10() -> pd.DataFrame:
-    """Table 10, averaged error angle of Objective 4 per segment and set: ``segment``,
-    ``set``, ``mean_angle_deg``; p values in :func:`table10_p`.
+    """Table 10, averaged error angle of Objective 4 per segment and set.
+
+    Columns ``segment``, ``set``, ``mean_angle_deg``; p values in :func:`table10_p`.
     """
     return _angle_frame(_T10_ROWS)
 
@@ -454,9 +466,10 @@ def table10_p() -> pd.DataFrame:
 
 
 def table11() -> pd.DataFrame:
-    """Table 11, averaged error angle (deg) between matrices from different tests
-    (Objective 5): ``tex_pair`` (e.g. "T1-T2"), ``tex_a``, ``tex_b``, ``segment``, ``mean``,
-    ``sd``; only the 18 published cells.
+    """Table 11, averaged error angle (deg) between matrices from different tests (Objective 5).
+
+    Columns ``tex_pair`` (e.g. "T1-T2"), ``tex_a``, ``tex_b``, ``segment``, ``mean``, ``sd``;
+    only the 18 published cells.
     """
     frame = _pm_frame("tex_pair", _T11_ROWS, "segment", None)
     pairs = frame["tex_pair"].str.split("-", expand=True)
@@ -502,8 +515,10 @@ def _printed_row_specs():
 
 
 def printed_rows() -> pd.DataFrame:
-    """Every transcribed table row as printed: ``table`` (1-11), ``row`` (printed row
-    label) and ``text`` (the label and the cells, as they read in the extracted text).
+    """Every transcribed table row as printed.
+
+    Columns ``table`` (1-11), ``row`` (printed row label) and ``text`` (the label and the
+    cells, as they read in the extracted text).
     """
     rows = [
         {"table": table, "row": label, "text": f"{label} {printed}"}
