@@ -1,6 +1,8 @@
-"""The paper's protocol vocabulary, in one place: tests, segments, sides, sensor sets, which
-sensors drive the segmentation of which test, which test may calibrate which segment, the
-segment pairs of Objective 2, and the rigid-box experiment.
+"""The paper's protocol vocabulary, in one place.
+
+Tests, segments, sides, sensor sets, which sensors drive the segmentation of which test,
+which test may calibrate which segment, the segment pairs of Objective 2, and the rigid-box
+experiment.
 
 Kong et al. 2016, Section 2.2: T0 quiet standing (20 s, once), then five repetitions each of
 T1 bowing while standing, T2 bowing while sitting, T3 standing up and sitting down, T4 lifting
@@ -141,7 +143,10 @@ def paper_extraction() -> Mapping[tuple[str, str], tuple[str, ...]]:
         key=lambda site: (SEGMENTS.index(site[0]), SIDES.index(site[1])),
     )
     extraction = {
-        site: tuple(t for t in MOTION_TESTS if ((yes["segment"] == site[0]) & (yes["side"] == site[1]) & (yes["test"] == t)).any())
+        site: tuple(
+            t for t in MOTION_TESTS
+            if ((yes["segment"] == site[0]) & (yes["side"] == site[1]) & (yes["test"] == t)).any()
+        )
         for site in sites
     }
     return MappingProxyType(extraction)

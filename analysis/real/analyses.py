@@ -126,7 +126,9 @@ def mean_rotation(matrices: np.ndarray) -> np.ndarray:
 
 
 def fixed_rotation(raw: np.ndarray, rotated: np.ndarray) -> np.ndarray:
-    """The rotation ``Q`` with ``rotated ≈ raw @ Q.T`` (least squares, :meth:`~scipy.spatial.transform.Rotation.align_vectors`).
+    """The rotation ``Q`` with ``rotated ≈ raw @ Q.T``, in the least-squares sense.
+
+    Fitted by :meth:`scipy.spatial.transform.Rotation.align_vectors`.
 
     Parameters
     ----------
@@ -627,19 +629,20 @@ def _opensense_rows(result: dict) -> list[dict]:
     rows = []
     vertical = result["vertical"]
     rows.append({"data set": name, "check": "quiet-stance vertical vs Xsens orientation vertical",
-                 "result": f"median {vertical.angle_deg.median():.2f} deg, max {vertical.angle_deg.max():.2f} deg (8 sensors)"})
+                 "result": f"median {vertical.angle_deg.median():.2f} deg, "
+                           f"max {vertical.angle_deg.max():.2f} deg (8 sensors)"})
     calibration = result["calibration"]
     ok = calibration[calibration.calibrated]
     refused = calibration[~calibration.calibrated]
+    calibrated = ", ".join(ok.segment + "_" + ok.side.str[0])
+    refusals = "; ".join(f"{r.segment}_{r.side[0]}: {_short(r.refused_because)}" for r in refused.itertuples())
     rows.append({"data set": name, "check": "calibration from straight walking (turns excluded)",
-                 "result": f"{len(ok)} of {len(calibration)} calibrated ({', '.join(ok.segment + '_' + ok.side.str[0])}); "
-                           f"refused: " + "; ".join(f"{r.segment}_{r.side[0]}: {_short(r.refused_because)}"
-                                                     for r in refused.itertuples())})
+                 "result": f"{len(ok)} of {len(calibration)} calibrated ({calibrated}); refused: {refusals}"})
     headings = result["headings"]
     if len(headings):
         rows.append({"data set": name, "check": "forward axis x0 in the global frame, spread across limb sensors",
-                     "result": f"max |deviation| {headings.deviation_deg.abs().max():.1f} deg over {len(headings)} sensors "
-                               "(Xsens heading itself good to ~10-15 deg indoors)"})
+                     "result": f"max |deviation| {headings.deviation_deg.abs().max():.1f} deg "
+                               f"over {len(headings)} sensors (Xsens heading itself good to ~10-15 deg indoors)"})
     equi = result["equivariance"]
     if len(equi):
         by = equi.set_index("estimator")["max"]
@@ -650,7 +653,8 @@ def _opensense_rows(result: dict) -> list[dict]:
     halves = result["split_half"]
     if len(halves):
         rows.append({"data set": name, "check": "split-half (first vs second half of the bouts)",
-                     "result": ", ".join(f"{r.segment}_{r.side[0]} {r.angle_deg:.1f} deg" for r in halves.itertuples())})
+                     "result": ", ".join(f"{r.segment}_{r.side[0]} {r.angle_deg:.1f} deg"
+                                         for r in halves.itertuples())})
     return rows
 
 
@@ -667,7 +671,8 @@ def _gaitmap_rows(result: dict) -> list[dict]:
         toe_side = toe[toe.foot == foot.side]
         rows.append({"data set": name, "check": f"{foot.side} foot: x0 vs gaitmap's foot x axis",
                      "result": f"{foot.forward_vs_gaitmap_foot_x_deg:+.1f} deg over all bouts; per stride "
-                               f"{per.forward_vs_gaitmap_foot_x_deg.mean():+.1f} ± {per.forward_vs_gaitmap_foot_x_deg.std():.1f} deg "
+                               f"{per.forward_vs_gaitmap_foot_x_deg.mean():+.1f} ± "
+                               f"{per.forward_vs_gaitmap_foot_x_deg.std():.1f} deg "
                                f"(n = {len(per)}); mocap toe-out {toe_side.foot_axis_vs_progression_deg.mean():+.1f} ± "
                                f"{toe_side.foot_axis_vs_progression_deg.std():.1f} deg (reported, not error); "
                                f"forward_swing sign rule: {foot.forward_swing_sign_rule}"})

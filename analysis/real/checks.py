@@ -141,14 +141,26 @@ def heading_deg(forward_global: np.ndarray, up_global=(0.0, 0.0, 1.0)) -> float:
 
 
 def heading_spread(forward_axes: Mapping[str, np.ndarray], sensor_to_global: Mapping[str, np.ndarray]) -> pd.DataFrame:
-    """Each sensor's calibrated forward axis ``x0`` in the global frame (through a reference
-    sensor-to-global orientation at quiet stance) and its heading relative to the circular
-    mean heading of all sensors.
+    """Each sensor's calibrated forward axis in the global frame, and its heading's spread.
+
+    The forward axis ``x0`` is taken to the global frame through a reference
+    sensor-to-global orientation at quiet stance; its heading (:func:`heading_deg`) is
+    compared with the circular mean heading of all sensors.
+
+    Parameters
+    ----------
+    forward_axes
+        Sensor id -> (3,) calibrated forward axis ``x0`` in the sensor frame (unit).
+    sensor_to_global
+        Sensor id -> (3, 3) rotation matrix taking sensor-frame vectors to the z-up global
+        frame; sensors without one are left out.
 
     Returns
     -------
     pandas.DataFrame
-        sensor_id, heading_deg (global), deviation_deg (from the circular mean).
+        ``sensor_id``, ``heading_deg`` (global, deg), ``deviation_deg`` (from the circular
+        mean, deg in [-180, 180)); one row per sensor, sorted by id; no rows when no sensor
+        has an orientation.
     """
     headings = {sid: heading_deg(np.asarray(sensor_to_global[sid]) @ np.asarray(x0))
                 for sid, x0 in forward_axes.items() if sid in sensor_to_global}
