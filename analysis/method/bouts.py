@@ -871,10 +871,13 @@ def _walking(
             failures.append(f"n_steps {n_steps:.1f} < {min_steps}")
         if abs(figures["heading_change_deg"]) > max_heading_change_deg:
             failures.append(
-                f"|heading_change_deg| {abs(figures['heading_change_deg']):.1f} > {max_heading_change_deg:g} (not straight)"
+                f"|heading_change_deg| {abs(figures['heading_change_deg']):.1f} > {max_heading_change_deg:g}"
+                " (not straight)"
             )
         if failures:
-            rejected.append(_bout("walking", start, stop, rate, figures, rule, accepted=False, reason="; ".join(failures)))
+            rejected.append(
+                _bout("walking", start, stop, rate, figures, rule, accepted=False, reason="; ".join(failures))
+            )
         else:
             kept.append(_bout("walking", start, stop, rate, figures, rule))
     return kept, rejected, turn_bouts

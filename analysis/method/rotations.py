@@ -195,7 +195,8 @@ def to_last_angles(calibrations: SubsetCalibrations, sizes: Iterable[int] | None
     """
     full = calibrations.full.matrix
     rows = [
-        {"k": len(subset), "subset": _subset_name(subset), "angle_deg": angle_between(full, calibrations(subset).matrix)}
+        {"k": len(subset), "subset": _subset_name(subset),
+         "angle_deg": angle_between(full, calibrations(subset).matrix)}
         for subset, _ in to_last_pairs(calibrations.labels, sizes)
     ]
     return pd.DataFrame(rows, columns=["k", "subset", "angle_deg"])

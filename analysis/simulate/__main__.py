@@ -19,6 +19,19 @@ from analysis.simulate.cohort import DEFAULT_SEED, SimulationOptions, generate_s
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Write the simulated study (and the box experiment) from command-line arguments.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default ``sys.argv[1:]``); see the module docstring and
+        ``--help``.  ``--subjects`` and ``--repetitions`` must be at least 1.
+
+    Returns
+    -------
+    int
+        The exit status: 0 (argument errors exit with status 2 through argparse).
+    """
     parser = argparse.ArgumentParser(prog="python -m analysis.simulate", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=paths.DEFAULT_STUDY, help="study folder to write")
     parser.add_argument("--box-out", type=Path, default=paths.DEFAULT_BOX_STUDY, help="box-experiment folder")

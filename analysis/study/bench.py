@@ -42,6 +42,20 @@ def _best(function, repeat: int) -> tuple[float, object]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Time the pipeline's stages on a study, print the table and write the JSON report.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default ``sys.argv[1:]``): ``--study DIR`` (default
+        :data:`analysis.paths.DEFAULT_STUDY`), ``--repeat N`` (each stage's best of N runs,
+        default 3), ``--out FILE`` (default ``build/bench.json``).
+
+    Returns
+    -------
+    int
+        The exit status: 0.
+    """
     parser = argparse.ArgumentParser(prog="python -m analysis.study.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--study", type=Path, default=paths.DEFAULT_STUDY)
     parser.add_argument("--repeat", type=int, default=3)

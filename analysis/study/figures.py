@@ -161,8 +161,9 @@ def figure_bouts(panels: list[dict]) -> plt.Figure:
             colour = _BOUT_COLOURS.get(bout.kind, "0.7")
             label = bout.kind if bout.kind not in seen else None
             seen.add(bout.kind)
-            axis.axvspan(t[bout.start], t[min(bout.stop, len(t)) - 1], color=colour, alpha=0.25 if bout.accepted is not False else 0.1,
-                         hatch=None if bout.accepted is not False else "//", label=label, lw=0)
+            rejected = bout.accepted is False
+            axis.axvspan(t[bout.start], t[min(bout.stop, len(t)) - 1], color=colour, alpha=0.1 if rejected else 0.25,
+                         hatch="//" if rejected else None, label=label, lw=0)
         axis.set_title(panel["title"], fontsize=9, loc="left")
         axis.set_ylabel("|acc| (m/s²)")
         axis.legend(fontsize=6, loc="upper right", ncol=4)

@@ -82,6 +82,7 @@ class StudyCalibrations:
             return None
 
     def sensors(self) -> pd.DataFrame:
+        """The study's sensor table (``study.sensors``: ``sensor_id``, ``set``, ``segment``, ``side``, ...)."""
         return self.study.sensors
 
 
@@ -148,8 +149,23 @@ def quality_table(study: Study, reduced: ReducedStudy, tests: Iterable[str] | No
 
 
 def measured_extraction(quality: pd.DataFrame, *, min_share: float = 0.5) -> dict[tuple[str, str], tuple[str, ...]]:
-    """Tests that meet the paper's requirements for a site in at least ``min_share`` of its
-    (subject, set) calibrations: the data's own Table 2.
+    """The data's own Table 2: the tests that may calibrate each site.
+
+    A test is allowed for a site when it meets the paper's requirements in at least
+    ``min_share`` of the site's (subject, set) calibrations.
+
+    Parameters
+    ----------
+    quality : pandas.DataFrame
+        One row per calibration, with ``segment``, ``side``, ``test`` and the boolean
+        ``meets_requirements``.
+    min_share : float
+        The least share (0-1) of calibrations that must meet the requirements.
+
+    Returns
+    -------
+    dict
+        ``(segment, side) -> tests`` (sorted tuple); sites with no allowed test are absent.
     """
     share = (quality.assign(ok=quality["meets_requirements"].astype(bool))
              .groupby(["segment", "side", "test"])["ok"].mean())

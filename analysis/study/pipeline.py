@@ -27,6 +27,19 @@ def resolve(path: str | Path) -> Path:
 
 @dataclass
 class Prepared:
+    """A study ready for the objectives: what :func:`prepare` returns.
+
+    Attributes
+    ----------
+    study
+        The loaded, validated study (recordings read lazily).
+    reduced
+        Its verticals and per-repetition moments (:func:`analysis.study.reduce.reduce_study`).
+    calibrations
+        The calibrations of every sensor from every allowed test
+        (:func:`analysis.study.objectives.calibrate_study`).
+    """
+
     study: Study
     reduced: ReducedStudy
     calibrations: StudyCalibrations

@@ -1,4 +1,4 @@
-"""Figure 2's question: does adding the negated samples (a plane through the origin) help?
+"""Figure 2's question: whether adding the negated samples (a plane through the origin) helps.
 
 The paper fits the sagittal plane by PCA on the accelerations together with their
 negatives, i.e. through the origin (:func:`analysis.method.calibration.fit_plane` on the

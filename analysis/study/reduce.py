@@ -41,8 +41,9 @@ MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetitio
 
 @dataclass(frozen=True)
 class SegmentationSettings:
-    """Parameters of the Figure 5 trimming (the paper's values and drivers by default,
-    plus the box experiment's drivers).
+    """Parameters of the Figure 5 trimming.
+
+    By default the paper's values and drivers, plus the box experiment's drivers.
     """
 
     window_s: float = DEFAULT_WINDOW_S

@@ -62,8 +62,9 @@ def table02_resettable(share: pd.DataFrame, paper: pd.DataFrame | None = None, *
 
 def table_by_segment(frame: pd.DataFrame, *, index: str, value: str, decimals: int = 3,
                      segment: str = "segment") -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Mean ± SD of ``value`` with ``index`` (Tap, Tex or test pair) as rows and segments as columns
-    (Tables 3, 9, 11).
+    """Mean ± SD of ``value``, ``index`` (Tap, Tex or test pair) as rows, segments as columns.
+
+    The layout of Tables 3, 9 and 11.
     """
     summary = summarise(frame, [index, segment], value, decimals)
     order = MOTION_TESTS if index in ("tap", "tex") else sorted(frame[index].unique())

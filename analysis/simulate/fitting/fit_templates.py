@@ -1048,6 +1048,20 @@ def write_templates(source, out) -> list[Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Fit the templates from command-line arguments and print a summary of each fit.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments (default ``sys.argv[1:]``): ``--source DIR`` (the ``.mot``
+        files, default :data:`DEFAULT_SOURCE`) and ``--out DIR`` (default
+        :data:`DEFAULT_OUT`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 (a missing source folder exits with status 2 through argparse).
+    """
     parser = argparse.ArgumentParser(
         prog="python -m analysis.simulate.fitting", description=__doc__.split("\n")[0]
     )
