@@ -1166,7 +1166,7 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
 
 
 def write_metadata_table(path: str | Path, frame: pd.DataFrame) -> None:
-    """Write a metadata table as CSV (no index, ``\\n`` line ends), atomically."""
+    r"""Write a metadata table as CSV (no index, ``\n`` line ends), atomically."""
     atomic_write(Path(path), lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n"))
 
 

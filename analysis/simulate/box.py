@@ -86,8 +86,10 @@ def box_sensors(options: SimulationOptions) -> list[dict]:
 
 
 def _edge_motion(time_s: np.ndarray, rng_values: dict) -> tuple[SegmentMotion, np.ndarray]:
-    """Tilt about the bottom front edge: returns the motion of a frame at the edge, and the
-    edge's position relative to the box centre.
+    """Tilt about the bottom front edge.
+
+    Returns the motion of a frame at the edge, and the edge's position relative to the box
+    centre.
     """
     amplitude = rng_values["amplitude_rad"]
     shape = pulse(time_s, STILL_S, rng_values["rise_s"], rng_values["hold_s"], rng_values["fall_s"])
@@ -105,8 +107,10 @@ def _edge_motion(time_s: np.ndarray, rng_values: dict) -> tuple[SegmentMotion, n
 
 
 def _random_motion(time_s: np.ndarray, rng_values: dict) -> SegmentMotion:
-    """Hand-held random rotation: the box is the root segment of the body model's chain
-    (pelvis coordinates as yaw/pitch/roll and translation), for exact kinematics.
+    """Hand-held random rotation.
+
+    The box is the root segment of the body model's chain (pelvis coordinates as
+    yaw/pitch/roll and translation), for exact kinematics.
     """
     envelope = pulse(time_s, STILL_S, 0.8, rng_values["duration_s"] - 1.6, 0.8)
     coords = {}
@@ -119,7 +123,8 @@ def _random_motion(time_s: np.ndarray, rng_values: dict) -> SegmentMotion:
 
 
 def _plan(test: str, repetition: int, options: SimulationOptions) -> dict:
-    rng = np.random.default_rng([options.seed, _STREAM_BOX, 1 if test == "B1" else 2, repetition])  # T0 draws from stream 2 too
+    # T0 draws from stream 2 too
+    rng = np.random.default_rng([options.seed, _STREAM_BOX, 1 if test == "B1" else 2, repetition])
     if test == STATIC_TEST:
         return {"duration_s": 10.0}
     if test == "B1":
@@ -139,8 +144,9 @@ def _plan(test: str, repetition: int, options: SimulationOptions) -> dict:
 
 
 def _box_motion(test: str, plan: dict, time_s: np.ndarray) -> tuple[SegmentMotion, np.ndarray]:
-    """Motion of the frame the sensor positions are measured from, and that frame's origin
-    relative to the box centre.
+    """Motion of the frame the sensor positions are measured from.
+
+    Returns that motion and the frame's origin relative to the box centre.
     """
     if test == "B1":
         return _edge_motion(time_s, plan)
@@ -163,7 +169,8 @@ def _write_box(tmp: Path, options: SimulationOptions) -> None:
     """Everything :func:`generate_box_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
     sensors = box_sensors(options)
-    write_metadata_table(tmp / "subjects.csv", pd.DataFrame([{"subject_id": "BOX", "age": "", "height_cm": "", "weight_kg": ""}]))
+    write_metadata_table(tmp / "subjects.csv",
+                         pd.DataFrame([{"subject_id": "BOX", "age": "", "height_cm": "", "weight_kg": ""}]))
     write_metadata_table(tmp / "sensors.csv", pd.DataFrame([{
         "sensor_id": s["spec"].sensor_id, "set": s["spec"].set, "segment": "box", "side": "none",
         "right_axis": "+y" if s["face"] == "front" else "+z", "acc_unit": "m/s^2", "gyr_unit": "rad/s",

@@ -67,7 +67,8 @@ from analysis.simulate.soft_tissue import SoftTissueParameters, soft_tissue_moti
 
 #: The five subjects of the paper's Table 1 (read from :func:`analysis.paper.published.table1`).
 PAPER_SUBJECTS = tuple(
-    {"subject_id": row.subject, "age": int(row.age), "height_cm": float(row.height_cm), "weight_kg": float(row.weight_kg)}
+    {"subject_id": row.subject, "age": int(row.age), "height_cm": float(row.height_cm),
+     "weight_kg": float(row.weight_kg)}
     for row in table1().itertuples()
 )
 
@@ -92,12 +93,12 @@ OUT_OF_PLANE_COORDINATES = (
 
 @dataclass(frozen=True)
 class DeviceNoise:
-    """Residual errors of factory-calibrated MEMS IMUs (the paper calibrated offset, gain
-    and misalignment before the experiment), per axis.
+    """Residual errors of factory-calibrated MEMS IMUs, per axis.
 
-    White noise of about 150 µg/√Hz and 0.01 (deg/s)/√Hz at 50 Hz bandwidth (typical of
-    consumer MEMS datasheets, e.g. Bosch BMI160); biases after calibration of a few
-    hundredths of m/s^2 and a few tenths of deg/s.
+    The paper calibrated offset, gain and misalignment before the experiment.  White noise
+    of about 150 µg/√Hz and 0.01 (deg/s)/√Hz at 50 Hz bandwidth (typical of consumer MEMS
+    datasheets, e.g. Bosch BMI160); biases after calibration of a few hundredths of m/s^2
+    and a few tenths of deg/s.
     """
 
     acc_noise_m_s2: float = 0.012
@@ -131,8 +132,9 @@ class SimulationOptions:
         return replace(self, soft_tissue=False, device_errors=False, clock_offset_max_s=0.0)
 
     def sagittal(self) -> SimulationOptions:
-        """Rigid, and every out-of-plane coordinate held at zero (:data:`OUT_OF_PLANE_COORDINATES`):
-        every segment then moves in planes parallel to the body's sagittal plane, so the
+        """Rigid, and every out-of-plane coordinate held at zero (:data:`OUT_OF_PLANE_COORDINATES`).
+
+        Every segment then moves in planes parallel to the body's sagittal plane, so the
         paper's method must recover the true calibration exactly (a test of the pipeline).
         """
         return replace(self.rigid(), sagittal_only=True)
@@ -140,6 +142,24 @@ class SimulationOptions:
 
 @dataclass(frozen=True)
 class SimulatedSensor:
+    """One sensor of a simulated subject, as drawn by :func:`make_subject`.
+
+    Attributes
+    ----------
+    spec
+        Where it is worn (the paper's layout, :func:`analysis.simulate.sensors.paper_layout`).
+    mounting
+        (3, 3) the actual mounting ``M``: its columns are the sensor axes in the segment
+        frame (the nominal mounting, or one rotated by the drawn misalignment).
+    misalignment_deg
+        (3,) intrinsic ``XYZ`` Euler angles (deg) of the rotation from the nominal mounting
+        to ``mounting``, about the sensor's own axes; zero without misalignment.
+    device
+        Its electronics: ranges, noise, biases, resolution.
+    soft_tissue_scale
+        Factor (> 0, log-normal) on every soft-tissue artefact amplitude of this sensor.
+    """
+
     spec: SensorSpec
     mounting: np.ndarray
     misalignment_deg: np.ndarray
@@ -149,6 +169,22 @@ class SimulatedSensor:
 
 @dataclass(frozen=True)
 class SimulatedSubject:
+    """One simulated subject: Table 1 values, body, way of moving, and sensors.
+
+    Attributes
+    ----------
+    subject_id, age, height_cm, weight_kg
+        The row of :func:`subject_table` (age in years, height in cm, weight in kg).
+    index
+        Position in the cohort (0-based); it selects the subject's random streams.
+    anthropometry
+        Segment lengths and sizes scaled from the height.
+    style
+        How the subject performs the protocol (drawn once).
+    sensors
+        The 18 sensors of the paper's layout, in layout order.
+    """
+
     subject_id: str
     age: float
     height_cm: float
@@ -176,6 +212,24 @@ def subject_table(options: SimulationOptions) -> list[dict]:
 
 
 def make_subject(row: dict, index: int, options: SimulationOptions) -> SimulatedSubject:
+    """Draw one subject's style, sensor mountings, device errors and soft-tissue scales.
+
+    Parameters
+    ----------
+    row : dict
+        One row of :func:`subject_table` (``subject_id``, ``age``, ``height_cm``, ``weight_kg``).
+    index : int
+        The subject's position in the cohort (0-based): with ``options.seed`` it seeds the
+        subject's own random stream, so adding subjects leaves earlier ones unchanged.
+    options : SimulationOptions
+        Which errors are switched on (``misalignment``, ``device_errors``) and their sizes.
+        The random draws are made either way, so switching an error off changes nothing else.
+
+    Returns
+    -------
+    SimulatedSubject
+        The subject, with one :class:`SimulatedSensor` per sensor of the paper's layout.
+    """
     rng = np.random.default_rng([options.seed, index, _STREAM_SUBJECT])
     style = SubjectStyle.draw(rng)
     sensors = []
@@ -317,6 +371,16 @@ def _matrix_columns(matrix: np.ndarray) -> dict[str, float]:
 
 
 def sensors_table() -> pd.DataFrame:
+    """The study's ``sensors.csv`` for the paper's layout (the same for every subject).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per sensor: ``sensor_id``, ``set``, ``segment``, ``side``, ``right_axis``
+        (the sensor axis nearest the subject's right for the nominal mounting, e.g. ``"+y"``),
+        ``acc_unit`` (``m/s^2``), ``gyr_unit`` (``rad/s``), ``acc_range_g``,
+        ``gyr_range_dps``, and the simulator's ``imu``, ``model_segment``, ``placement``.
+    """
     rows = []
     for spec in paper_layout():
         rows.append({

@@ -51,6 +51,18 @@ class SoftTissueMotion:
 
     @classmethod
     def zero(cls, n: int) -> SoftTissueMotion:
+        """No soft-tissue motion: every array ``(n, 3)`` zeros (the sensor stays on its bone point).
+
+        Parameters
+        ----------
+        n : int
+            Number of samples.
+
+        Returns
+        -------
+        SoftTissueMotion
+            The zero motion.
+        """
         z = np.zeros((n, 3))
         return cls(z, z, z, z, z)
 

@@ -79,6 +79,21 @@ class SubjectStyle:
 
     @classmethod
     def draw(cls, rng: np.random.Generator) -> SubjectStyle:
+        """Draw one subject's style (uniform ranges; the toe-out angle normal).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The subject's random stream; exactly ten values are drawn, in field order.
+
+        Returns
+        -------
+        SubjectStyle
+            Angles in deg (bow 35-55, seated bow 25-40, knee lift target 10-30, leg swing
+            flexion 25-35 and extension 10-18, toe-out N(0, 3)), the lumbar share of the bow
+            (0.15-0.3) and speed/size factors (sit-to-stand 0.75-1.05, gait 0.9-1.1, postural
+            sway 0.7-1.4).
+        """
         return cls(
             bow_deg=float(rng.uniform(35.0, 55.0)),
             bow_lumbar_share=float(rng.uniform(0.15, 0.3)),
@@ -116,6 +131,26 @@ class TrialPlan:
     description: dict = field(default_factory=dict)
 
     def coordinates(self, time_s: np.ndarray) -> tuple[dict[str, Signal], TissueContext]:
+        """Evaluate the plan on a time grid.
+
+        Parameters
+        ----------
+        time_s : numpy.ndarray
+            (N,) times (s) from the start of the recording.
+
+        Returns
+        -------
+        coordinates : dict of str to Signal
+            The coordinate signals (rad, m) the test moves, by name of
+            :data:`analysis.simulate.body.COORDINATE_NAMES`.
+        context : TissueContext
+            The joint angles and states the soft-tissue artefacts depend on.
+
+        Raises
+        ------
+        ValueError
+            If the plan produces a coordinate the body model does not have.
+        """
         coords, context = self.build(np.asarray(time_s, dtype=float))
         unknown = set(coords) - set(COORDINATE_NAMES)
         if unknown:
@@ -152,8 +187,9 @@ def _corrected(posture: dict[str, float]) -> dict[str, float]:
 
 
 def standing_posture() -> dict[str, float]:
-    """Mean quiet-stance posture (real, from the template), heading and position removed,
-    hip rotation corrected (:func:`hip_rotation_correction`).
+    """Mean quiet-stance posture (real, from the template), heading and position removed.
+
+    The hip rotation is corrected (:func:`hip_rotation_correction`).
     """
     posture = load_posture("quiet_stance").as_dict()
     posture = {k: v for k, v in posture.items() if k in COORDINATE_NAMES}
@@ -445,7 +481,9 @@ def standing_leg_swing(style: SubjectStyle, rng: np.random.Generator) -> TrialPl
         for side, p in plans.items()})
 
 
-def _ramped_phase(t: np.ndarray, start_s: float, ramp_s: float, steady_s: float, period_s: float) -> tuple[Signal, Signal]:
+def _ramped_phase(
+    t: np.ndarray, start_s: float, ramp_s: float, steady_s: float, period_s: float
+) -> tuple[Signal, Signal]:
     """Gait phase whose rate ramps 0 → 1/period → 0 smoothly, and the ramp envelope itself.
 
     The phase is the exact integral of ``envelope / period``; the integral of the quintic

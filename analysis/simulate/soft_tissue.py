@@ -74,6 +74,7 @@ class SoftTissueParameters:
     seated_twist_rad: float = np.radians(4.0)
 
     def as_dict(self) -> dict:
+        """Every parameter by field name (nested :class:`WobbleParameters` as dicts), for the ground truth."""
         return asdict(self)
 
 

@@ -31,6 +31,20 @@ class Signal:
 
     @classmethod
     def constant(cls, value: float, n: int) -> Signal:
+        """A signal that does not change: ``value`` at every sample, zero rate and acceleration.
+
+        Parameters
+        ----------
+        value : float
+            The constant, in the signal's units.
+        n : int
+            Number of samples.
+
+        Returns
+        -------
+        Signal
+            (n,) arrays.
+        """
         return cls(np.full(n, float(value)), np.zeros(n), np.zeros(n))
 
     def __add__(self, other):
@@ -61,6 +75,10 @@ class Signal:
     __rmul__ = __mul__
 
     def as_tuple(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(value, rate, accel)``.
+
+        The form :meth:`analysis.simulate.body.CoordinateTrajectories.from_dict` takes.
+        """
         return self.value, self.rate, self.accel
 
 

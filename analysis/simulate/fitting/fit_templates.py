@@ -280,10 +280,23 @@ class Trial:
     cutoff_hz: float
 
     def column(self, coordinate: str) -> np.ndarray:
+        """The filtered samples of one coordinate.
+
+        Parameters
+        ----------
+        coordinate : str
+            A name of :data:`COORDINATES`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) the coordinate at ``time_s`` (rad for angles, m for translations).
+        """
         return self.values[:, COORDINATES.index(coordinate)]
 
     @property
     def sampling_rate_hz(self) -> float:
+        """Sampling rate (Hz): the inverse of the median interval between samples."""
         return 1.0 / float(np.median(np.diff(self.time_s)))
 
 
@@ -372,9 +385,18 @@ class Cycles:
 
     @property
     def n_cycles(self) -> int:
+        """Number of cycles (one fewer than the boundaries)."""
         return len(self.boundaries_s) - 1
 
     def event_phases(self) -> dict:
+        """The events as phases of their own cycle.
+
+        Returns
+        -------
+        dict
+            ``{event: (n_cycles,) phases}``: ``(time - cycle start) / cycle duration``, in
+            [0, 1] for an event inside its cycle.
+        """
         start, duration = self.boundaries_s[:-1], np.diff(self.boundaries_s)
         return {k: (np.asarray(v) - start) / duration for k, v in self.events_s.items()}
 
@@ -467,6 +489,7 @@ class Stride:
 
     @property
     def duration_s(self) -> float:
+        """Length of the fitted window (s): ``end_s - start_s``."""
         return self.end_s - self.start_s
 
     def phase(self, time_s: float) -> float:
@@ -636,18 +659,22 @@ class MotionFit:
 
     @property
     def mean(self) -> np.ndarray:
+        """(n_coords, 2H+1) the Fourier coefficients averaged over the cycles."""
         return self.coefficients.mean(axis=0)
 
     @property
     def sd(self) -> np.ndarray:
+        """(n_coords, 2H+1) the sample SD (n - 1) of the coefficients over the cycles; 0 for one cycle."""
         return _sd(self.coefficients)
 
     @property
     def drift_mean(self) -> np.ndarray:
+        """(n_coords,) the per-cycle drift averaged over the cycles (0 where not a drift coordinate)."""
         return self.drift.mean(axis=0)
 
     @property
     def drift_sd(self) -> np.ndarray:
+        """(n_coords,) the sample SD (n - 1) of the per-cycle drift; 0 for one cycle."""
         return _sd(self.drift)
 
 
