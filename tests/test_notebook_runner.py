@@ -168,7 +168,8 @@ def _outputs_text(path: Path) -> str:
 
 def test_run_orders_injects_parameters_and_is_byte_identical(tmp_path):
     nbs = tmp_path / "nbs"
-    make_notebook(nbs, "01_late", "from pathlib import Path\nprint(Path('early.txt').read_text(), study_dir, seed, Path.cwd().name)",
+    make_notebook(nbs, "01_late",
+                  "from pathlib import Path\nprint(Path('early.txt').read_text(), study_dir, seed, Path.cwd().name)",
                   depends_on=["02_early"])
     make_notebook(nbs, "02_early", "from pathlib import Path\nPath('early.txt').write_text('after early')")
     make_notebook(nbs, "03_free", "seed * 2")
@@ -191,7 +192,8 @@ def test_run_orders_injects_parameters_and_is_byte_identical(tmp_path):
         text = one.decode()
         assert "papermill" not in text and '"execution"' not in text and "out1" not in text
         cells = json.loads(text)["cells"]
-        assert [c["id"] for c in cells if "injected-parameters" in c["metadata"].get("tags", [])] == [nr.INJECTED_CELL_ID]
+        injected = [c["id"] for c in cells if "injected-parameters" in c["metadata"].get("tags", [])]
+        assert injected == [nr.INJECTED_CELL_ID]
     assert {p.name: p.read_bytes() for p in nbs.glob("*.ipynb")} == sources  # sources untouched
     assert sorted(p.name for p in (tmp_path / "out2").iterdir()) == ["01_late.ipynb", "02_early.ipynb", "03_free.ipynb"]
 

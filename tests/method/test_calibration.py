@@ -166,7 +166,8 @@ def test_without_hint_the_sign_is_flagged_unresolved():
 def test_hint_perpendicular_to_the_normal_is_refused():
     mounting = mounting_from_seed(13)
     static, acc, _ = swing_recording(mounting)
-    hint = np.cos(np.radians(MAX_HINT_ANGLE_DEG + 5)) * mounting[1] + np.sin(np.radians(MAX_HINT_ANGLE_DEG + 5)) * mounting[0]
+    tilt = np.radians(MAX_HINT_ANGLE_DEG + 5)
+    hint = np.cos(tilt) * mounting[1] + np.sin(tilt) * mounting[0]
     with pytest.raises(CalibrationError, match="ambiguous"):
         calibrate(static, acc, right_axis=hint)
 

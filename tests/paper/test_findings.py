@@ -238,7 +238,8 @@ def figure6(tex_effect, tap_effect, segment_effect):
 
 def figure8(tex_effect, tap_effect):
     rows = []
-    for pair, texs, taps in (("head-chest", ("T1", "T2", "T3"), ("T1", "T2")), ("thighs-shanks", ("T5", "T6"), ("T5",))):
+    for pair, texs, taps in (("head-chest", ("T1", "T2", "T3"), ("T1", "T2")),
+                             ("thighs-shanks", ("T5", "T6"), ("T5",))):
         for (i, tex), (j, tap) in itertools.product(enumerate(texs), enumerate(taps)):
             rows.append({"tex": tex, "tap": tap, "segment_pair": pair, "mean": 0.9 + tex_effect * i + tap_effect * j})
     return {"figure8": pd.DataFrame(rows)}

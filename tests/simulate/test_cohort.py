@@ -124,7 +124,8 @@ def test_rigid_sagittal_T1_and_T6_recover_the_truth(sagittal_study):
                 except CalibrationError:
                     continue  # no motion of this segment in this test (e.g. the feet in T1)
                 if calibration.meets_requirements:
-                    assert angle_between(calibration.matrix, truth[(subject, sensor_id)]) < 0.5, (subject, sensor_id, test)
+                    error_deg = angle_between(calibration.matrix, truth[(subject, sensor_id)])
+                    assert error_deg < 0.5, (subject, sensor_id, test)
                     checked += 1
     # at least head and chest in T1 (4 sensors) and the legs in T6 (12), for 2 subjects
     # (the waist's range of motion in T1 is near the 30 deg requirement: not always judged)

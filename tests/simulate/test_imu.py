@@ -87,7 +87,8 @@ def test_wobbling_mass_sags_at_rest_and_resonates():
     steady = u[n // 2:, 0]
     assert np.ptp(steady) / 2 == pytest.approx(1.0 / (2 * 0.3 * wn**2), rel=0.02)
     # its acceleration is the derivative of its velocity
-    np.testing.assert_allclose(np.gradient(u_dot[:, 0], 1e-3)[10:-10], u_ddot[10:-10, 0], atol=2e-3 * np.abs(u_ddot).max())
+    np.testing.assert_allclose(np.gradient(u_dot[:, 0], 1e-3)[10:-10], u_ddot[10:-10, 0],
+                               atol=2e-3 * np.abs(u_ddot).max())
 
 
 def test_device_clips_only_beyond_the_range_and_quantises():

@@ -187,7 +187,8 @@ def test_movement_trials_start_and_end_still(test, repetition):
             assert np.ptp(s.value[window]) < 1e-9, name
         assert np.ptp(context.seated.value[window]) < 1e-12
     # the motion itself lies between the still periods and is not small
-    moving = max(np.abs(s.rate).max() for name, s in coords.items() if name not in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))
+    moving = max(np.abs(s.rate).max() for name, s in coords.items()
+                 if name not in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))
     assert moving > np.radians(20.0)
 
 
@@ -210,7 +211,8 @@ def test_T1_standing_bow_is_mostly_hip_flexion(repetition):
     for side in SIDES:
         hip = deg(coords[f"hip_flexion{SUFFIX[side]}"].value)
         assert 25.0 <= hip.max() <= 65.0
-        np.testing.assert_allclose(coords[f"knee_angle{SUFFIX[side]}"].value, standing_posture()[f"knee_angle{SUFFIX[side]}"])
+        knee = f"knee_angle{SUFFIX[side]}"
+        np.testing.assert_allclose(coords[knee].value, standing_posture()[knee])
     trunk = -deg(coords["pelvis_tilt"].value + coords["lumbar_extension"].value
                  - standing_posture()["pelvis_tilt"] - standing_posture()["lumbar_extension"])
     assert 30.0 <= trunk.max() <= 65.0  # trunk inclination of the bow

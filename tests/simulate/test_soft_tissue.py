@@ -204,14 +204,14 @@ def test_joint_angle_sliding_acts_on_thigh_and_shank_and_the_hip_twist_on_the_la
             np.testing.assert_array_equal(knee_part[:, :2], 0.0)
             assert np.all(knee_part[:, 2] * np.sign(context.knee_flexion[spec.side].value) >= 0.0)
     # lateral skin slides more than frontal (same knee, scale removed)
-    for side, suffix in (("right", "_r"), ("left", "_l")):
+    for suffix in ("_r", "_l"):
         lateral = (motion("T6", f"lat_shank{suffix}").displacement_m
                    - motion("T6", f"lat_shank{suffix}", straight).displacement_m)[:, 2]
         frontal = (motion("T6", f"fb_shank{suffix}").displacement_m
                    - motion("T6", f"fb_shank{suffix}", straight).displacement_m)[:, 2]
         ratio = (np.abs(lateral).max() / sensor(f"lat_shank{suffix}").soft_tissue_scale) / (
             np.abs(frontal).max() / sensor(f"fb_shank{suffix}").soft_tissue_scale)
-        assert ratio == pytest.approx(PARAMETERS.lateral_factor)
+        assert ratio == pytest.approx(PARAMETERS.lateral_factor), suffix
 
 
 def test_left_and_right_artefacts_are_mirror_images():
@@ -227,8 +227,10 @@ def test_left_and_right_artefacts_are_mirror_images():
                              sum_of_sines(t, [1.5], [2.3], [1.0]).value,
                              STANDARD_GRAVITY_M_S2 + sum_of_sines(t, [3.0], [1.7], [0.5]).value])
     flip_vector, flip_rotation = np.array([1.0, -1.0, 1.0]), np.array([-1.0, 1.0, -1.0])
-    for segment, placement, normal_right in (("thigh", "front", (1.0, 0.0, 0.0)), ("thigh", "lateral", (0.0, 1.0, 0.0)),
-                                             ("shank", "front", (1.0, 0.0, 0.0)), ("shank", "lateral", (0.0, 1.0, 0.0))):
+    for segment, placement, normal_right in (("thigh", "front", (1.0, 0.0, 0.0)),
+                                             ("thigh", "lateral", (0.0, 1.0, 0.0)),
+                                             ("shank", "front", (1.0, 0.0, 0.0)),
+                                             ("shank", "lateral", (0.0, 1.0, 0.0))):
         common = dict(placement=placement, sampling_rate_hz=FS, context=context, parameters=PARAMETERS, scale=1.2)
         right = soft_tissue_motion(model_segment=f"{segment}_r", side="right", outward_normal=np.array(normal_right),
                                    drive_m_s2=drive, **common)

@@ -42,7 +42,8 @@ def test_table09_test_retest(prepared):
 
 @needs_study
 def test_table11_cross_test(prepared):
-    values, _ = table_by_segment(cross_test_table(prepared.calibrations), index="tex_pair", value="angle_deg", decimals=2)
+    values, _ = table_by_segment(cross_test_table(prepared.calibrations), index="tex_pair", value="angle_deg",
+                                 decimals=2)
     _compare(values, _committed("table11_cross_test_angle"), ["tex_pair", "segment"])
 
 

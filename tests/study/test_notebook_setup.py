@@ -40,8 +40,8 @@ def test_setup_sets_the_notebook_options(restored_state, tmp_path, capsys):
     for option, value in DISPLAY_OPTIONS.items():
         assert pd.get_option(option) == value
     with warnings.catch_warnings(record=True) as caught:
-        warnings.warn("silenced", FutureWarning)
-        warnings.warn("kept", UserWarning)
+        warnings.warn("silenced", FutureWarning, stacklevel=1)
+        warnings.warn("kept", UserWarning, stacklevel=1)
     assert [str(w.message) for w in caught] == ["kept"]
     assert matplotlib.rcParams["svg.hashsalt"] == "kong2016"  # the project's figure style
 

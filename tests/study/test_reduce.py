@@ -75,6 +75,10 @@ def _write(path, columns_by_sensor):
     write_recording(path, columns)
 
 
+def _recording_row(test, repetition, file):
+    return {"subject_id": "S1", "test": test, "repetition": repetition, "file": file, "sampling_rate_hz": FS}
+
+
 @pytest.fixture(scope="module")
 def simulated_study(tmp_path_factory):
     root = tmp_path_factory.mktemp("sim_study")
@@ -86,13 +90,14 @@ def simulated_study(tmp_path_factory):
             for sid, (seg, side) in SEGMENTS.items()
         ]
     )
-    write_metadata_table(root / "subjects.csv", pd.DataFrame([{"subject_id": "S1", "age": 30, "height_cm": 175, "weight_kg": 70}]))
+    write_metadata_table(root / "subjects.csv",
+                         pd.DataFrame([{"subject_id": "S1", "age": 30, "height_cm": 175, "weight_kg": 70}]))
     write_metadata_table(root / "sensors.csv", sensors)
     rows = []
     # T0: still; T1: the chest swings between 2 s still margins; T4: left shank swings, then right
     static = {sid: imu_signals(_still(5), lever_arm_m=(0, 0, 0.2), mounting=MOUNTINGS[sid]) for sid in SEGMENTS}
     _write(root / "rec" / "T0.parquet", static)
-    rows.append({"subject_id": "S1", "test": "T0", "repetition": 1, "file": "rec/T0.parquet", "sampling_rate_hz": FS})
+    rows.append(_recording_row("T0", 1, "rec/T0.parquet"))
     for rep in (1, 2, 3):
         t1 = {}
         for sid in SEGMENTS:
@@ -100,14 +105,14 @@ def simulated_study(tmp_path_factory):
             parts = [_still(2.0), _swing(4.0) if moving else _still(4.0), _still(2.0)]
             t1[sid] = _concat([imu_signals(p, lever_arm_m=(0, 0, -0.3), mounting=MOUNTINGS[sid]) for p in parts])
         _write(root / "rec" / f"T1_{rep}.parquet", t1)
-        rows.append({"subject_id": "S1", "test": "T1", "repetition": rep, "file": f"rec/T1_{rep}.parquet", "sampling_rate_hz": FS})
+        rows.append(_recording_row("T1", rep, f"rec/T1_{rep}.parquet"))
         t4 = {}
         for sid in SEGMENTS:
             left = [_still(1.0), _swing(4.0, 30.0) if sid == "shank_l" else _still(4.0)]
             right = [_still(2.0), _swing(4.0, 30.0) if sid == "shank_r" else _still(4.0), _still(1.0)]
             t4[sid] = _concat([imu_signals(p, lever_arm_m=(0, 0, 0.2), mounting=MOUNTINGS[sid]) for p in left + right])
         _write(root / "rec" / f"T4_{rep}.csv", t4)
-        rows.append({"subject_id": "S1", "test": "T4", "repetition": rep, "file": f"rec/T4_{rep}.csv", "sampling_rate_hz": FS})
+        rows.append(_recording_row("T4", rep, f"rec/T4_{rep}.csv"))
     write_metadata_table(root / "recordings.csv", pd.DataFrame(rows))
     return load_study(root)
 
@@ -143,7 +148,7 @@ def test_a_still_sensor_cannot_be_calibrated_from_a_test_it_does_not_move_in(sim
     cals = SubsetCalibrations(reduced.verticals[("S1", "shank_l")], reduced.repetitions("S1", "shank_l", "T1"),
                               right_axis=parse_axis(simulated_study.sensors.set_index("sensor_id").right_axis["shank_l"]))
     with pytest.raises(CalibrationError, match="too little motion"):
-        cals.full
+        _ = cals.full
 
 
 def test_reduction_of_parts_concatenates(simulated_study):
