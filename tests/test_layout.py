@@ -218,16 +218,13 @@ def test_sensors_of(study: Study) -> None:
 def test_saturation_report(study: Study) -> None:
     report = study.saturation_report()
     assert len(report) == len(KEYS) * 2
-    assert list(report.columns[:4]) == ["subject_id", "test", "repetition", "file"]
-    assert {
-        "sensor_id",
-        "acc_saturated_samples",
-        "gyr_saturated_samples",
-        "n_samples",
-        "acc_saturated_fraction",
-        "gyr_saturated_fraction",
-        "flagged",
-    } <= set(report.columns)
+    first = study.load_recording(*KEYS[0])
+    # the recording's key and file, then the columns of Recording.saturation
+    assert list(report.columns) == ["subject_id", "test", "repetition", "file", *first.saturation.columns]
+    assert (report.loc[:1, "n_samples"] == len(first.time_s)).all()
+    for quantity in ("acc", "gyr"):
+        np.testing.assert_array_equal(report[f"{quantity}_saturated_fraction"],
+                                      report[f"{quantity}_saturated_samples"] / report["n_samples"])
     assert not report["flagged"].any()
 
 

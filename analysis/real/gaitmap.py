@@ -34,18 +34,11 @@ from types import MappingProxyType
 import numpy as np
 import pandas as pd
 
+from analysis.errors import ReaderError
 from analysis.frames import ACC_UNIT_TO_M_S2, GYR_UNIT_TO_RAD_S
 from analysis.layout import CHANNELS
 from analysis.paths import SHARED_DATASETS
-from analysis.real.recording import (
-    ReaderError,
-    RealRecording,
-    SensorInfo,
-    frozen,
-    numeric_block,
-    read_csv_table,
-    sensor_table,
-)
+from analysis.real.recording import RealRecording, SensorInfo, frozen, numeric_block, read_csv_table, sensor_table
 
 __all__ = [
     "GAITMAP_DEVICE_TO_FOOT",

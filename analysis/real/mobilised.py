@@ -20,18 +20,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.errors import ReaderError
 from analysis.frames import ACC_UNIT_TO_M_S2, GYR_UNIT_TO_RAD_S, STANDARD_GRAVITY_M_S2
 from analysis.layout import CHANNELS
 from analysis.paths import SHARED_DATASETS
-from analysis.real.recording import (
-    ReaderError,
-    RealRecording,
-    SensorInfo,
-    frozen,
-    numeric_block,
-    read_csv_table,
-    sensor_table,
-)
+from analysis.real.recording import RealRecording, SensorInfo, frozen, numeric_block, read_csv_table, sensor_table
 
 __all__ = ["MOBGAP_FOLDER", "MOBGAP_SAMPLING_RATE_HZ", "mobgap_files", "read_mobgap"]
 

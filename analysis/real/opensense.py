@@ -66,15 +66,10 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation, Slerp
 
+from analysis.errors import ReaderError
 from analysis.method.segmentation import active_runs
 from analysis.paths import SHARED_DATASETS
-from analysis.real.recording import (
-    ReaderError,
-    RealRecording,
-    SensorInfo,
-    frozen,
-    sensor_table,
-)
+from analysis.real.recording import RealRecording, SensorInfo, frozen, sensor_table
 
 __all__ = [
     "MAX_INTERPOLATED_GAP_SAMPLES",

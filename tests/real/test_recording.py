@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.errors import ReaderError
 from analysis.frames import parse_axis
 from analysis.layout import load_study
 from analysis.paths import ROOT
 from analysis.real.recording import (
     PROVENANCE_FILE,
-    ReaderError,
     RealRecording,
     SensorInfo,
     frozen,
