@@ -19,8 +19,6 @@ from analysis.real.gaitmap import (
     read_gaitmap_stride_events,
 )
 
-QUIET_S = 2.0  # the first seconds of the recording are (nearly) still
-
 
 def right_axis_of(recording, sensor_id: str) -> str:
     return recording.sensors.set_index("sensor_id").loc[sensor_id, "right_axis"]
@@ -50,15 +48,6 @@ def test_gaitmap_units_time_and_frames(gaitmap_device, gaitmap_foot):
         np.testing.assert_array_equal(matrix @ right_device, right_foot)
         # foot frame: z up at rest
         assert np.median(gaitmap_foot.acc[sensor_id][:200, 2]) > 9.0
-
-
-@pytest.mark.real_data
-def test_gaitmap_quiet_stance_accelerometer_norm_is_gravity(gaitmap_device, gaitmap_foot):
-    for rec in (gaitmap_device, gaitmap_foot):
-        still = rec.time_s - rec.time_s[0] < QUIET_S
-        for sensor_id in rec.sensor_ids:
-            norm = np.median(np.linalg.norm(rec.acc[sensor_id][still], axis=1))
-            assert 9.3 < norm < 10.4, (rec.name, sensor_id, norm)
 
 
 @pytest.mark.real_data

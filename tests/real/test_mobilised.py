@@ -13,8 +13,6 @@ from analysis.errors import ReaderError
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.real.mobilised import MOBGAP_FOLDER, mobgap_files, read_mobgap
 
-QUIET_S = 2.0  # the first seconds of every recording are (nearly) still
-
 
 @pytest.mark.real_data
 def test_mobgap_files_units_and_axes(mobgap):
@@ -32,15 +30,6 @@ def test_mobgap_files_units_and_axes(mobgap):
         assert rec.sensors.loc[0, "right_axis"] == "+y"
     keys = [(r.subject_id, r.test) for r in mobgap]
     assert keys == [("HA_001", "Test11"), ("HA_001", "Test5"), ("MS_001", "Test11")]
-
-
-@pytest.mark.real_data
-def test_mobgap_quiet_stance_accelerometer_norm_is_gravity(mobgap):
-    for rec in mobgap:
-        still = rec.time_s - rec.time_s[0] < QUIET_S
-        for sensor_id in rec.sensor_ids:
-            norm = np.median(np.linalg.norm(rec.acc[sensor_id][still], axis=1))
-            assert 9.3 < norm < 10.4, (rec.name, sensor_id, norm)
 
 
 @pytest.mark.real_data

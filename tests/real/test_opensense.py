@@ -145,15 +145,6 @@ def test_opensense_matrix_columns_are_read_by_name(opensense):
 
 
 @pytest.mark.real_data
-def test_opensense_quiet_stance_accelerometer_norm_is_gravity(opensense):
-    for rec in (opensense,):
-        still = rec.time_s - rec.time_s[0] < QUIET_S
-        for sensor_id in rec.sensor_ids:
-            norm = np.median(np.linalg.norm(rec.acc[sensor_id][still], axis=1))
-            assert 9.3 < norm < 10.4, (rec.name, sensor_id, norm)
-
-
-@pytest.mark.real_data
 def test_opensense_derived_gyro_is_still_at_rest_and_plausible_in_walking(opensense):
     rec = opensense
     still = rec.time_s < QUIET_S
@@ -353,7 +344,7 @@ def test_opensense_bad_header_raises_naming_the_file(tmp_path: Path, edit, messa
 
 
 @pytest.mark.real_data
-def test_opensense_non_monotonic_counter_and_bad_values_raise(tmp_path: Path):
+def test_opensense_non_monotonic_counter_and_missing_export_raise(tmp_path: Path):
     order = np.arange(300)
     order[[100, 101]] = order[[101, 100]]
     path = xsens_slice(tmp_path / "swap", "00B42279", order)
@@ -361,25 +352,26 @@ def test_opensense_non_monotonic_counter_and_bad_values_raise(tmp_path: Path):
         read_opensense(tmp_path / "swap")
     assert str(path) in str(info.value) and f"line {HEADER_LINES + 101}" in str(info.value)
 
-    lines = xsens_lines("00B42279")[: HEADER_LINES + 50]
-    fields = lines[HEADER_LINES + 10].split("\t")
-    fields[15] = "abc"
-    lines[HEADER_LINES + 10] = "\t".join(fields)
-    write_xsens(tmp_path / "text", "00B42279", lines)
-    with pytest.raises(ReaderError, match="'abc' is not a number"):
-        read_opensense(tmp_path / "text")
-
-    # a matrix that is not a rotation
-    lines = xsens_lines("00B42279")[: HEADER_LINES + 50]
-    fields = lines[HEADER_LINES + 3].split("\t")
-    fields[17] = "2.0"
-    lines[HEADER_LINES + 3] = "\t".join(fields)
-    write_xsens(tmp_path / "matrix", "00B42279", lines)
-    with pytest.raises(ReaderError, match="not a rotation matrix"):
-        read_opensense(tmp_path / "matrix")
-
     with pytest.raises(ReaderError, match="no Xsens export"):
         read_opensense(tmp_path / "empty_folder_that_does_not_exist")
+
+
+@pytest.mark.real_data
+@pytest.mark.parametrize(
+    "data_line, field, value, message",
+    [
+        (10, 15, "abc", "'abc' is not a number"),
+        (3, 17, "2.0", "not a rotation matrix"),  # one matrix entry edited: no longer a rotation
+    ],
+)
+def test_opensense_bad_value_raises(tmp_path: Path, data_line, field, value, message):
+    lines = xsens_lines("00B42279")[: HEADER_LINES + 50]
+    fields = lines[HEADER_LINES + data_line].split("\t")
+    fields[field] = value
+    lines[HEADER_LINES + data_line] = "\t".join(fields)
+    write_xsens(tmp_path, "00B42279", lines)
+    with pytest.raises(ReaderError, match=message):
+        read_opensense(tmp_path)
 
 
 @pytest.mark.real_data

@@ -24,6 +24,8 @@ from analysis.real.recording import (
     to_study,
 )
 
+QUIET_S = 2.0  # every example recording starts with a few (nearly) still seconds
+
 
 def right_axis_of(recording, sensor_id: str) -> str:
     return recording.sensors.set_index("sensor_id").loc[sensor_id, "right_axis"]
@@ -111,6 +113,17 @@ def test_to_study_of_constructed_recordings_loads_with_the_same_values(tmp_path:
     with pytest.raises(ReaderError, match="different sensors"):
         to_study([first, constructed("three", sensor_ids=("a",))], tmp_path / "x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]  # nothing else written
+
+@pytest.mark.real_data
+@pytest.mark.parametrize("reader_fixture", ["opensense", "gaitmap_device", "gaitmap_foot", "mobgap"])
+def test_every_reader_gives_gravity_as_the_quiet_stance_accelerometer_norm(request, reader_fixture):
+    recordings = request.getfixturevalue(reader_fixture)
+    for rec in recordings if isinstance(recordings, list) else [recordings]:
+        still = rec.time_s - rec.time_s[0] < QUIET_S
+        for sensor_id in rec.sensor_ids:
+            norm = np.median(np.linalg.norm(rec.acc[sensor_id][still], axis=1))
+            assert 9.3 < norm < 10.4, (rec.name, sensor_id, norm)
+
 
 @pytest.mark.real_data
 def test_to_study_writes_studies_that_load(tmp_path: Path, opensense, gaitmap_device, mobgap):
