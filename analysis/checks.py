@@ -17,6 +17,7 @@ import numpy as np
 from analysis.errors import AnalysisError, InputError
 
 __all__ = [
+    "fixed_shape",
     "non_negative_int",
     "positive",
     "runs",
@@ -154,6 +155,39 @@ def signal(
     if array.ndim != 2 or array.shape[1] == 0:
         raise error(f"{name}: expected an (N,) or (N, k) array, got shape {np.shape(data)}")
     return _enough_finite_samples(array, name, min_samples, error)
+
+
+def fixed_shape(
+    data: object, name: str, shape: tuple[int, ...], *, error: type[AnalysisError] = InputError
+) -> np.ndarray:
+    """A finite array of exactly ``shape``, returned as a read-only float64 copy.
+
+    For the arrays a frozen dataclass keeps (coordinate trajectories, template
+    coefficients): the copy cannot be changed by the caller, nor through the object.
+
+    Parameters
+    ----------
+    data : array_like
+        The values.
+    name : str
+        The argument's name, used in the message.
+    shape : tuple of int
+        The required shape.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array of shape ``shape`` with ``flags.writeable`` false.
+    """
+    array = _as_float_array(data, name, error).copy()
+    if array.shape != tuple(shape):
+        raise error(f"{name}: expected shape {tuple(shape)}, got {array.shape}")
+    if not np.isfinite(array).all():
+        raise error(f"{name}: NaN or infinite values")
+    array.setflags(write=False)
+    return array
 
 
 def runs(mask: object) -> np.ndarray:

@@ -59,6 +59,23 @@ def test_positive_and_rates():
             checks.non_negative_int(bad, "n")
 
 
+def test_fixed_shape_copies_freezes_and_refuses():
+    source = np.arange(6.0).reshape(2, 3)
+    out = checks.fixed_shape(source, "mean", (2, 3))
+    assert out.dtype == float and not out.flags.writeable
+    source[0, 0] = 99.0  # the caller's array changes, the checked copy does not
+    assert out[0, 0] == 0.0
+    with pytest.raises(ValueError, match="read-only"):
+        out[0, 0] = 1.0
+    assert checks.fixed_shape([1, 2], "sd", (2,)).tolist() == [1.0, 2.0]
+    with pytest.raises(InputError, match=r"mean: expected shape \(3, 2\), got \(2, 3\)"):
+        checks.fixed_shape(source, "mean", (3, 2))
+    with pytest.raises(InputError, match="sd: NaN or infinite values"):
+        checks.fixed_shape([1.0, np.inf], "sd", (2,))
+    with pytest.raises(CalibrationError, match="not a numeric array"):
+        checks.fixed_shape([["a"]], "x", (1, 1), error=CalibrationError)
+
+
 @pytest.mark.parametrize(
     ("mask", "expected"),
     [

@@ -106,6 +106,7 @@ from types import MappingProxyType
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.simulate.rigid import SegmentMotion
 
 #: Segment names, parents before children.
@@ -467,14 +468,6 @@ def standing_pelvis_height_m(anthropometry: Anthropometry) -> float:
 # --- coordinate trajectories ---------------------------------------------------------
 
 
-def _frozen_array(values, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    array = np.array(values, dtype=float)  # a copy
-    if array.shape != shape:
-        raise ValueError(f"{name} has shape {array.shape}, expected {shape} (one value per sample of time_s)")
-    array.setflags(write=False)
-    return array
-
-
 @dataclass(frozen=True, eq=False)
 class CoordinateTrajectories:
     """Coordinate values and their first and second time derivatives, sampled.
@@ -518,7 +511,8 @@ class CoordinateTrajectories:
             if isinstance(triple, np.ndarray) or len(triple) != 3:
                 raise ValueError(f"{name} must be a (value, first derivative, second derivative) triple")
             frozen[name] = tuple(  # type: ignore[assignment]
-                _frozen_array(values, f"{name}[{order}]", time_s.shape) for order, values in enumerate(triple)
+                checks.fixed_shape(values, f"{name}[{order}] (one value per sample of time_s)", time_s.shape)
+                for order, values in enumerate(triple)
             )
         object.__setattr__(self, "time_s", time_s)
         object.__setattr__(self, "coordinates", MappingProxyType(frozen))

@@ -43,6 +43,8 @@ from types import MappingProxyType
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from analysis import checks
+
 #: Translational coordinates (metres); every other coordinate is an angle in radians.
 TRANSLATIONS: tuple[str, ...] = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
 
@@ -98,16 +100,6 @@ def fourier_series(coefficients, phase, derivative: int = 0) -> np.ndarray:
     return out
 
 
-def _frozen(values, shape: tuple[int, ...], name: str) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite")
-    array.setflags(write=False)
-    return array
-
-
 @dataclass(frozen=True, eq=False)
 class MotionTemplate:
     """One cycle of a movement as truncated Fourier series per coordinate.
@@ -160,11 +152,11 @@ class MotionTemplate:
         n, width = len(coords), 2 * int(self.harmonics) + 1
         object.__setattr__(self, "coordinates", coords)
         object.__setattr__(self, "harmonics", int(self.harmonics))
-        object.__setattr__(self, "mean", _frozen(self.mean, (n, width), "mean"))
-        object.__setattr__(self, "sd", _frozen(self.sd, (n, width), "sd"))
-        object.__setattr__(self, "drift_per_cycle", _frozen(self.drift_per_cycle, (n,), "drift_per_cycle"))
+        object.__setattr__(self, "mean", checks.fixed_shape(self.mean, "mean", (n, width)))
+        object.__setattr__(self, "sd", checks.fixed_shape(self.sd, "sd", (n, width)))
+        object.__setattr__(self, "drift_per_cycle", checks.fixed_shape(self.drift_per_cycle, "drift_per_cycle", (n,)))
         drift_sd = np.zeros(n) if self.drift_per_cycle_sd is None else self.drift_per_cycle_sd
-        object.__setattr__(self, "drift_per_cycle_sd", _frozen(drift_sd, (n,), "drift_per_cycle_sd"))
+        object.__setattr__(self, "drift_per_cycle_sd", checks.fixed_shape(drift_sd, "drift_per_cycle_sd", (n,)))
         if np.any(self.sd < 0) or np.any(self.drift_per_cycle_sd < 0):
             raise ValueError("standard deviations must be non-negative")
         if not self.cycle_duration_s > 0:
@@ -320,7 +312,7 @@ class PostureTemplate:
         n = len(coords)
         object.__setattr__(self, "coordinates", coords)
         for name in ("mean", "sd", "sway_frequency_hz", "sway_mean_frequency_hz"):
-            object.__setattr__(self, name, _frozen(getattr(self, name), (n,), name))
+            object.__setattr__(self, name, checks.fixed_shape(getattr(self, name), name, (n,)))
         object.__setattr__(self, "duration_s", float(self.duration_s))
 
     def as_dict(self) -> dict[str, float]:
