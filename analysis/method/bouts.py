@@ -814,6 +814,17 @@ def turns(
     return _turns(motion, change, float(min_heading_change_deg), window_s, smoothing_s)
 
 
+def _default_walking(motion: _Motion) -> tuple[list[Bout], list[Bout], list[Bout]]:
+    """:func:`_walking` with every threshold at its module default (those of :func:`walking_bouts`)."""
+    return _walking(
+        motion, min_duration_s=WALK_MIN_DURATION_S, min_steps=WALK_MIN_STEPS,
+        max_heading_change_deg=WALK_MAX_HEADING_CHANGE_DEG, min_acc_sd_m_s2=WALK_MIN_ACC_SD_M_S2,
+        min_regularity=WALK_MIN_REGULARITY, step_frequency_hz=STEP_FREQUENCY_RANGE_HZ,
+        closing_s=WALK_CLOSING_S, turn_heading_change_deg=TURN_MIN_HEADING_CHANGE_DEG,
+        turn_window_s=TURN_WINDOW_S, turn_smoothing_s=TURN_SMOOTHING_S, turn_margin_s=TURN_MARGIN_S,
+    )
+
+
 def _walking(
     motion: _Motion,
     *,
@@ -1069,13 +1080,7 @@ def sit_to_stand_transitions(
     motion = _motion(acc, gyr, sampling_rate_hz, vertical_window_s)
     rate = motion.rate
     if exclude is None:
-        exclude, _, _ = _walking(
-            motion, min_duration_s=WALK_MIN_DURATION_S, min_steps=WALK_MIN_STEPS,
-            max_heading_change_deg=WALK_MAX_HEADING_CHANGE_DEG, min_acc_sd_m_s2=WALK_MIN_ACC_SD_M_S2,
-            min_regularity=WALK_MIN_REGULARITY, step_frequency_hz=STEP_FREQUENCY_RANGE_HZ,
-            closing_s=WALK_CLOSING_S, turn_heading_change_deg=TURN_MIN_HEADING_CHANGE_DEG,
-            turn_window_s=TURN_WINDOW_S, turn_smoothing_s=TURN_SMOOTHING_S, turn_margin_s=TURN_MARGIN_S,
-        )
+        exclude, _, _ = _default_walking(motion)
     exclude = list(exclude)
     low_s, high_s = duration_range_s
     rotation = Rotation.from_quat(motion.quaternions)
@@ -1272,13 +1277,7 @@ def find_bouts(
     quiet = quiet_stance_windows(motion.acc, motion.gyr, motion.rate, window_s=quiet_window_s,
                                  reference_vertical=reference_vertical, order="time") \
         if motion.n >= _samples(quiet_window_s, motion.rate, minimum=2) else []
-    kept, rejected, turn_bouts = _walking(
-        motion, min_duration_s=WALK_MIN_DURATION_S, min_steps=WALK_MIN_STEPS,
-        max_heading_change_deg=WALK_MAX_HEADING_CHANGE_DEG, min_acc_sd_m_s2=WALK_MIN_ACC_SD_M_S2,
-        min_regularity=WALK_MIN_REGULARITY, step_frequency_hz=STEP_FREQUENCY_RANGE_HZ,
-        closing_s=WALK_CLOSING_S, turn_heading_change_deg=TURN_MIN_HEADING_CHANGE_DEG,
-        turn_window_s=TURN_WINDOW_S, turn_smoothing_s=TURN_SMOOTHING_S, turn_margin_s=TURN_MARGIN_S,
-    )
+    kept, rejected, turn_bouts = _default_walking(motion)
     bouts = quiet + kept + rejected + turn_bouts
     if transitions:
         bouts += sit_to_stand_transitions(motion.acc, motion.gyr, motion.rate, exclude=kept + rejected)
