@@ -99,13 +99,14 @@ origin (e.g. :meth:`Anthropometry.surface_point`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.simulate.rigid import SegmentMotion
 
 #: Segment names, parents before children.
@@ -275,7 +276,7 @@ class Anthropometry:
         object.__setattr__(self, "sections", MappingProxyType(dict(self.sections)))
 
     @classmethod
-    def from_height(cls, height_m: float) -> "Anthropometry":
+    def from_height(cls, height_m: float) -> Anthropometry:
         """Standard proportions of a body of height ``height_m``.
 
         Vertical landmarks and foot size are Winter, D. A. (2009) *Biomechanics and Motor
@@ -467,14 +468,6 @@ def standing_pelvis_height_m(anthropometry: Anthropometry) -> float:
 # --- coordinate trajectories ---------------------------------------------------------
 
 
-def _frozen_array(values, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    array = np.array(values, dtype=float)  # a copy
-    if array.shape != shape:
-        raise ValueError(f"{name} has shape {array.shape}, expected {shape} (one value per sample of time_s)")
-    array.setflags(write=False)
-    return array
-
-
 @dataclass(frozen=True, eq=False)
 class CoordinateTrajectories:
     """Coordinate values and their first and second time derivatives, sampled.
@@ -518,18 +511,19 @@ class CoordinateTrajectories:
             if isinstance(triple, np.ndarray) or len(triple) != 3:
                 raise ValueError(f"{name} must be a (value, first derivative, second derivative) triple")
             frozen[name] = tuple(  # type: ignore[assignment]
-                _frozen_array(values, f"{name}[{order}]", time_s.shape) for order, values in enumerate(triple)
+                checks.fixed_shape(values, f"{name}[{order}] (one value per sample of time_s)", time_s.shape)
+                for order, values in enumerate(triple)
             )
         object.__setattr__(self, "time_s", time_s)
         object.__setattr__(self, "coordinates", MappingProxyType(frozen))
 
     @classmethod
-    def from_dict(cls, time_s, coordinates: Mapping[str, tuple]) -> "CoordinateTrajectories":
+    def from_dict(cls, time_s, coordinates: Mapping[str, tuple]) -> CoordinateTrajectories:
         """Build from ``{name: (q, q_dot, q_ddot)}`` (see the class docstring)."""
         return cls(time_s=time_s, coordinates=coordinates)
 
     @classmethod
-    def constant(cls, time_s, values: Mapping[str, float] | None = None) -> "CoordinateTrajectories":
+    def constant(cls, time_s, values: Mapping[str, float] | None = None) -> CoordinateTrajectories:
         """A still pose: each named coordinate held at its value, zero derivatives."""
         time_s = np.asarray(time_s, dtype=float)
         zeros = np.zeros(time_s.shape)

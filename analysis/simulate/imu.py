@@ -50,11 +50,23 @@ class SoftTissueMotion:
     rates_rad_s: np.ndarray
 
     @classmethod
-    def zero(cls, n: int) -> "SoftTissueMotion":
+    def zero(cls, n: int) -> SoftTissueMotion:
+        """No soft-tissue motion: every array ``(n, 3)`` zeros (the sensor stays on its bone point).
+
+        Parameters
+        ----------
+        n : int
+            Number of samples.
+
+        Returns
+        -------
+        SoftTissueMotion
+            The zero motion.
+        """
         z = np.zeros((n, 3))
         return cls(z, z, z, z, z)
 
-    def __add__(self, other: "SoftTissueMotion") -> "SoftTissueMotion":
+    def __add__(self, other: SoftTissueMotion) -> SoftTissueMotion:
         # Translations add exactly.  Angles add as Euler angles of one sequence: exact
         # for the angles, and the rates are the rates of those summed angles.
         return SoftTissueMotion(

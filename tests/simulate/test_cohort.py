@@ -7,10 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.layout import load_study
 from analysis.method.calibration import CalibrationError
 from analysis.method.correlation import estimate_lag
-from analysis.layout import load_study
-from analysis.study.reduce import reduce_study
 from analysis.method.rotations import SubsetCalibrations, angle_between
 from analysis.simulate.box import generate_box_study
 from analysis.simulate.cohort import (
@@ -21,6 +20,7 @@ from analysis.simulate.cohort import (
     simulate_recording,
     subject_table,
 )
+from analysis.study.reduce import reduce_study
 
 SMALL = SimulationOptions(n_subjects=1, repetitions=2)
 
@@ -124,7 +124,8 @@ def test_rigid_sagittal_T1_and_T6_recover_the_truth(sagittal_study):
                 except CalibrationError:
                     continue  # no motion of this segment in this test (e.g. the feet in T1)
                 if calibration.meets_requirements:
-                    assert angle_between(calibration.matrix, truth[(subject, sensor_id)]) < 0.5, (subject, sensor_id, test)
+                    error_deg = angle_between(calibration.matrix, truth[(subject, sensor_id)])
+                    assert error_deg < 0.5, (subject, sensor_id, test)
                     checked += 1
     # at least head and chest in T1 (4 sensors) and the legs in T6 (12), for 2 subjects
     # (the waist's range of motion in T1 is near the 30 deg requirement: not always judged)

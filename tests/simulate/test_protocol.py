@@ -8,7 +8,7 @@ central differences of the rates, allowing the O(dt) error at the joins of quint
 (``dt/2 · max|jerk|``); both also by integration (cumulative trapezoid).
 """
 
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 import pytest
@@ -17,6 +17,7 @@ from scipy.integrate import cumulative_trapezoid
 from analysis.simulate.body import COORDINATE_NAMES, CoordinateTrajectories, forward_kinematics
 from analysis.simulate.cohort import SimulationOptions, make_subject, subject_table, trial_plan
 from analysis.simulate.protocol import (
+    FEET_PLANTED_TESTS,
     SEATED_LOAD,
     STILL_AFTER_S,
     STILL_BEFORE_S,
@@ -25,13 +26,12 @@ from analysis.simulate.protocol import (
     _ramped_phase,
     _smooth_indicator,
     _swing_shape,
+    plant_feet,
     seated_posture,
     standing_posture,
 )
 from analysis.simulate.trajectory import Signal, phase_warp, smoothstep, sum_of_sines
-from analysis.simulate.protocol import FEET_PLANTED_TESTS, plant_feet
-
-from tests.simulate.derivative_checks import DT, FS, assert_derivative  # noqa: E402  (shared helper)
+from tests.simulate.derivative_checks import DT, FS, assert_derivative
 
 SIDES = ("right", "left")
 SUFFIX = {"right": "_r", "left": "_l"}
@@ -54,7 +54,7 @@ def subject():
     return make_subject(subject_table(OPTIONS)[0], 0, OPTIONS)
 
 
-@lru_cache(maxsize=None)
+@cache
 def evaluated(test: str, repetition: int, fs: float = FS):
     plan = trial_plan(subject(), test, repetition, OPTIONS)
     time_s = np.arange(int(round(plan.duration_s * fs))) / fs
@@ -187,7 +187,8 @@ def test_movement_trials_start_and_end_still(test, repetition):
             assert np.ptp(s.value[window]) < 1e-9, name
         assert np.ptp(context.seated.value[window]) < 1e-12
     # the motion itself lies between the still periods and is not small
-    moving = max(np.abs(s.rate).max() for name, s in coords.items() if name not in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))
+    moving = max(np.abs(s.rate).max() for name, s in coords.items()
+                 if name not in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))
     assert moving > np.radians(20.0)
 
 
@@ -210,7 +211,8 @@ def test_T1_standing_bow_is_mostly_hip_flexion(repetition):
     for side in SIDES:
         hip = deg(coords[f"hip_flexion{SUFFIX[side]}"].value)
         assert 25.0 <= hip.max() <= 65.0
-        np.testing.assert_allclose(coords[f"knee_angle{SUFFIX[side]}"].value, standing_posture()[f"knee_angle{SUFFIX[side]}"])
+        knee = f"knee_angle{SUFFIX[side]}"
+        np.testing.assert_allclose(coords[knee].value, standing_posture()[knee])
     trunk = -deg(coords["pelvis_tilt"].value + coords["lumbar_extension"].value
                  - standing_posture()["pelvis_tilt"] - standing_posture()["lumbar_extension"])
     assert 30.0 <= trunk.max() <= 65.0  # trunk inclination of the bow
