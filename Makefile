@@ -9,7 +9,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock test paper notebooks data templates bench lab clean distclean FORCE
+.PHONY: help env lock lint test paper notebooks data templates bench lab clean distclean FORCE
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -51,7 +51,10 @@ NB_PARAMS  := study_dir=$(STUDY) box_study_dir=$(BOX_STUDY) figures_dir=$(NB_STU
 NAMES      := $(filter-out 10_%,$(NAMES))
 endif
 
-test: $(STAMP) data ## Run the whole test suite (unit tests, then the notebooks with nbval)
+lint: $(STAMP) ## Lint the package, tests and notebooks with ruff (rules in pyproject.toml)
+	$(VENV)/bin/ruff check analysis tests notebooks
+
+test: $(STAMP) data lint ## Run the whole test suite (ruff, unit tests, then the notebooks with nbval)
 	$(PY) -m pytest $(PYTEST_ARGS)
 ifeq ($(NOTEBOOKS),)
 	@echo "make test: no notebooks/[0-9][0-9]_*.ipynb yet; skipping nbval."

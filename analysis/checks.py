@@ -1,8 +1,9 @@
 """The input checks shared by every function of the package, written once.
 
-Each check returns the validated value (a new float array for data, never a view the caller
-could later change) or raises an :class:`~analysis.errors.AnalysisError` subclass whose message
-names the argument and the problem.  ``error`` selects the subclass where the caller's context
+Each check returns the validated value or raises an :class:`~analysis.errors.AnalysisError`
+subclass whose message names the argument and the problem.  Data come back as float64 arrays:
+the caller's own array when it already is one (no copy; the checks never write to it), else a
+new array.  ``error`` selects the subclass where the caller's context
 makes a more specific one right (e.g. :class:`~analysis.errors.CalibrationError` for the samples
 of a calibration); the default is :class:`~analysis.errors.InputError`.
 
@@ -147,7 +148,7 @@ def signal(
     Returns
     -------
     numpy.ndarray
-        A new float64 array of shape ``(N, k)``.
+        A float64 array of shape ``(N, k)`` (the input itself when it already is one).
     """
     array = _as_float_array(data, name, error)
     if array.ndim == 1:

@@ -88,7 +88,9 @@ def run(source, target, parameters: dict | None = None) -> None:
     except papermill.PapermillExecutionError as exc:
         print(str(exc).strip(), file=sys.stderr)  # the cell's traceback, as papermill formats it
         first = next((line for line in exc.source.splitlines() if line.strip()), "")
-        raise NotebookError(f"{source.stem} failed at In [{exc.exec_count}] {first!r}: {exc.ename}: {exc.evalue}") from None
+        where = f"{source.stem} failed at In [{exc.exec_count}] {first!r}"
+        raise NotebookError(f"{where}: {exc.ename}: {exc.evalue}") from None
+
 
 def main(argv=None) -> int:
     """The command line of the module docstring; returns the exit status."""

@@ -137,7 +137,8 @@ def test_run_refuses_unknown_parameter_before_executing(tmp_path):
 
 @pytest.mark.slow
 def test_run_writes_a_stripped_deterministic_notebook(tmp_path):
-    source = make_notebook(tmp_path, "00_a", "import os\nprint(study_dir, seed, os.path.basename(os.getcwd()))", "seed * 2")
+    code = "import os\nprint(study_dir, seed, os.path.basename(os.getcwd()))"
+    source = make_notebook(tmp_path, "00_a", code, "seed * 2")
     target = tmp_path / "out" / "00_a.ipynb"
     notebooks.run(source, target, {"study_dir": "data/other", "seed": 7})
     first = target.read_bytes()

@@ -16,7 +16,7 @@ from analysis._lazy import lazy_exports
 
 _PUBLIC = {
     **{name: "analysis.real.analyses" for name in ("analyse_gaitmap", "analyse_mobgap", "analyse_opensense",
-                                                    "available", "bout_panels", "summary")},
+                                                    "available", "bout_panels", "gaitmap_per_stride_table", "summary")},
     **{name: "analysis.real.gaitmap" for name in ("read_gaitmap", "read_gaitmap_mocap",
                                                    "read_gaitmap_stride_events")},
     **{name: "analysis.real.mobilised" for name in ("mobgap_files", "read_mobgap")},

@@ -49,6 +49,7 @@ from analysis.real.gaitmap import GAITMAP_EXAMPLE_FILES, GAITMAP_FOLDER
 from analysis.real.mobilised import MOBGAP_FOLDER
 from analysis.real.opensense import OPENSENSE_FOLDER, global_up_in_sensor
 from analysis.real.recording import RealRecording
+from analysis.study.stats import summarise
 
 __all__ = [
     "GAITMAP_QUIET_WINDOW_S",
@@ -62,6 +63,7 @@ __all__ = [
     "bout_panels",
     "calibrate_sensor",
     "fixed_rotation",
+    "gaitmap_per_stride_table",
     "mean_rotation",
     "quiet_window",
     "straight_between_turns",
@@ -602,6 +604,31 @@ def analyse_mobgap(recordings: Sequence[RealRecording]) -> dict:
                                                                calibrations["walking"].matrix)
         rows.append(row)
     return {"summary": pd.DataFrame(rows), "bouts": all_bouts}
+
+
+def gaitmap_per_stride_table(gaitmap_result: dict) -> pd.DataFrame:
+    """The gaitmap feet per stride as mean ± SD per side: x0 vs gaitmap's foot x, per stride vs all strides, toe-out.
+
+    Parameters
+    ----------
+    gaitmap_result : dict
+        What :func:`analyse_gaitmap` returns (its ``per_stride`` and ``toe_out`` tables).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``quantity``, ``side``, ``formatted`` (mean ± SD, 2 decimals) and ``n``.  The
+        toe-out (foot axis vs the walking direction from the motion capture) is reported, not an
+        error of the calibration.
+    """
+    per_stride, toe_out = gaitmap_result["per_stride"], gaitmap_result["toe_out"].rename(columns={"foot": "side"})
+    parts = [
+        (per_stride, "forward_vs_gaitmap_foot_x_deg", "x0 per stride vs gaitmap foot x (deg)"),
+        (per_stride, "forward_vs_all_strides_deg", "per stride vs all strides (deg)"),
+        (toe_out, "foot_axis_vs_progression_deg", "mocap toe-out: foot axis vs walking direction (deg)"),
+    ]
+    frames = [summarise(frame, ["side"], column, 2).assign(quantity=label) for frame, column, label in parts]
+    return pd.concat(frames, ignore_index=True)[["quantity", "side", "formatted", "n"]]
 
 
 # --- the summary table and the bout figure's panels ---------------------------------------

@@ -133,3 +133,19 @@ def test_bout_panels_show_the_references_and_the_gated_mobgap_recordings(opensen
     assert panels[3]["bouts"] == list(found["MS_001_TimeMeasure1_Test11_Trial1"])
     for panel in panels:
         assert panel["acc"].shape == panel["gyr"].shape == (panel["time_s"].size, 3)
+
+
+def test_gaitmap_per_stride_table_on_known_values():
+    per_stride = pd.DataFrame({
+        "side": ["left", "left", "right"],
+        "forward_vs_gaitmap_foot_x_deg": [20.0, 24.0, -22.0],
+        "forward_vs_all_strides_deg": [1.0, 3.0, 2.0],
+    })
+    toe_out = pd.DataFrame({"foot": ["left", "right"], "foot_axis_vs_progression_deg": [12.0, -7.0]})
+    table = analyses.gaitmap_per_stride_table({"per_stride": per_stride, "toe_out": toe_out})
+    assert list(table.columns) == ["quantity", "side", "formatted", "n"]
+    assert len(table) == 6
+    left_x = table[(table.side == "left") & table.quantity.str.startswith("x0 per stride")]
+    assert left_x["formatted"].item() == "22.00 ± 2.83" and left_x["n"].item() == 2
+    toe = table[table.quantity.str.startswith("mocap toe-out")]
+    assert toe["formatted"].tolist() == ["12.00", "-7.00"]
