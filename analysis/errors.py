@@ -13,6 +13,9 @@ values (data, metadata, arguments), and code written against ``ValueError`` keep
   motion, no predominant plane, a plane normal near the vertical, ...).
 * :class:`ReaderError`: a third-party recording (OpenSense/Xsens, gaitmap, Mobilise-D) cannot be
   read into the layout.
+
+The notebook tool's :class:`analysis.notebooks.NotebookError` (bad notebook dependencies or
+parameters, a failing cell) derives from :class:`AnalysisError` too.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ import yaml
 from nbstripout import strip_output
 
 from analysis.atomic import atomic_write
+from analysis.errors import AnalysisError
 from analysis.paths import ROOT
 
 __all__ = ["NotebookError", "check_parameters", "main", "read_dependencies", "run"]
@@ -27,7 +28,7 @@ STRIP_KEYS = ["metadata.papermill", "metadata.signature", "metadata.widgets"] + 
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=CRITICAL"]
 
 
-class NotebookError(Exception):
+class NotebookError(AnalysisError):
     """Bad dependencies or parameters, or a failing cell (the message names the notebook)."""
 
 
