@@ -381,6 +381,15 @@ def _attitude_quaternions(gyr: np.ndarray, rate: float) -> np.ndarray:
     return steps
 
 
+def _rotate(rotation: Rotation, vectors: np.ndarray) -> np.ndarray:
+    """``rotation.apply(vectors)``, also for read-only arrays (e.g. a loaded recording's).
+
+    scipy's ``Rotation.apply`` (1.17, Cython memoryview) refuses a read-only buffer; only then
+    is a writeable copy made, so the caller's array is never modified nor copied needlessly.
+    """
+    return rotation.apply(vectors if vectors.flags.writeable else vectors.copy())
+
+
 @dataclass(frozen=True)
 class _Motion:
     """What every detector needs, computed once per recording."""
@@ -410,7 +419,7 @@ def _motion(acc, gyr, sampling_rate_hz, vertical_window_s: float = VERTICAL_WIND
     rate = checks.sampling_rate(sampling_rate_hz)
     vertical_window_s = checks.positive(vertical_window_s, "vertical_window_s")
     quaternions = _attitude_quaternions(gyr, rate)
-    force_ref = Rotation.from_quat(quaternions).apply(acc)
+    force_ref = _rotate(Rotation.from_quat(quaternions), acc)
     down_ref = -_unit_rows(_moving_mean(force_ref, _samples(vertical_window_s, rate)))
     return _Motion(rate, acc, gyr, quaternions, force_ref, down_ref, vertical_window_s)
 
@@ -1084,7 +1093,7 @@ def sit_to_stand_transitions(
     exclude = list(exclude)
     low_s, high_s = duration_range_s
     rotation = Rotation.from_quat(motion.quaternions)
-    omega_ref = rotation.apply(motion.gyr)
+    omega_ref = _rotate(rotation, motion.gyr)
     along = np.einsum("ij,ij->i", omega_ref, motion.down_ref)
     horizontal = omega_ref - along[:, None] * motion.down_ref
     rate_h = _moving_mean(np.linalg.norm(horizontal, axis=1), _samples(smoothing_s, rate))
