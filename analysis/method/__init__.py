@@ -4,8 +4,10 @@
 samples and their negatives, additive per-repetition moments, quality figures and the paper's
 three requirements), ``rotations`` (eqs. 11-16: angles between calibrations and the subset
 enumerations of Objectives 3-5), ``segmentation`` (Figure 5 trimming), ``correlation``
-(eqs. 7-10: time alignment and correlation of calibrated signals) and ``bouts`` (quiet stance,
-straight walking, sit-to-stand found in unlabelled recordings, gated on the requirements).
+(eqs. 7-10: time alignment and correlation of calibrated signals), ``bouts`` (quiet stance,
+straight walking, sit-to-stand found in unlabelled recordings, gated on the requirements;
+walking bouts cut into strides) and ``uncertainty`` (bootstrap bounds of a calibration over
+its repetitions or strides).
 These modules import only the base layer (:mod:`analysis.frames`, :mod:`analysis.errors`,
 :mod:`analysis.checks`, :mod:`analysis.protocol`), never the study, paper or real-data code.
 """
@@ -28,8 +30,10 @@ _PUBLIC = {
     **{name: "analysis.method.correlation" for name in ("CorrelationResult", "align", "correlate_calibrated",
                                                          "estimate_lag")},
     **{name: "analysis.method.bouts" for name in ("Bout", "bout_table", "find_bouts", "gate", "gate_calibration",
-                                                   "quiet_stance_windows", "sit_to_stand_transitions", "turns",
-                                                   "walking_bouts")},
+                                                   "quiet_stance_windows", "sit_to_stand_transitions", "split_strides",
+                                                   "Stride", "turns", "walking_bouts")},
+    **{name: "analysis.method.uncertainty" for name in ("CalibrationUncertainty", "calibration_uncertainty",
+                                                        "uncertainty_coverage")},
 }
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())

@@ -90,6 +90,7 @@ from scipy import ndimage, signal
 from scipy.spatial.transform import Rotation
 
 from analysis import checks
+from analysis.errors import InputError
 from analysis.method.calibration import (
     MIN_PITCH_FRACTION,
     MIN_RANGE_OF_MOTION_DEG,
@@ -97,6 +98,7 @@ from analysis.method.calibration import (
     STATIC_NORM_BAND_M_S2,
     Calibration,
     CalibrationError,
+    MotionMoments,
     calibrate_from_moments,
     estimate_vertical,
     reduce_repetition,
@@ -144,6 +146,10 @@ __all__ = [
     "gate_calibration",
     "find_bouts",
     "bout_table",
+    "STRIDE_SEARCH_FRACTION",
+    "STRIDE_SMOOTHING_FRACTION",
+    "Stride",
+    "split_strides",
 ]
 
 #: Kinds of bout this module reports.  ``"transition"`` is a sit-to-stand or stand-to-sit
@@ -1261,6 +1267,139 @@ def gate(
         return replace(bout, accepted=False, reason="; ".join(previous + [f"calibration failed: {error}"]),
                        figures={**bout.figures, "requirements": ",".join(requirements)})
     return gate_calibration(bout, calibration, requirements=requirements)
+
+
+# --------------------------------------------------------------------------- strides
+
+#: Each stride boundary is the peak of the event signal within this fraction of a stride
+#: period either side of the previous boundary plus one period.  Under half of a half
+#: stride: the other leg's step (half a stride away) is never chosen, and stride-to-stride
+#: variation (2-3 % of the period in healthy gait) stays well inside the search.
+STRIDE_SEARCH_FRACTION: float = 0.2
+#: The event signal (a norm) is smoothed over this fraction of the stride period first.
+STRIDE_SMOOTHING_FRACTION: float = 0.05
+
+
+@dataclass(frozen=True)
+class Stride:
+    """One stride of a walking bout and its calibration moments.
+
+    Attributes
+    ----------
+    start, stop
+        ``[start, stop)`` sample indices into the recording.
+    start_s, stop_s
+        The same in seconds from the first sample.
+    moments
+        :func:`analysis.method.calibration.reduce_repetition` of the stride's samples (with the
+        gyroscope and sampling rate): one unit of :func:`analysis.method.uncertainty.calibration_uncertainty`.
+    """
+
+    start: int
+    stop: int
+    start_s: float
+    stop_s: float
+    moments: MotionMoments = field(repr=False)
+
+    @property
+    def duration_s(self) -> float:
+        """``stop_s - start_s``."""
+        return self.stop_s - self.start_s
+
+
+def _stride_boundaries(event: np.ndarray, period: int, search: int) -> np.ndarray:
+    """Indices of the event peaks, one per stride, chained both ways from the highest peak."""
+    anchor = int(np.argmax(event))
+    chains = []
+    for step in (period, -period):  # forward, then backward
+        chain = [anchor]
+        while 0 <= chain[-1] + step - search and chain[-1] + step + search < event.size:  # one stride at a time
+            centre = chain[-1] + step
+            chain.append(centre - search + int(np.argmax(event[centre - search: centre + search + 1])))
+        chains.append(chain)
+    return np.asarray(chains[1][:0:-1] + chains[0])
+
+
+def split_strides(
+    acc,
+    gyr,
+    sampling_rate_hz: float,
+    bout: Bout | None = None,
+    *,
+    stride_period_s: float | None = None,
+    event: str = "gyr",
+    step_frequency_hz: tuple[float, float] = STEP_FREQUENCY_RANGE_HZ,
+) -> list[Stride]:
+    """Cut a walking bout into strides, each reduced to calibration moments.
+
+    1. The stride period: ``stride_period_s``, else the bout's ``stride_period_s`` figure
+       (:func:`walking_bouts`), else the autocorrelation of the acceleration norm over the
+       bout (the rule of :func:`walking_bouts`).
+    2. The event signal: the norm of the angular rate (``event="gyr"``; the swing of a foot,
+       shank or thigh, the pelvis rotation of a trunk sensor) or of the specific force
+       (``"acc"``), smoothed over :data:`STRIDE_SMOOTHING_FRACTION` of the period.  Both are
+       rotation-invariant: the sensor's mounting does not matter.
+    3. The first boundary is the event's highest peak in the bout (steady gait, not the
+       ramps at its ends); from it, each next boundary (forward and backward) is the peak
+       within :data:`STRIDE_SEARCH_FRACTION` of a period of the previous one plus (minus) a
+       period, so the same gait event is followed and slow changes of cadence are tracked.
+       A stride runs from one boundary to the next; the parts of the bout before
+       the first and after the last boundary are left out.
+
+    Parameters
+    ----------
+    acc, gyr
+        (N, 3) the recording: specific force (m/s^2) and angular velocity (rad/s).
+    sampling_rate_hz
+        Sampling rate, Hz.
+    bout
+        The walking bout (indices into ``acc`` / ``gyr``); ``None`` for the whole recording.
+    stride_period_s
+        Known stride period, s (overrides the bout's figure and the estimate).
+    event
+        ``"gyr"`` (default) or ``"acc"``: which norm marks the strides.
+    step_frequency_hz
+        Range of step frequencies of the period estimate (:data:`STEP_FREQUENCY_RANGE_HZ`).
+
+    Returns
+    -------
+    list of Stride
+        In time order, contiguous (each stride's ``stop`` is the next one's ``start``); empty
+        when the bout holds less than about two periods.
+
+    Raises
+    ------
+    InputError
+        Bad arrays, an ``event`` other than ``"gyr"`` / ``"acc"``, a bout outside the recording,
+        or no stride period (not periodic within ``step_frequency_hz``).
+    """
+    acc, gyr = _as_pair(acc, gyr)
+    rate = checks.sampling_rate(sampling_rate_hz)
+    if event not in ("gyr", "acc"):
+        raise InputError(f"event must be 'gyr' or 'acc', got {event!r}")
+    start, stop = (0, acc.shape[0]) if bout is None else (bout.start, bout.stop)
+    if not 0 <= start < stop <= acc.shape[0]:
+        raise InputError(f"bout [{start}, {stop}) is outside the recording ({acc.shape[0]} samples)")
+    part = slice(start, stop)
+    if stride_period_s is None and bout is not None and "stride_period_s" in bout.figures:
+        stride_period_s = bout.figures["stride_period_s"]
+    if stride_period_s is None:
+        stride_period_s, _ = _stride_period(np.linalg.norm(acc[part], axis=1), rate, step_frequency_hz)
+        if not np.isfinite(stride_period_s):
+            raise InputError(f"bout [{start}, {stop}): no stride period (|acc| not periodic at a step frequency "
+                             f"in {tuple(step_frequency_hz)} Hz)")
+    period = _samples(checks.positive(stride_period_s, "stride_period_s"), rate, minimum=2)
+    norm = np.linalg.norm((gyr if event == "gyr" else acc)[part], axis=1)
+    smoothed = _moving_mean(norm, _samples(STRIDE_SMOOTHING_FRACTION * period / rate, rate))
+    if smoothed.size < 2 * period:
+        return []
+    search = max(1, int(round(STRIDE_SEARCH_FRACTION * period)))
+    boundaries = start + _stride_boundaries(smoothed, period, search)
+    return [
+        Stride(int(a), int(b), a / rate, b / rate,
+               reduce_repetition(acc[a:b], gyr[a:b], sampling_rate_hz=rate))
+        for a, b in zip(boundaries[:-1], boundaries[1:])  # loop over strides
+    ]
 
 
 # --------------------------------------------------------------------------- everything
