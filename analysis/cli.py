@@ -1,0 +1,552 @@
+"""The command line: check a study, calibrate it, apply the calibrations, report them.
+
+Usage (``imu-calib`` is installed by the package; ``python -m analysis`` is the same)::
+
+    imu-calib check STUDY
+    imu-calib calibrate STUDY --out cal.json --static T0 --motion T5 [T6 ...]
+                        [--subject S ...] [--sensor ID ...] [--repetitions N ...]
+    imu-calib apply STUDY cal.json --out OUT_DIR [--force]
+    imu-calib report cal.json
+    imu-calib simulate OUT_DIR [--subjects N] [--seed S] [--repetitions N] [--tests T1 T4]
+    imu-calib import {opensense,gaitmap,mobilised} SRC --out STUDY
+
+Exit status: 0 when the run completed (refused calibrations are results, not failures);
+1 when the input is bad (a one-line reason on stderr, no traceback) or ``check`` found
+problems; 2 for bad command-line arguments (argparse) and for what is not yet available.
+Nothing in an input folder is ever written; every output appears whole or not at all
+(:mod:`analysis.atomic`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from analysis.errors import AnalysisError, CalibrationError, InputError, StudyError
+
+__all__ = ["main"]
+
+#: Exit status of a completed run.
+EXIT_OK = 0
+#: Exit status for bad input (and for ``check`` finding problems).
+EXIT_PROBLEM = 1
+#: Exit status for bad arguments and for a feature that is not yet available.
+EXIT_USAGE = 2
+
+_APPLIED_FILE = "applied_calibration.json"
+#: A body-frame component of a vector within a per-axis range r is within sqrt(3) r.
+_BODY_RANGE_FACTOR = float(np.sqrt(3.0))
+
+
+def _say(message: str) -> None:
+    """Progress and notes: stderr, so stdout stays the command's result."""
+    print(message, file=sys.stderr, flush=True)
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.relative_to(folder)
+    except ValueError:
+        return False
+    return True
+
+
+def _checked_output(out: Path, inputs: Sequence[Path], *, force: bool) -> Path:
+    """The resolved output folder: never an input, inside one or holding one; replaced only with ``force``."""
+    target = out.resolve()
+    for source in inputs:
+        source = source.resolve()
+        if target == source or _inside(target, source) or _inside(source, target):
+            raise InputError(f"--out {out} would overwrite or contain the input {source}; "
+                             "choose a folder outside it")
+    if target.exists():
+        if not force:
+            raise InputError(f"{out} exists (pass --force to replace it)")
+        from analysis.layout import RECORDINGS_FILE
+
+        if not target.is_dir() or (any(target.iterdir()) and not (target / RECORDINGS_FILE).is_file()):
+            raise InputError(f"{out} exists and is not a study folder; not replaced")
+    return target
+
+
+# --------------------------------------------------------------------------------------
+# check
+# --------------------------------------------------------------------------------------
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from analysis.layout import load_study
+
+    try:
+        study = load_study(args.study, load_recordings=False)
+    except StudyError as error:
+        print(f"problem: {_one_line(error)}")
+        print(f"{args.study}: 1 problem in the metadata; the recordings were not checked")
+        return EXIT_PROBLEM
+    keys = study.recording_keys
+    problems = []
+    for number, key in enumerate(keys, start=1):
+        if not args.quiet:
+            _say(f"check {number}/{len(keys)}: {key[0]} {key[1]} repetition {key[2]}")
+        try:
+            study.load_recording(*key)  # analysis.layout.read_recording: every rule of data/README.md
+        except StudyError as error:
+            problems.append(_one_line(error))
+    for problem in problems:
+        print(f"problem: {problem}")
+    print(f"{study.name}: metadata valid, {len(keys)} recording(s) checked, {len(problems)} with problems")
+    return EXIT_PROBLEM if problems else EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# calibrate
+# --------------------------------------------------------------------------------------
+
+
+def _chosen(values, known: Sequence[str], what: str, where: str) -> list[str]:
+    """``values`` (all of ``known`` when ``None``), each checked to be in ``known``."""
+    if values is None:
+        return list(known)
+    unknown = [v for v in values if v not in known]
+    if unknown:
+        raise InputError(f"{what} {unknown} not in {where} (known: {', '.join(known)})")
+    return list(dict.fromkeys(values))
+
+
+def _selection(args: argparse.Namespace, study):
+    """The subjects, sensors, static recordings and motion recordings chosen by the arguments."""
+    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE
+    from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS
+
+    recordings = study.recordings
+    tests_present = sorted(set(recordings["test"]))
+    where = study.root / RECORDINGS_FILE
+    if args.static not in tests_present:
+        raise InputError(f"--static {args.static}: no such test in {where} (tests: {', '.join(tests_present)})")
+    for test in args.motion:
+        if test == args.static:
+            raise InputError(f"--motion {test}: the static test cannot also be a motion test")
+        if test not in tests_present:
+            raise InputError(f"--motion {test}: no such test in {where} (tests: {', '.join(tests_present)})")
+        if test not in DEFAULT_SEGMENTATION_DRIVERS:
+            raise InputError(f"--motion {test}: no segmentation rule for this test (known: "
+                             f"{', '.join(DEFAULT_SEGMENTATION_DRIVERS)}); unlabelled recordings need --auto")
+    if args.repetitions is not None and any(r < 1 for r in args.repetitions):
+        raise InputError(f"--repetitions {args.repetitions}: repetitions are positive integers")
+    subjects = _chosen(args.subject, list(study.subjects["subject_id"]), "--subject", study.root / SUBJECTS_FILE)
+    sensors = _chosen(args.sensor, list(study.sensor_ids), "--sensor", study.root / SENSORS_FILE)
+    static, motion = {}, []
+    for subject in subjects:
+        rows = recordings[(recordings["subject_id"] == subject) & (recordings["test"] == args.static)]
+        if len(rows):
+            static[subject] = int(rows["repetition"].min())
+        chosen = recordings[(recordings["subject_id"] == subject) & recordings["test"].isin(args.motion)]
+        if args.repetitions is not None:
+            chosen = chosen[chosen["repetition"].isin(args.repetitions)]
+        motion.extend((subject, row.test, int(row.repetition)) for row in chosen.itertuples(index=False))
+    if not motion:
+        raise InputError(f"no recording of test(s) {args.motion} (repetitions {args.repetitions or 'all'}) for "
+                         f"subject(s) {subjects} in {where}")
+    return subjects, sensors, static, motion
+
+
+def _file_of(study, subject: str, test: str, repetition: int) -> Path:
+    table = study.recordings
+    row = table[(table["subject_id"] == subject) & (table["test"] == test) & (table["repetition"] == repetition)]
+    return study.root / row["file"].iloc[0]
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    if args.auto:
+        _say("imu-calib calibrate --auto: not yet available (calibration from unlabelled recordings by bout "
+             "finding is another part of issue 9); label the tests and use --static/--motion")
+        return EXIT_USAGE
+    from analysis import calfile
+    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
+    from analysis.method.calibration import CalibrationOptions, calibrate_from_moments, estimate_vertical
+    from analysis.method.rotations import SubsetCalibrations
+    from analysis.study.reduce import SegmentationSettings, reduce_recording
+
+    options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
+                                 sign_rule=args.sign_rule, require_requirements=args.require_requirements)
+    study = load_study(args.study, load_recordings=False)
+    out = Path(args.out)
+    if _inside(out.resolve(), study.root.resolve()):
+        raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
+    subjects, sensors, static, motion = _selection(args, study)
+    inputs = [calfile.file_record(study.root / name, study.root)
+              for name in (SUBJECTS_FILE, SENSORS_FILE, RECORDINGS_FILE)]
+    jobs = [(s, args.static, static[s]) for s in subjects if s in static] + motion
+    verticals: dict[tuple[str, str], np.ndarray] = {}
+    vertical_failures: dict[tuple[str, str], str] = {}
+    moments: dict[tuple[str, str], dict] = {}
+    notes: dict[str, list[str]] = {s: [] for s in subjects}
+    for number, (subject, test, repetition) in enumerate(jobs, start=1):
+        if not args.quiet:
+            _say(f"calibrate {number}/{len(jobs)}: {subject} {test} repetition {repetition}")
+        recording = study.load_recording(subject, test, repetition)
+        inputs.append(calfile.file_record(_file_of(study, subject, test, repetition), study.root))
+        if test == args.static:
+            for sensor_id in sensors:
+                try:
+                    verticals[(subject, sensor_id)] = estimate_vertical(
+                        recording.acc[sensor_id], estimator=options.static_estimator,
+                        min_samples=options.min_static_samples)
+                except CalibrationError as error:
+                    vertical_failures[(subject, sensor_id)] = f"{recording.file}: static test {test}: {error}"
+            continue
+        try:
+            reduced = reduce_recording(recording, study.sensors, static_test=args.static)
+        except CalibrationError as error:
+            notes[subject].append(f"{test} repetition {repetition} not used: {_one_line(error)}")
+            continue
+        for (subj, sensor_id, test_, rep), moment in reduced.moments.items():
+            moments.setdefault((subj, sensor_id), {})[(test_, rep)] = moment
+
+    calibrate = partial(calibrate_from_moments, options=options)
+    entries, counts = [], {"calibrated": 0, "refused": 0}
+    rows = study.sensors.set_index("sensor_id")
+    for subject in subjects:
+        for sensor_id in sensors:
+            sensor = rows.loc[sensor_id].to_dict()
+            reps = moments.get((subject, sensor_id), {})
+            labels = sorted(reps)
+            common = dict(repetitions=labels, sensor=sensor, notes=notes[subject])
+            reason = None
+            if subject not in static:
+                reason = f"no {args.static} (static) recording for subject {subject!r}"
+            elif (subject, sensor_id) in vertical_failures:
+                reason = vertical_failures[(subject, sensor_id)]
+            elif not reps:
+                reason = f"no usable repetition of {', '.join(args.motion)}"
+            if reason is None:
+                hint = None if args.sign_rule else study.right_axis_vector(sensor_id)
+                try:
+                    result = SubsetCalibrations(verticals[(subject, sensor_id)], reps, right_axis=hint,
+                                                calibrate=calibrate).full
+                except CalibrationError as error:
+                    reason = _one_line(error)
+            if reason is None:
+                entries.append(calfile.calibration_entry(subject, sensor_id, result, **common))
+            else:
+                entries.append(calfile.refused_entry(subject, sensor_id, reason, **common))
+            counts[entries[-1]["status"]] += 1
+    segmentation = SegmentationSettings()
+    run_options = {
+        "calibration": asdict(options),
+        "static_test": args.static,
+        "static_repetition": {s: static[s] for s in subjects if s in static},
+        "motion_tests": list(args.motion),
+        "repetitions": args.repetitions,
+        "subjects": args.subject,
+        "sensors": args.sensor,
+        "right_axis_hint": None if args.sign_rule else "sensors.csv right_axis",
+        "segmentation": {"window_s": segmentation.window_s, "threshold": segmentation.threshold,
+                         "closing_s": segmentation.closing_s, "combine": segmentation.combine,
+                         "rules": "analysis.protocol.DEFAULT_SEGMENTATION_DRIVERS"},
+    }
+    calfile.write_calibration_file(out, study={"name": study.name, "path": study.root.resolve().as_posix()},
+                                   inputs=inputs, options=run_options, calibrations=entries)
+    _say(f"wrote {out}: {counts['calibrated']} calibrated, {counts['refused']} refused "
+         f"({len(subjects)} subject(s) x {len(sensors)} sensor(s))")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# apply
+# --------------------------------------------------------------------------------------
+
+
+def _body_sensors_table(sensors, kept: Sequence[str]):
+    """``sensors.csv`` of the calibrated study: body axes, SI units, per-axis ranges widened by sqrt(3)."""
+    table = sensors.set_index("sensor_id").loc[list(kept)].reset_index()
+    table["sensor_right_axis"] = table["right_axis"]
+    table["right_axis"] = "+y"  # body y points right
+    table["device_acc_unit"], table["device_gyr_unit"] = table["acc_unit"], table["gyr_unit"]
+    table["acc_unit"], table["gyr_unit"] = "m/s^2", "rad/s"
+    table["device_acc_range_g"] = table["acc_range_g"]
+    table["device_gyr_range_dps"] = table["gyr_range_dps"]
+    table["acc_range_g"] = table["acc_range_g"] * _BODY_RANGE_FACTOR
+    table["gyr_range_dps"] = table["gyr_range_dps"] * _BODY_RANGE_FACTOR
+    table["frame"] = "body (x forward, y right, z down)"
+    return table
+
+
+def _cmd_apply(args: argparse.Namespace) -> int:
+    import json
+
+    from analysis import calfile
+    from analysis.atomic import staged_folder
+    from analysis.layout import (
+        CHANNELS,
+        RECORDINGS_FILE,
+        SENSORS_FILE,
+        SUBJECTS_FILE,
+        TIME_COLUMN,
+        load_study,
+        write_metadata_table,
+        write_recording,
+    )
+
+    cal = calfile.read_calibration_file(args.calibration)
+    study = load_study(args.study, load_recordings=False)
+    out = Path(args.out)
+    target = _checked_output(out, [study.root, Path(args.calibration)], force=args.force)
+    recorded = {item["path"]: item["sha256"] for item in cal.document["inputs"]}
+    current = calfile.file_record(study.root / SENSORS_FILE, study.root)["sha256"]
+    if recorded.get(SENSORS_FILE) not in (None, current):
+        _say(f"apply: note: {study.root / SENSORS_FILE} differs from the one the calibrations were made from")
+    subjects = [s for s in study.subjects["subject_id"] if any(item["subject_id"] == s for item in cal.calibrations)]
+    if not subjects:
+        raise InputError(f"{args.calibration} has no calibration for any subject of {study.root}")
+    kept, dropped = [], {}
+    for sensor_id in study.sensor_ids:
+        missing = [s for s in subjects if cal.matrix(s, sensor_id) is None]
+        if missing:
+            dropped[sensor_id] = f"not calibrated for subject(s) {missing}"
+        else:
+            kept.append(sensor_id)
+    for sensor_id, why in dropped.items():
+        _say(f"apply: sensor {sensor_id!r} left out: {why}")
+    skipped = sorted(set(study.subjects["subject_id"]) - set(subjects))
+    if skipped:
+        _say(f"apply: subject(s) {skipped} left out: not in {args.calibration}")
+    if not kept:
+        raise InputError(f"no sensor is calibrated for every subject {subjects} in {args.calibration}")
+    recordings = study.recordings[study.recordings["subject_id"].isin(subjects)]
+    axes = ("x", "y", "z")
+    with staged_folder(target) as staging:
+        write_metadata_table(staging / SUBJECTS_FILE, study.subjects[study.subjects["subject_id"].isin(subjects)])
+        write_metadata_table(staging / SENSORS_FILE, _body_sensors_table(study.sensors, kept))
+        write_metadata_table(staging / RECORDINGS_FILE, recordings)
+        for number, row in enumerate(recordings.itertuples(index=False), start=1):
+            if not args.quiet:
+                _say(f"apply {number}/{len(recordings)}: {row.subject_id} {row.test} repetition {row.repetition}")
+            recording = study.load_recording(row.subject_id, row.test, int(row.repetition))
+            columns = {TIME_COLUMN: recording.time_s}
+            for sensor_id in kept:
+                matrix = cal.matrix(row.subject_id, sensor_id)
+                body = {"acc": recording.acc[sensor_id] @ matrix.T, "gyr": recording.gyr[sensor_id] @ matrix.T}
+                for channel in CHANNELS:  # d_body = R d_sensor (eq. 6)
+                    quantity, axis = channel.split("_")
+                    columns[f"{sensor_id}.{channel}"] = body[quantity][:, axes.index(axis)]
+            write_recording(staging / row.file, columns)
+        provenance = {"calibration_file": calfile.file_record(args.calibration, Path(args.calibration).parent),
+                      "study": study.root.resolve().as_posix(), "subjects": subjects, "sensors": kept,
+                      "left_out": dropped, "convention": "d_body = R d_sensor; R rows x0, y0, z0 (body <- sensor)"}
+        (staging / _APPLIED_FILE).write_text(json.dumps(provenance, indent=1) + "\n", encoding="utf-8")
+        try:
+            load_study(staging, load_recordings=False)
+        except StudyError as error:
+            raise StudyError(f"the calibrated study does not load: {error}") from None
+    _say(f"wrote {out}: {len(recordings)} recording(s), {len(kept)} sensor(s) in the body frame")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# report
+# --------------------------------------------------------------------------------------
+
+
+def _text(value, digits: int = 2) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from analysis.calfile import read_calibration_file
+
+    cal = read_calibration_file(args.calibration)
+    doc = cal.document
+    options = doc["options"]
+    software = doc["software"]
+    print(f"calibration file {cal.path}")
+    print(f"study {doc['study']['name']} ({doc['study']['path']}), created {doc['created']} by "
+          f"{software['name']} {software['version']} (commit {software['git_commit'] or 'unknown'})")
+    print(f"static test {options['static_test']}, motion test(s) {', '.join(options['motion_tests'])}")
+    header = ("subject", "sensor", "status", "heading_deg", "total_deg", "sign_rule", "reason")
+    rows = [(item["subject_id"], item["sensor_id"], item["status"], _text(item["uncertainty_deg"]["heading"]),
+             _text(item["uncertainty_deg"]["total"]), _text(item["sign_rule"]), _text(item["reason"]))
+            for item in cal.calibrations]
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    for line in (header, tuple("-" * w for w in widths), *rows):
+        print("  ".join(cell.ljust(width) for cell, width in zip(line[:-1], widths[:-1])) + "  " + line[-1])
+    calibrated = sum(item["status"] == "calibrated" for item in cal.calibrations)
+    print(f"{calibrated} calibrated, {len(rows) - calibrated} refused")
+    reasons = {item["uncertainty_deg"].get("reason") for item in cal.calibrations
+               if item["status"] == "calibrated" and item["uncertainty_deg"]["heading"] is None}
+    for reason in sorted(r for r in reasons if r):
+        print(f"uncertainty: {reason}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# simulate, import
+# --------------------------------------------------------------------------------------
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from analysis.simulate.cohort import TEST_BUILDERS, SimulationOptions, generate_study
+
+    if args.subjects < 1 or args.repetitions < 1:
+        raise InputError("--subjects and --repetitions must be at least 1")
+    tests = tuple(args.tests) if args.tests else tuple(TEST_BUILDERS)
+    unknown = [t for t in tests if t not in TEST_BUILDERS]
+    if unknown:
+        raise InputError(f"--tests {unknown} unknown (known: {', '.join(TEST_BUILDERS)})")
+    out = Path(args.out_dir)
+    _checked_output(out, [], force=args.force)
+    kwargs = {} if args.seed is None else {"seed": args.seed}
+    options = SimulationOptions(n_subjects=args.subjects, repetitions=args.repetitions, tests=tests, **kwargs)
+    generate_study(out, options, progress=not args.quiet)
+    _say(f"wrote {out}: {args.subjects} subject(s), tests T0 {' '.join(tests)}, {args.repetitions} repetition(s)")
+    return EXIT_OK
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    from analysis import real
+
+    source = Path(args.src)
+    if not source.exists():
+        raise InputError(f"{source} does not exist")
+    if args.format == "opensense":
+        recordings = real.read_opensense(source)
+    elif args.format == "gaitmap":
+        recordings = real.read_gaitmap(source, rotated=args.rotated)
+    else:
+        files = real.mobgap_files(source) if source.is_dir() else [source]
+        if not files:
+            raise InputError(f"no *.csv file in {source}")
+        recordings = [real.read_mobgap(path) for path in files]
+    real.to_study(recordings, args.out, overwrite=args.force, allow_inside_repository=args.allow_inside_repository)
+    _say(f"wrote {args.out} from {args.format} {source}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# the parser
+# --------------------------------------------------------------------------------------
+
+
+def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
+    """The argument parser with every subcommand (``--help`` on each).
+
+    Parameters
+    ----------
+    prog : str
+        The program name shown in usage lines.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Each subcommand sets ``handler``.
+    """
+    parser = argparse.ArgumentParser(
+        prog=prog, description="Anatomical calibration of body-worn IMUs (Kong et al., Sensors 2016).",
+        epilog="Exit status: 0 done (refusals are results), 1 bad input or problems found, 2 bad arguments.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, help_text: str) -> argparse.ArgumentParser:
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        sub.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+        return sub
+
+    check = command("check", "Validate a study folder and list every problem (exit 1 if any).")
+    check.add_argument("study", type=Path, help="the study folder (data/README.md layout)")
+    check.set_defaults(handler=_cmd_check)
+
+    cal = command("calibrate", "Calibrate every sensor of every subject from labelled tests; write a calibration "
+                  "file (refused sensors are listed with the reason).")
+    cal.add_argument("study", type=Path, help="the study folder")
+    cal.add_argument("--out", type=Path, help="the calibration file to write (.json)")
+    cal.add_argument("--static", default="T0", help="the quiet-stance test (default T0)")
+    cal.add_argument("--motion", nargs="+", metavar="TEST", help="motion test(s) whose repetitions are pooled")
+    cal.add_argument("--subject", nargs="+", metavar="ID", help="only these subjects (default all)")
+    cal.add_argument("--sensor", nargs="+", metavar="ID", help="only these sensors (default all)")
+    cal.add_argument("--repetitions", nargs="+", type=int, metavar="N",
+                     help="only these repetitions of each motion test (default all)")
+    cal.add_argument("--static-estimator", default="median", choices=("median", "mean", "geometric_median"),
+                     help="vertical from quiet stance (default the paper's coordinate-wise median)")
+    cal.add_argument("--plane-source", default="acc", choices=("acc", "gyr"),
+                     help="plane normal from the accelerations (paper) or the gyroscope's rotation axis")
+    cal.add_argument("--sign-rule", choices=("forward_lean", "forward_swing"),
+                     help="fix the sign of the right axis by this rule instead of the sensors.csv right_axis hint")
+    cal.add_argument("--require-requirements", action="store_true",
+                     help="refuse calibrations failing the paper's three requirements (default: flag them)")
+    cal.add_argument("--auto", action="store_true", help="unlabelled recordings (bout finding): not yet available")
+    cal.set_defaults(handler=_cmd_calibrate)
+
+    app = command("apply", "Write the study rotated into the body frame (d_body = R d_sensor) in the same layout.")
+    app.add_argument("study", type=Path, help="the study folder the calibrations are for")
+    app.add_argument("calibration", type=Path, help="the calibration file (from calibrate)")
+    app.add_argument("--out", type=Path, required=True, help="the calibrated study folder to write")
+    app.add_argument("--force", action="store_true", help="replace an existing output study folder")
+    app.set_defaults(handler=_cmd_apply)
+
+    rep = command("report", "Print a calibration file as a table.")
+    rep.add_argument("calibration", type=Path, help="the calibration file")
+    rep.set_defaults(handler=_cmd_report)
+
+    sim = command("simulate", "Write a simulated study with ground truth (analysis.simulate).")
+    sim.add_argument("out_dir", type=Path, help="the study folder to write")
+    sim.add_argument("--subjects", type=int, default=5, help="number of subjects (default 5)")
+    sim.add_argument("--repetitions", type=int, default=5, help="repetitions of each motion test (default 5)")
+    sim.add_argument("--tests", nargs="+", metavar="TEST", help="motion tests (default T1-T6)")
+    sim.add_argument("--seed", type=int, help="random seed (default the package's)")
+    sim.add_argument("--force", action="store_true", help="replace an existing study folder")
+    sim.set_defaults(handler=_cmd_simulate)
+
+    imp = command("import", "Read third-party exports into a study folder (analysis.real).")
+    imp.add_argument("format", choices=("opensense", "gaitmap", "mobilised"), help="the export format")
+    imp.add_argument("src", type=Path, help="the export folder (mobilised: a folder of CSV files or one file)")
+    imp.add_argument("--out", type=Path, required=True, help="the study folder to write")
+    imp.add_argument("--rotated", action="store_true", help="gaitmap: the rotated (foot-frame) file")
+    imp.add_argument("--force", action="store_true", help="replace an existing study folder")
+    imp.add_argument("--allow-inside-repository", action="store_true",
+                     help="allow writing inside this repository (refused by default)")
+    imp.set_defaults(handler=_cmd_import)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, *, prog: str = "imu-calib") -> int:
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+    prog : str
+        The program name shown in usage lines.
+
+    Returns
+    -------
+    int
+        The exit status (see the module docstring).
+    """
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    if args.command == "calibrate" and not args.auto:
+        missing = [flag for flag, value in (("--motion", args.motion), ("--out", args.out)) if not value]
+        if missing:
+            parser.error(f"calibrate: {' and '.join(missing)} required (e.g. --out cal.json --motion T5 T6)")
+    try:
+        return args.handler(args)
+    except AnalysisError as error:
+        print(f"{prog} {args.command}: error: {_one_line(error)}", file=sys.stderr)
+        return EXIT_PROBLEM
+    except OSError as error:
+        print(f"{prog} {args.command}: error: {_one_line(error)}", file=sys.stderr)
+        return EXIT_PROBLEM
