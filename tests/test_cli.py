@@ -1,0 +1,281 @@
+"""The command line (``python -m analysis``), run as a user runs it: in a subprocess.
+
+A tiny simulated study (one subject, T0 + two repetitions of T1 and T4) is written once;
+``calibrate`` then ``apply`` must give body-frame recordings whose quiet-stance specific force
+points up (body -z), without touching a byte of the input, and every bad input must end
+with a one-line reason and a non-zero status.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calfile import read_calibration_file
+from analysis.layout import load_study
+from analysis.simulate.cohort import SimulationOptions, generate_study
+
+EXAMPLE = Path(__file__).resolve().parent / "data" / "example_study"
+SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "calibration.schema.json"
+SUBCOMMANDS = ("check", "calibrate", "apply", "report", "simulate", "import")
+
+
+def run(*args, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "analysis", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def tree_hashes(folder: Path) -> dict[str, str]:
+    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def assert_one_line_error(result: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 or result.returncode == 2, result.stderr  # argparse prints usage + one error line
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in result.stderr, result.stderr
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory) -> Path:
+    options = SimulationOptions(n_subjects=1, repetitions=2, tests=("T1", "T4"))
+    return generate_study(tmp_path_factory.mktemp("cli") / "sim", options)
+
+
+@pytest.fixture(scope="module")
+def calibrated(study, tmp_path_factory):
+    """``calibrate`` (T1: the upper body and most of the legs) then ``apply``; hashes before and after."""
+    work = tmp_path_factory.mktemp("cli_out")
+    before = tree_hashes(study)
+    cal = work / "cal.json"
+    calibrate = run("calibrate", study, "--out", cal, "--static", "T0", "--motion", "T1")
+    out = work / "body"
+    apply = run("apply", study, cal, "--out", out)
+    return {"cal": cal, "out": out, "calibrate": calibrate, "apply": apply, "before": before,
+            "after": tree_hashes(study), "work": work}
+
+
+def test_every_subcommand_has_help():
+    for name in SUBCOMMANDS:
+        result = run(name, "--help")
+        assert result.returncode == 0, result.stderr
+        assert f"imu-calib {name}" in result.stdout or name in result.stdout
+
+
+def test_calibrate_then_apply_puts_quiet_stance_gravity_on_body_minus_z(calibrated, study):
+    assert calibrated["calibrate"].returncode == 0, calibrated["calibrate"].stderr
+    assert calibrated["apply"].returncode == 0, calibrated["apply"].stderr
+    cal = read_calibration_file(calibrated["cal"])
+    entries = {e["sensor_id"]: e for e in cal.calibrations}
+    calibrated_ids = [s for s, e in entries.items() if e["status"] == "calibrated"]
+    assert len(entries) == 18 and len(calibrated_ids) >= 8  # T1 calibrates the upper body at least
+    applied = load_study(calibrated["out"])
+    assert list(applied.sensor_ids) == calibrated_ids  # only calibrated sensors are written
+    assert set(applied.sensors["right_axis"]) == {"+y"}
+    t0 = applied.load_recording("S1", "T0", 1)
+    for sensor_id in calibrated_ids:
+        mean = t0.acc[sensor_id].mean(axis=0)
+        angle = np.degrees(np.arccos(-mean[2] / np.linalg.norm(mean)))
+        assert angle < 0.5, (sensor_id, angle)
+
+
+def test_applied_data_are_the_matrix_times_the_sensor_data(calibrated, study):
+    cal = read_calibration_file(calibrated["cal"])
+    original = load_study(study, load_recordings=False).load_recording("S1", "T1", 2)
+    applied = load_study(calibrated["out"], load_recordings=False).load_recording("S1", "T1", 2)
+    np.testing.assert_array_equal(applied.time_s, original.time_s)
+    for sensor_id in applied.sensor_ids:
+        matrix = cal.matrix("S1", sensor_id)
+        np.testing.assert_allclose(applied.acc[sensor_id], original.acc[sensor_id] @ matrix.T, atol=1e-9)
+        np.testing.assert_allclose(applied.gyr[sensor_id], original.gyr[sensor_id] @ matrix.T, atol=1e-12)
+
+
+def test_input_folder_is_unchanged(calibrated):
+    assert calibrated["before"] == calibrated["after"]
+
+
+def test_calibration_file_lists_inputs_with_hashes_and_refusals_with_reasons(calibrated, study):
+    doc = json.loads(calibrated["cal"].read_text())
+    paths = {item["path"]: item["sha256"] for item in doc["inputs"]}
+    hashes = tree_hashes(study)
+    assert {"subjects.csv", "sensors.csv", "recordings.csv"} <= set(paths)
+    assert {p for p in paths if p.startswith("recordings/")} == {
+        "recordings/S1/T0_r1.parquet", "recordings/S1/T1_r1.parquet", "recordings/S1/T1_r2.parquet"}
+    assert all(hashes[p] == h for p, h in paths.items())
+    for entry in doc["calibrations"]:
+        assert entry["uncertainty_deg"]["heading"] is None and entry["uncertainty_deg"]["reason"]
+        if entry["status"] == "refused":
+            assert entry["reason"] and entry["matrix"] is None
+        else:
+            assert entry["repetitions_used"] == [{"test": "T1", "repetition": 1}, {"test": "T1", "repetition": 2}]
+            assert entry["sign_rule"] == "right_axis" and entry["sign_resolved"] is True
+
+
+def test_calibration_file_validates_against_the_schema(calibrated):
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads(SCHEMA.read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    jsonschema.Draft202012Validator(schema).validate(json.loads(calibrated["cal"].read_text()))
+
+
+def test_calibrate_is_deterministic_except_created(calibrated, study):
+    again = calibrated["work"] / "again.json"
+    result = run("calibrate", study, "--out", again, "--motion", "T1", "--quiet")
+    assert result.returncode == 0, result.stderr
+    first, second = json.loads(calibrated["cal"].read_text()), json.loads(again.read_text())
+    first.pop("created"), second.pop("created")
+    assert first == second
+
+
+def test_subject_sensor_and_repetition_selection(calibrated, study):
+    out = calibrated["work"] / "one.json"
+    result = run("calibrate", study, "--out", out, "--motion", "T4", "T1", "--sensor", "fb_shank_l",
+                 "--repetitions", "2", "--quiet")
+    assert result.returncode == 0, result.stderr
+    (entry,) = read_calibration_file(out).calibrations
+    assert entry["sensor_id"] == "fb_shank_l"
+    assert entry["repetitions_used"] == [{"test": "T1", "repetition": 2}, {"test": "T4", "repetition": 2}]
+    assert entry["tests_used"] == ["T1", "T4"]
+
+
+def test_report_prints_every_sensor(calibrated):
+    result = run("report", calibrated["cal"])
+    assert result.returncode == 0, result.stderr
+    doc = json.loads(calibrated["cal"].read_text())
+    lines = result.stdout.splitlines()
+    for entry in doc["calibrations"]:
+        row = [line for line in lines if line.startswith("S1 ") and f" {entry['sensor_id']} " in line]
+        assert len(row) == 1 and entry["status"] in row[0]
+        if entry["status"] == "refused":
+            assert entry["reason"] in row[0]
+
+
+def test_apply_refuses_the_input_folder_and_an_existing_output(calibrated, study):
+    cal = calibrated["cal"]
+    for target in (study, study / "calibrated"):
+        result = run("apply", study, cal, "--out", target, "--force")
+        assert_one_line_error(result, "input")
+    before = tree_hashes(calibrated["out"])
+    result = run("apply", study, cal, "--out", calibrated["out"])
+    assert_one_line_error(result, "exists", "--force")
+    assert tree_hashes(calibrated["out"]) == before
+    assert tree_hashes(study) == calibrated["before"]
+
+
+def test_apply_force_replaces_a_previous_output(calibrated, study, tmp_path):
+    out = tmp_path / "body"
+    shutil.copytree(calibrated["out"], out)
+    (out / "stale.txt").write_text("from an earlier run")
+    result = run("apply", study, calibrated["cal"], "--out", out, "--force", "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert not (out / "stale.txt").exists() and (out / "recordings.csv").is_file()
+    other = tmp_path / "not_a_study"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep me")
+    result = run("apply", study, calibrated["cal"], "--out", other, "--force")
+    assert_one_line_error(result, "not a study folder")
+    assert (other / "notes.txt").read_text() == "keep me"
+
+
+def test_check_accepts_the_example_study():
+    result = run("check", EXAMPLE, "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "3 recording(s) checked, 0 with problems" in result.stdout
+
+
+def test_check_reports_every_broken_recording(tmp_path):
+    broken = tmp_path / "broken"
+    shutil.copytree(EXAMPLE, broken)
+    t0 = broken / "recordings" / "S1_T0_r1.csv"
+    frame = pd.read_csv(t0)
+    frame.loc[5, "chest_b.acc_x"] = np.nan
+    frame.to_csv(t0, index=False)
+    t1 = broken / "recordings" / "S1_T1_r2.csv"
+    pd.read_csv(t1).drop(columns=["shank_l.gyr_z"]).to_csv(t1, index=False)
+    before = tree_hashes(broken)
+    result = run("check", broken, "--quiet")
+    assert result.returncode == 1
+    problems = [line for line in result.stdout.splitlines() if line.startswith("problem: ")]
+    assert len(problems) == 2, result.stdout
+    assert "S1_T0_r1.csv" in problems[0] and "chest_b.acc_x" in problems[0] and "NaN" in problems[0]
+    assert "S1_T1_r2.csv" in problems[1] and "missing columns" in problems[1] and "shank_l': gyr_z" in problems[1]
+    assert "3 recording(s) checked, 2 with problems" in result.stdout
+    assert tree_hashes(broken) == before
+
+
+def test_check_stops_at_a_metadata_problem(tmp_path):
+    broken = tmp_path / "broken"
+    shutil.copytree(EXAMPLE, broken)
+    sensors = broken / "sensors.csv"
+    sensors.write_text(sensors.read_text().replace("m/s^2", "furlongs"))
+    result = run("check", broken)
+    assert result.returncode == 1
+    problems = [line for line in result.stdout.splitlines() if line.startswith("problem: ")]
+    assert len(problems) == 1 and "acc_unit" in problems[0] and "sensors.csv" in problems[0]
+    assert "recordings were not checked" in result.stdout
+
+
+@pytest.mark.parametrize("args, fragments, status", [
+    ((), ("COMMAND",), 2),
+    (("calibrate", "{study}", "--out", "{tmp}/c.json"), ("--motion",), 2),
+    (("calibrate", "{study}", "--motion", "T1"), ("--out",), 2),
+    (("calibrate", "{study}", "--out", "{tmp}/c.json", "--motion", "T5"), ("--motion T5", "T0, T1, T4"), 1),
+    (("calibrate", "{study}", "--out", "{tmp}/c.json", "--motion", "T1", "--sensor", "nose"), ("nose",), 1),
+    (("calibrate", "{study}", "--out", "{tmp}/c.json", "--motion", "T1", "--static", "T9"), ("--static T9",), 1),
+    (("calibrate", "{tmp}/missing", "--out", "{tmp}/c.json", "--motion", "T1"), ("does not exist",), 1),
+    (("calibrate", "{study}", "--out", "{study}/c.json", "--motion", "T1"), ("inside the input",), 1),
+    (("calibrate", "{study}", "--auto"), ("not yet available",), 2),
+    (("report", "{study}/sensors.csv"), ("not JSON",), 1),
+    (("apply", "{study}", "{tmp}/missing.json", "--out", "{tmp}/o"), ("missing.json",), 1),
+    (("simulate", "{study}"), ("exists",), 1),
+    (("import", "opensense", "{tmp}/nowhere", "--out", "{tmp}/o"), ("does not exist",), 1),
+    (("import", "mobilised", "{tmp}", "--out", "{tmp}/o"), ("no *.csv",), 1),
+])
+def test_bad_input_exits_non_zero_with_a_one_line_reason(study, tmp_path, args, fragments, status):
+    before = tree_hashes(study)
+    result = run(*(a.format(study=study, tmp=tmp_path) for a in args))
+    assert result.returncode == status, result.stderr
+    assert_one_line_error(result, *fragments)
+    assert tree_hashes(study) == before
+
+
+def test_simulate_writes_a_study_that_checks(tmp_path):
+    out = tmp_path / "sim"
+    result = run("simulate", out, "--subjects", "1", "--repetitions", "1", "--tests", "T1", "--seed", "3",
+                 "--quiet")
+    assert result.returncode == 0, result.stderr
+    study = load_study(out, load_recordings=False)
+    assert sorted(set(study.recordings["test"])) == ["T0", "T1"]
+    assert run("check", out, "--quiet").returncode == 0
+
+
+def test_import_mobilised_file(tmp_path):
+    rng = np.random.default_rng(0)
+    n = 300
+    frame = pd.DataFrame({"samples": np.arange(n)})
+    # lower back at rest: mobgap frame x up, so specific force +1 g on x
+    acc = np.column_stack([np.ones(n), np.zeros(n), np.zeros(n)]) + rng.normal(0, 0.01, (n, 3))
+    gyr = rng.normal(0, 0.5, (n, 3))
+    for i, axis in enumerate("xyz"):
+        frame[f"acc_{axis}"] = acc[:, i]
+        frame[f"gyr_{axis}"] = gyr[:, i]
+    source = tmp_path / "HA_001_TimeMeasure1_Test5_Trial1.csv"
+    frame.to_csv(source, index=False)
+    out = tmp_path / "imported"
+    result = run("import", "mobilised", source, "--out", out)
+    assert result.returncode == 0, result.stderr
+    study = load_study(out)
+    assert list(study.sensor_ids) == ["lower_back"]
+    recording = next(iter(study.loaded_recordings.values()))
+    np.testing.assert_allclose(recording.acc["lower_back"].mean(axis=0), acc.mean(axis=0) * 9.80665, rtol=1e-6)
