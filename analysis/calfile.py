@@ -52,6 +52,7 @@ __all__ = [
     "QUALITY_FIELDS",
     "REQUIREMENT_FIELDS",
     "ROTATION_TOLERANCE",
+    "UNCERTAINTY_NOT_COMPUTED",
     "CalibrationFile",
     "calibration_entry",
     "file_record",
@@ -430,6 +431,8 @@ def _validate(document, where: str) -> None:
     if parsed.utcoffset() is None or parsed.utcoffset().total_seconds() != 0:
         _fail(where, "created", f"must be in UTC (ending in 'Z'), got {created!r}")
     _require(document["study"], ("name", "path"), where, "study")
+    for key in ("name", "path"):
+        _check_type(document["study"][key], (str,), where, f"study.{key}")
     _check_type(document["inputs"], (list,), where, "inputs")
     for i, item in enumerate(document["inputs"]):
         location = f"inputs[{i}]"
