@@ -88,8 +88,8 @@ QUALITY_FIELDS: tuple[str, ...] = (
 )
 #: Keys of :meth:`~analysis.method.calibration.Calibration.quality` kept under ``requirements``.
 REQUIREMENT_FIELDS: tuple[str, ...] = ("meets_sagittal", "meets_pitch", "meets_range_of_motion", "meets_requirements")
-#: Why ``uncertainty_deg`` is empty until the bootstrap is wired in.
-UNCERTAINTY_NOT_COMPUTED = "not computed: the bootstrap uncertainty is not yet part of this command"
+#: Why ``uncertainty_deg`` is empty when the caller gives no uncertainty.
+UNCERTAINTY_NOT_COMPUTED = "not computed: no uncertainty was given for this calibration"
 
 _TOP_KEYS = ("format", "format_version", "software", "created", "study", "inputs", "options", "calibrations")
 _STATUSES = ("calibrated", "refused")
@@ -165,7 +165,8 @@ def _uncertainty(uncertainty: Mapping | None) -> dict:
     if uncertainty is None:
         return {"heading": None, "total": None, "reason": UNCERTAINTY_NOT_COMPUTED}
     return {"heading": _json_value(uncertainty.get("heading")), "total": _json_value(uncertainty.get("total")),
-            "reason": uncertainty.get("reason")}
+            "reason": uncertainty.get("reason"), "n_units": uncertainty.get("n_units"),
+            "units_to_halve": uncertainty.get("units_to_halve")}
 
 
 def _repetitions(repetitions: Sequence[tuple[str, int]]) -> list[dict]:

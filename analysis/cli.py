@@ -175,6 +175,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
     from analysis.method.calibration import CalibrationOptions, calibrate_from_moments, estimate_vertical
     from analysis.method.rotations import SubsetCalibrations
+    from analysis.method.uncertainty import calibration_uncertainty
     from analysis.study.reduce import SegmentationSettings, reduce_recording
 
     options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
@@ -237,7 +238,12 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                 except CalibrationError as error:
                     reason = _one_line(error)
             if reason is None:
-                entries.append(calfile.calibration_entry(subject, sensor_id, result, **common))
+                spread = calibration_uncertainty(verticals[(subject, sensor_id)], [reps[k] for k in labels],
+                                                 right_axis=hint, options=options, seed=0)
+                uncertainty = {"heading": spread.heading_deg, "total": spread.total_deg,
+                               "reason": spread.reason or None,
+                               "n_units": spread.n_units, "units_to_halve": spread.units_to_halve}
+                entries.append(calfile.calibration_entry(subject, sensor_id, result, uncertainty=uncertainty, **common))
             else:
                 entries.append(calfile.refused_entry(subject, sensor_id, reason, **common))
             counts[entries[-1]["status"]] += 1

@@ -114,7 +114,13 @@ def test_calibration_file_lists_inputs_with_hashes_and_refusals_with_reasons(cal
         "recordings/S1/T0_r1.parquet", "recordings/S1/T1_r1.parquet", "recordings/S1/T1_r2.parquet"}
     assert all(hashes[p] == h for p, h in paths.items())
     for entry in doc["calibrations"]:
-        assert entry["uncertainty_deg"]["heading"] is None and entry["uncertainty_deg"]["reason"]
+        spread = entry["uncertainty_deg"]
+        if entry["status"] == "calibrated":  # bootstrap over the two repetitions used
+            assert spread["n_units"] == len(entry["repetitions_used"]) == 2
+            assert spread["heading"] is not None and 0 <= spread["heading"] <= spread["total"] + 1e-9
+            assert spread["units_to_halve"] == 4 * spread["n_units"]
+        else:
+            assert spread["heading"] is None and spread["reason"]
         if entry["status"] == "refused":
             assert entry["reason"] and entry["matrix"] is None
         else:
