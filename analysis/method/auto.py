@@ -1,0 +1,597 @@
+"""Automatic calibration of one sensor from unlabelled recordings (issue 9).
+
+The paper's calibration (:mod:`analysis.method.calibration`) needs a quiet-stance vertical and a
+motion performed mainly in the sagittal plane.  Here nobody says which part of a recording is
+which: :func:`find_candidates` finds them (:func:`analysis.method.bouts.find_bouts`), every
+candidate motion is cut into *units* (one stride of a straight walking bout, one sit-to-stand
+or other tilt transition), every unit is scored alone on the paper's three requirements, and
+the accepted units' moments are summed and calibrated (:func:`calibrate_candidates`).  The
+bootstrap over the accepted units (:func:`analysis.method.uncertainty.calibration_uncertainty`)
+gives the calibration's uncertainty.  :func:`calibrate_recording` does both for one recording;
+:func:`analysis.study.auto.calibrate_study_auto` pools all the recordings of a sensor.
+
+Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts`)
+--------------------------------------------------------------------------------
+1. **Vertical.**  The quiet-stance bouts of every recording
+   (:func:`analysis.method.bouts.quiet_stance_windows` thresholds).  Sitting is also still, so
+   when there is straight walking the standing posture is checked against it: a quiet bout
+   whose vertical is more than :data:`STANCE_MAX_ANGLE_FROM_WALKING_DEG` from the mean
+   down direction during walking is left out (sitting, lying).  Among the remaining bouts
+   the longest is the anchor and those within :data:`analysis.method.bouts.QUIET_MAX_TILT_DEG`
+   of it are pooled; the vertical is :func:`analysis.method.calibration.estimate_vertical` of
+   their samples (the estimator of the options).  Without walking the posture is not
+   verified (said in the notes): the longest still posture is taken as standing.
+2. **Units.**  Every straight walking bout that the finder keeps is cut into strides
+   (:func:`analysis.method.bouts.split_strides`), each stride a unit; every sit-to-stand,
+   stand-to-sit or undirected transition (and any other motion kind the finder reports) is
+   one unit.  Turns, rejected walking and walking too short to split are listed with the
+   finder's reason and never used.
+3. **Score.**  Each unit is calibrated alone with the vertical
+   (:func:`analysis.method.calibration.calibrate_from_moments`, sign left open: the figures
+   do not depend on it) and judged by :func:`analysis.method.bouts.gate_calibration` on the
+   paper's requirements (sagittal fraction >= 0.8, pitch fraction >= 0.8, range of motion >
+   30 deg).  A unit that fails is left out (weight 0; the moments are sums, so a partial
+   weight would be a scaled count of samples with no meaning) and stays in the table with
+   its reason.  The accepted units' moments are summed and calibrated.
+4. **Sign** of the medial-lateral axis, in this order: a ``right_axis`` hint; else the sign
+   rule of :attr:`CalibrationOptions.sign_rule` if the caller set one (applied to all
+   accepted units); else the segment's rule where the repository has one that applies:
+   ``forward_swing`` on the accepted *strides* of a shank or thigh (:data:`SWING_SEGMENTS`),
+   ``forward_lean`` on the accepted *transitions* of a trunk sensor
+   (:data:`LEAN_SEGMENTS`).  The rule's signed axis then serves as the hint of the combined
+   calibration (it must lie within :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG`
+   of the combined normal).  A rule below its confidence
+   (:data:`analysis.method.calibration.MIN_SIGN_CONFIDENCE`), a hint too far from the normal,
+   an unknown segment or no applicable unit leave the sign **unresolved**
+   (``sign_resolved=False``, ``sign_note`` says why): ``i_x0`` and ``i_y0`` may then both be
+   reversed.  Never a guess.
+5. **Refusal.**  The sensor is refused (``status="refused"`` with the reason) only when
+   there is no quiet stance, no unit is accepted, the combination cannot be calibrated, or
+   its bootstrap bound ``total_deg`` exceeds :data:`MAX_UNCERTAINTY_DEG`.  One accepted unit
+   is calibrated with its uncertainty unknown (``None``, the reason said), as the labelled
+   ``imu-calib calibrate`` does with one repetition.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from analysis import checks
+from analysis.errors import CalibrationError, InputError
+from analysis.method.bouts import (
+    QUIET_MAX_TILT_DEG,
+    REQUIREMENTS,
+    Bout,
+    find_bouts,
+    gate_calibration,
+    split_strides,
+)
+from analysis.method.calibration import (
+    Calibration,
+    CalibrationOptions,
+    MotionMoments,
+    calibrate_from_moments,
+    combine,
+    estimate_vertical,
+    reduce_repetition,
+)
+from analysis.method.uncertainty import (
+    DEFAULT_CONFIDENCE,
+    DEFAULT_RESAMPLES,
+    CalibrationUncertainty,
+    calibration_uncertainty,
+)
+
+__all__ = [
+    "MAX_UNCERTAINTY_DEG",
+    "STANCE_MAX_ANGLE_FROM_WALKING_DEG",
+    "SWING_SEGMENTS",
+    "LEAN_SEGMENTS",
+    "TRANSITION_KINDS",
+    "UNIT_COLUMNS",
+    "AutoOptions",
+    "Candidates",
+    "AutoCalibration",
+    "find_candidates",
+    "calibrate_candidates",
+    "calibrate_recording",
+]
+
+#: Largest accepted bootstrap bound (``total_deg``, 95 %) of the combined calibration, deg.
+#: The paper's calibration tests themselves disagree by up to 15 deg on average in the worst
+#: site pairs (Objective 5, Table 11 and section 4) and by about 5 deg elsewhere; 15 deg
+#: keeps 97 % (cos 15 deg) of a sagittal motion in the estimated sagittal plane (section
+#: 3.5).  A calibration whose *precision alone* is worse than that is no better than
+#: choosing another test, so it is refused.
+MAX_UNCERTAINTY_DEG: float = 15.0
+#: A quiet bout is standing only if its vertical is within this of the mean down direction
+#: of the sensor during straight walking, deg.  During gait the shank and thigh swing about
+#: a mean inclination within about 10 deg of standing (hip and knee flexion ranges averaged
+#: over the stride), the trunk within a few degrees; sitting tilts the thigh by about
+#: 90 deg and the pelvis and trunk by 10-30 deg (the last is not always told apart: the
+#: trunk's vertical changes little anyway).
+STANCE_MAX_ANGLE_FROM_WALKING_DEG: float = 25.0
+#: Segments whose sign follows ``forward_swing`` on strides (the fastest pitch rotations
+#: in gait are the forward swings of the leg).
+SWING_SEGMENTS: tuple[str, ...] = ("shank", "thigh")
+#: Segments whose sign follows ``forward_lean`` on sit-to-stand transitions (the trunk
+#: leans forward to rise and to sit down).
+LEAN_SEGMENTS: tuple[str, ...] = ("chest", "waist", "trunk", "pelvis", "lower_back", "sternum")
+#: Bout kinds that are tilt transitions (:mod:`analysis.method.bouts`).
+TRANSITION_KINDS: tuple[str, ...] = ("sit_to_stand", "stand_to_sit", "transition")
+#: Columns of :attr:`AutoCalibration.units` (then the figures any unit has).
+UNIT_COLUMNS: tuple[str, ...] = (
+    "recording", "kind", "start", "stop", "start_s", "stop_s", "role", "accepted", "reason",
+    "sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio", "n_samples",
+)
+_FIGURES = ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio")
+_NOT_MOTION = ("quiet_stance", "turn", "walking")
+
+
+@dataclass(frozen=True)
+class AutoOptions:
+    """The options of the automatic calibration.
+
+    Attributes
+    ----------
+    calibration : CalibrationOptions
+        Of every calibration (``static_estimator``, ``plane_source``, ...).  Its
+        ``sign_rule``, if set, is applied to all accepted units instead of the segment's
+        rule; ``require_requirements`` is ignored (units are gated one by one).
+    requirements : tuple of str
+        Which of :data:`analysis.method.bouts.REQUIREMENTS` a unit must meet.
+    max_uncertainty_deg : float
+        :data:`MAX_UNCERTAINTY_DEG`.
+    stance_max_angle_from_walking_deg : float
+        :data:`STANCE_MAX_ANGLE_FROM_WALKING_DEG`.
+    transitions : bool
+        Look for sit-to-stand transitions (:func:`analysis.method.bouts.find_bouts`).
+    n_resamples, confidence, seed
+        Of the bootstrap (:func:`analysis.method.uncertainty.calibration_uncertainty`).
+    """
+
+    calibration: CalibrationOptions = field(default_factory=CalibrationOptions)
+    requirements: tuple[str, ...] = REQUIREMENTS
+    max_uncertainty_deg: float = MAX_UNCERTAINTY_DEG
+    stance_max_angle_from_walking_deg: float = STANCE_MAX_ANGLE_FROM_WALKING_DEG
+    transitions: bool = True
+    n_resamples: int = DEFAULT_RESAMPLES
+    confidence: float = DEFAULT_CONFIDENCE
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.calibration, CalibrationOptions):
+            raise InputError(f"calibration must be a CalibrationOptions, got {type(self.calibration).__name__}")
+        unknown = sorted(set(self.requirements) - set(REQUIREMENTS))
+        if unknown:
+            raise InputError(f"requirements {unknown} unknown (known: {REQUIREMENTS})")
+        checks.positive(self.max_uncertainty_deg, "max_uncertainty_deg")
+        checks.positive(self.stance_max_angle_from_walking_deg, "stance_max_angle_from_walking_deg")
+
+
+@dataclass(frozen=True, eq=False)
+class _Unit:
+    """One candidate motion unit: the bout it covers, its kind and moments."""
+
+    recording: str
+    kind: str
+    bout: Bout
+    moments: MotionMoments
+
+
+@dataclass(frozen=True, eq=False)
+class Candidates:
+    """What one recording of one sensor offers, before any vertical is chosen.
+
+    Attributes
+    ----------
+    recording
+        A label (e.g. ``"T6 repetition 1"`` or a file name).
+    sampling_rate_hz
+        Of the recording.
+    quiet
+        ``(bout, samples)`` of each quiet-stance bout: the bout and its (M, 3) specific force.
+    units
+        The candidate motion units (strides and transitions) with their moments.
+    excluded
+        Bouts the finder rejected (turns, curved or short walking) or that could not be
+        cut into strides, with the reason.
+    walking_acc_sum, walking_n
+        Sum of the specific force over the kept walking bouts and their sample count (the
+        mean down direction during walking, rule 1).
+    """
+
+    recording: str
+    sampling_rate_hz: float
+    quiet: tuple = ()
+    units: tuple = ()
+    excluded: tuple = ()
+    walking_acc_sum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    walking_n: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class AutoCalibration:
+    """The automatic calibration of one sensor, with what was used and why the rest was not.
+
+    Attributes
+    ----------
+    status
+        ``"calibrated"`` or ``"refused"``.
+    reason
+        Why it was refused; ``""`` when calibrated.
+    calibration
+        The calibration from the accepted units (``None`` if refused, except when refused
+        for its uncertainty: then the rejected calibration is kept to be inspected).
+    uncertainty
+        The bootstrap over the accepted units, or ``None``.
+    vertical
+        ``i_z0`` (down, sensor frame) used, or ``None``.
+    units
+        One row per candidate (quiet bouts, strides, transitions, excluded bouts):
+        :data:`UNIT_COLUMNS` then figures.  ``role`` is ``"vertical"`` (quiet stance),
+        ``"motion"`` (a unit) or ``"none"``; ``accepted`` says whether it was used.
+    sign_note
+        How the sign was fixed, or why it was left unresolved.
+    segment
+        The segment given (or ``None``).
+    notes
+        Remarks (e.g. the standing posture not verified).
+    """
+
+    status: str
+    reason: str
+    calibration: Calibration | None
+    uncertainty: CalibrationUncertainty | None
+    vertical: np.ndarray | None
+    units: pd.DataFrame
+    sign_note: str = ""
+    segment: str | None = None
+    notes: tuple[str, ...] = ()
+
+    @property
+    def calibrated(self) -> bool:
+        """``status == "calibrated"``."""
+        return self.status == "calibrated"
+
+    @property
+    def matrix(self) -> np.ndarray | None:
+        """``0_i R`` of a calibrated sensor, else ``None``."""
+        return self.calibration.matrix if self.calibrated else None
+
+    @property
+    def used(self) -> pd.DataFrame:
+        """The motion units that went into the calibration."""
+        table = self.units
+        return table[(table["role"] == "motion") & (table["accepted"] == True)]  # noqa: E712 (object column)
+
+    @property
+    def n_units(self) -> int:
+        """Number of motion units used."""
+        return int(len(self.used))
+
+    def as_row(self) -> dict:
+        """The headline figures as a flat dict (one table row)."""
+        calibration = self.calibration if self.calibrated else None
+        spread = self.uncertainty
+        counts = self.units.groupby("kind")["accepted"].apply(lambda s: int((s == True).sum()))  # noqa: E712
+        return {
+            "status": self.status, "reason": self.reason, "segment": self.segment,
+            "n_units": self.n_units, "n_candidates": int((self.units["role"] == "motion").sum()),
+            "n_strides": int(counts.get("stride", 0)),
+            "n_transitions": int(sum(counts.get(kind, 0) for kind in TRANSITION_KINDS)),
+            "heading_deg": None if spread is None else spread.heading_deg,
+            "total_deg": None if spread is None else spread.total_deg,
+            "sign_rule": None if calibration is None else calibration.sign_rule,
+            "sign_resolved": None if calibration is None else calibration.sign_resolved,
+            "sign_note": self.sign_note,
+            "sagittal_fraction": None if calibration is None else calibration.sagittal_fraction,
+            "pitch_fraction": None if calibration is None else calibration.pitch_fraction,
+            "range_of_motion_deg": None if calibration is None else calibration.range_of_motion_deg,
+        }
+
+
+# --------------------------------------------------------------------------- candidates
+
+
+def _pair(acc, gyr) -> tuple[np.ndarray, np.ndarray]:
+    acc = checks.vectors(acc, "acc", min_samples=2)
+    gyr = checks.vectors(gyr, "gyr", min_samples=2)
+    if acc.shape != gyr.shape:
+        raise InputError(f"acc and gyr must have the same shape, got {acc.shape} and {gyr.shape}")
+    return acc, gyr
+
+
+def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "recording",
+                    transitions: bool = True) -> Candidates:
+    """Quiet stance, strides and transitions of one recording of one sensor (rules 1-2).
+
+    Parameters
+    ----------
+    acc, gyr
+        (N, 3) specific force (m/s^2) and angular velocity (rad/s), any sensor frame.
+    sampling_rate_hz
+        Sampling rate, Hz.
+    recording
+        Label of the recording in the units table.
+    transitions
+        Look for sit-to-stand transitions too.
+
+    Returns
+    -------
+    Candidates
+        Nothing is judged yet (that needs the vertical of all recordings).
+
+    Raises
+    ------
+    InputError
+        Bad arrays or sampling rate.
+    """
+    acc, gyr = _pair(acc, gyr)
+    rate = checks.sampling_rate(sampling_rate_hz)
+    quiet, units, excluded = [], [], []
+    walking_sum, walking_n = np.zeros(3), 0
+    for bout in find_bouts(acc, gyr, rate, transitions=transitions):  # loop over bouts
+        if bout.kind == "quiet_stance":
+            quiet.append((bout, np.array(acc[bout.slice])))
+        elif bout.accepted is False:
+            excluded.append(bout)
+        elif bout.kind == "walking":
+            walking_sum = walking_sum + acc[bout.slice].sum(axis=0)
+            walking_n += bout.n_samples
+            try:
+                strides = split_strides(acc, gyr, rate, bout)
+            except InputError as error:
+                excluded.append(replace(bout, accepted=False, reason=f"not cut into strides: {error}"))
+                continue
+            if not strides:
+                excluded.append(replace(bout, accepted=False, reason="not cut into strides: under two periods"))
+            for stride in strides:  # loop over strides
+                stride_bout = Bout("walking", stride.start, stride.stop, stride.start_s, stride.stop_s,
+                                   {"walking_bout_start_s": bout.start_s}, "stride of " + bout.rule)
+                units.append(_Unit(recording, "stride", stride_bout, stride.moments))
+        else:
+            moments = reduce_repetition(acc[bout.slice], gyr[bout.slice], sampling_rate_hz=rate)
+            units.append(_Unit(recording, bout.kind, bout, moments))
+    return Candidates(recording, rate, tuple(quiet), tuple(units), tuple(excluded), walking_sum, walking_n)
+
+
+# --------------------------------------------------------------------------- judging
+
+
+def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
+
+
+def _row(recording: str, kind: str, bout: Bout, role: str, accepted, reason: str, **figures) -> dict:
+    row = {"recording": recording, "kind": kind, "start": bout.start, "stop": bout.stop,
+           "start_s": bout.start_s, "stop_s": bout.stop_s, "role": role, "accepted": accepted,
+           "reason": reason}
+    for name in _FIGURES:
+        row[name] = bout.figures.get(name)
+    row["n_samples"] = bout.n_samples
+    row.update(figures)
+    return row
+
+
+def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions):
+    """Rule 1: (vertical or None, rows of the quiet bouts, notes, reason if none)."""
+    quiet = [(c.recording, bout, samples) for c in candidates for bout, samples in c.quiet]
+    walking_n = sum(c.walking_n for c in candidates)
+    notes, rows = [], []
+    if not quiet:
+        return None, rows, notes, "no quiet stance found (no still window of the quiet-stance thresholds)"
+    standing = quiet
+    tilt_from_walking = {}
+    if walking_n:
+        walking_down = -sum(c.walking_acc_sum for c in candidates) / walking_n
+        tilt_from_walking = {id(bout): _angle_deg(np.asarray(bout.figures["vertical"]), walking_down)
+                             for _, bout, _ in quiet}
+        standing = [q for q in quiet if tilt_from_walking[id(q[1])] <= opts.stance_max_angle_from_walking_deg]
+    else:
+        notes.append("standing posture not verified (no straight walking to compare the quiet bouts with): "
+                     "the longest still posture is taken as quiet stance")
+    anchor = max(standing, key=lambda q: q[1].n_samples)[1] if standing else None
+    used = []
+    for recording, bout, samples in quiet:  # loop over quiet bouts
+        extra = {"tilt_from_walking_deg": tilt_from_walking.get(id(bout))}
+        if anchor is None or (walking_n and tilt_from_walking[id(bout)] > opts.stance_max_angle_from_walking_deg):
+            reason = (f"posture {tilt_from_walking[id(bout)]:.1f} deg from the walking one "
+                      f"(> {opts.stance_max_angle_from_walking_deg:g}): sitting or lying, not standing")
+            rows.append(_row(recording, "quiet_stance", bout, "vertical", False, reason, **extra))
+            continue
+        tilt = _angle_deg(np.asarray(bout.figures["vertical"]), np.asarray(anchor.figures["vertical"]))
+        extra["tilt_from_anchor_deg"] = tilt
+        if tilt > QUIET_MAX_TILT_DEG:
+            rows.append(_row(recording, "quiet_stance", bout, "vertical", False,
+                             f"posture {tilt:.1f} deg from the longest quiet stance (> {QUIET_MAX_TILT_DEG:g})",
+                             **extra))
+            continue
+        used.append(samples)
+        rows.append(_row(recording, "quiet_stance", bout, "vertical", True, "", **extra))
+    if not used:
+        return None, rows, notes, "no quiet stance in the standing posture (every still bout is sitting or lying)"
+    estimator = opts.calibration.static_estimator
+    try:
+        vertical = estimate_vertical(np.concatenate(used), estimator=estimator, min_samples=1)
+    except CalibrationError as error:
+        return None, rows, notes, f"quiet stance: {error}"
+    return vertical, rows, notes, ""
+
+
+def _score(unit: _Unit, vertical: np.ndarray, opts: AutoOptions) -> Bout:
+    """Rule 3: the unit calibrated alone (sign open) and gated on the requirements."""
+    unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
+    try:
+        calibration = calibrate_from_moments(vertical, unit.moments, options=unsigned)
+    except CalibrationError as error:
+        return replace(unit.bout, accepted=False, reason=f"calibration failed: {error}")
+    return gate_calibration(unit.bout, calibration, requirements=opts.requirements)
+
+
+def _sign_hint(accepted: list[tuple[_Unit, Bout]], vertical, segment, right_axis, opts: AutoOptions):
+    """Rule 4: (hint for the combined calibration or None, rule name, note)."""
+    if right_axis is not None:
+        return np.asarray(right_axis, dtype=float), "right_axis", "right_axis hint"
+    if opts.calibration.sign_rule is not None:
+        rule, chosen = opts.calibration.sign_rule, accepted
+        source = f"sign rule {rule!r} (options) on all accepted units"
+    elif segment in SWING_SEGMENTS:
+        rule, chosen = "forward_swing", [u for u in accepted if u[0].kind == "stride"]
+        source = f"sign rule 'forward_swing' ({segment}) on the accepted strides"
+    elif segment in LEAN_SEGMENTS:
+        rule, chosen = "forward_lean", [u for u in accepted if u[0].kind in TRANSITION_KINDS]
+        source = f"sign rule 'forward_lean' ({segment}) on the accepted transitions"
+    else:
+        what = "no segment given" if segment is None else f"no sign rule for segment {segment!r}"
+        return None, None, f"unresolved: no right_axis hint and {what}"
+    if not chosen:
+        return None, None, f"unresolved: {source}: no such unit"
+    unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
+    try:
+        signed = calibrate_from_moments(vertical, [u.moments for u, _ in chosen], options=unsigned, sign_rule=rule)
+    except CalibrationError as error:
+        return None, None, f"unresolved: {source}: {error}"
+    return signed.normal, rule, f"{source} (confidence {signed.sign_confidence:.3f}, {len(chosen)} unit(s))"
+
+
+def calibrate_candidates(
+    candidates: Candidates | Sequence[Candidates],
+    *,
+    right_axis=None,
+    segment: str | None = None,
+    vertical=None,
+    options: AutoOptions | None = None,
+) -> AutoCalibration:
+    """Judge the candidates of one sensor (from one or several recordings) and calibrate (rules 1-5).
+
+    Parameters
+    ----------
+    candidates
+        From :func:`find_candidates`, one per recording of the same sensor (same mounting).
+    right_axis
+        Optional 3-vector of the sensor axis pointing roughly right (fixes the sign).
+    segment
+        The segment the sensor is worn on (``"shank"``, ``"chest"``, ...): selects the sign
+        rule when there is no hint (:data:`SWING_SEGMENTS`, :data:`LEAN_SEGMENTS`).
+    vertical
+        Optional known ``i_z0`` (down, sensor frame) instead of the quiet stance found.
+    options
+        :class:`AutoOptions` (default thresholds).
+
+    Returns
+    -------
+    AutoCalibration
+        Calibrated or refused with the reason; never raises for what the data lack.
+    """
+    opts = AutoOptions() if options is None else options
+    items = [candidates] if isinstance(candidates, Candidates) else list(candidates)
+    if not items or not all(isinstance(c, Candidates) for c in items):
+        raise InputError("candidates: give one or more Candidates (from find_candidates)")
+    if right_axis is not None:
+        hint = np.asarray(right_axis, dtype=float)
+        if hint.shape != (3,) or not np.all(np.isfinite(hint)) or not np.linalg.norm(hint) > 0:
+            raise InputError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
+    if vertical is not None:
+        given = checks.vectors(np.atleast_2d(np.asarray(vertical, dtype=float)), "vertical", min_samples=1)
+        if given.shape != (1, 3) or not np.linalg.norm(given) > 0:
+            raise InputError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
+        down, rows, notes, why = given[0] / np.linalg.norm(given), [], ["vertical given by the caller"], ""
+        rows = [_row(c.recording, "quiet_stance", b, "vertical", False, "vertical given by the caller")
+                for c in items for b, _ in c.quiet]
+    else:
+        down, rows, notes, why = _choose_vertical(items, opts)
+    rows += [_row(c.recording, b.kind, b, "none", False, b.reason) for c in items for b in c.excluded]
+    units = [u for c in items for u in c.units]
+
+    def result(status, reason, calibration=None, spread=None, sign_note="", motion_rows=()):
+        table = pd.DataFrame(list(rows) + list(motion_rows))
+        if table.empty:
+            table = pd.DataFrame(columns=list(UNIT_COLUMNS))
+        else:
+            table = table[list(UNIT_COLUMNS) + [c for c in table.columns if c not in UNIT_COLUMNS]]
+            table = table.sort_values(["recording", "start", "kind"], kind="stable").reset_index(drop=True)
+        return AutoCalibration(status, reason, calibration, spread, down, table, sign_note, segment, tuple(notes))
+
+    unit_rows = [_row(u.recording, u.kind, u.bout, "motion", False, "not judged: no vertical") for u in units]
+    if down is None:
+        return result("refused", why, motion_rows=unit_rows)
+    scored = [(u, _score(u, down, opts)) for u in units]
+    accepted = [(u, b) for u, b in scored if b.accepted]
+    unit_rows = [_row(u.recording, u.kind, b, "motion", bool(b.accepted), b.reason) for u, b in scored]
+    if not units:
+        return result("refused", "no candidate motion found (no straight walking, no sit-to-stand or other "
+                      "transition)", motion_rows=unit_rows)
+    if not accepted:
+        return result("refused", f"none of the {len(units)} candidate unit(s) meets the paper's requirements "
+                      f"({', '.join(opts.requirements)}); see the units table", motion_rows=unit_rows)
+    hint, _, sign_note = _sign_hint(accepted, down, segment, right_axis, opts)
+    unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
+    moments = [u.moments for u, _ in accepted]
+    if hint is not None:
+        try:
+            calibrate_from_moments(down, combine(moments), right_axis=hint, options=unsigned)
+        except CalibrationError as error:
+            sign_note = f"unresolved: {sign_note}: {error}"
+            hint = None
+    try:
+        spread = calibration_uncertainty(down, moments, right_axis=hint, options=unsigned,
+                                         n_resamples=opts.n_resamples, confidence=opts.confidence, seed=opts.seed)
+    except CalibrationError as error:
+        return result("refused", f"the {len(moments)} accepted unit(s) together: {error}", sign_note=sign_note,
+                      motion_rows=unit_rows)
+    calibration = spread.calibration
+    if spread.total_deg is not None and not spread.total_deg <= opts.max_uncertainty_deg:
+        return result("refused", f"uncertainty {spread.total_deg:.1f} deg (95 % bootstrap over {spread.n_units} "
+                      f"units) exceeds {opts.max_uncertainty_deg:g} deg{': ' + spread.reason if spread.reason else ''}",
+                      calibration, spread, sign_note, unit_rows)
+    return result("calibrated", "", calibration, spread, sign_note, unit_rows)
+
+
+def calibrate_recording(
+    acc,
+    gyr,
+    sampling_rate_hz: float,
+    *,
+    right_axis=None,
+    segment: str | None = None,
+    vertical=None,
+    options: AutoOptions | None = None,
+    recording: str = "recording",
+) -> AutoCalibration:
+    """Calibrate one sensor from one unlabelled recording (the module's rules 1-5).
+
+    Parameters
+    ----------
+    acc, gyr
+        (N, 3) specific force (m/s^2) and angular velocity (rad/s), any sensor frame.
+    sampling_rate_hz
+        Sampling rate, Hz.
+    right_axis
+        Optional 3-vector of the sensor axis pointing roughly right (fixes the sign).
+    segment
+        The segment the sensor is worn on; selects the sign rule without a hint.
+    vertical
+        Optional known ``i_z0`` (down, sensor frame) instead of the quiet stance found.
+    options
+        :class:`AutoOptions`.
+    recording
+        Label of the recording in the units table.
+
+    Returns
+    -------
+    AutoCalibration
+        Calibrated (with its uncertainty and the units used) or refused with the reason.
+
+    Raises
+    ------
+    InputError
+        Bad arrays, sampling rate, hint or options (the data lacking something is a refusal).
+    """
+    opts = AutoOptions() if options is None else options
+    found = find_candidates(acc, gyr, sampling_rate_hz, recording=recording, transitions=opts.transitions)
+    return calibrate_candidates(found, right_axis=right_axis, segment=segment, vertical=vertical, options=opts)
