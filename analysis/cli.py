@@ -5,6 +5,7 @@ Usage (``imu-calib`` is installed by the package; ``python -m analysis`` is the 
     imu-calib check STUDY
     imu-calib calibrate STUDY --out cal.json --static T0 --motion T5 [T6 ...]
                         [--subject S ...] [--sensor ID ...] [--repetitions N ...]
+    imu-calib calibrate STUDY --auto --out cal.json [--subject S ...] [--sensor ID ...]
     imu-calib apply STUDY cal.json --out OUT_DIR [--force]
     imu-calib report cal.json
     imu-calib simulate OUT_DIR [--subjects N] [--seed S] [--repetitions N] [--tests T1 T4]
@@ -168,9 +169,7 @@ def _file_of(study, subject: str, test: str, repetition: int) -> Path:
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     if args.auto:
-        _say("imu-calib calibrate --auto: not yet available (calibration from unlabelled recordings by bout "
-             "finding is another part of issue 9); label the tests and use --static/--motion")
-        return EXIT_USAGE
+        return _cmd_calibrate_auto(args)
     from analysis import calfile
     from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
     from analysis.method.calibration import CalibrationOptions, calibrate_from_moments, estimate_vertical
@@ -265,6 +264,82 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                                    inputs=inputs, options=run_options, calibrations=entries)
     _say(f"wrote {out}: {counts['calibrated']} calibrated, {counts['refused']} refused "
          f"({len(subjects)} subject(s) x {len(sensors)} sensor(s))")
+    return EXIT_OK
+
+
+def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
+    """``calibrate --auto``: every recording searched as unlabelled (:mod:`analysis.study.auto`)."""
+    from analysis import calfile
+    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
+    from analysis.method.auto import (
+        MAX_UNCERTAINTY_DEG,
+        STANCE_MAX_ANGLE_FROM_WALKING_DEG,
+        AutoOptions,
+    )
+    from analysis.method.calibration import CalibrationOptions
+    from analysis.study.auto import calibrate_study_auto
+
+    if args.motion or args.repetitions or args.static != "T0":
+        raise InputError("calibrate --auto searches every recording as unlabelled: --static, --motion and "
+                         "--repetitions do not apply")
+    options = AutoOptions(calibration=CalibrationOptions(
+        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule))
+    study = load_study(args.study, load_recordings=False)
+    out = Path(args.out)
+    if _inside(out.resolve(), study.root.resolve()):
+        raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
+    sign = "rules" if args.sign_rule else "hint"
+    result = calibrate_study_auto(study, options=options, sign=sign, subjects=args.subject, sensors=args.sensor,
+                                  progress=not args.quiet)
+    table = study.recordings
+    by_file = {str(row.file): (row.test, int(row.repetition)) for row in table.itertuples(index=False)}
+    chosen = table[table["subject_id"].isin(list(result.recordings))]
+    inputs = [calfile.file_record(study.root / name, study.root)
+              for name in (SUBJECTS_FILE, SENSORS_FILE, RECORDINGS_FILE)]
+    inputs += [calfile.file_record(study.root / row.file, study.root) for row in chosen.itertuples(index=False)]
+    rows = study.sensors.set_index("sensor_id")
+    entries, counts = [], {"calibrated": 0, "refused": 0}
+    for (subject, sensor_id), auto in result.calibrations.items():
+        sensor = rows.loc[sensor_id].to_dict()
+        units = auto.units
+        used = auto.used if len(units) else units
+        vertical = units[(units["role"] == "vertical") & (units["accepted"] == True)] if len(units) else units  # noqa: E712
+        notes = [f"unit used: {u.kind} {u.recording} [{u.start_s:.2f}, {u.stop_s:.2f}) s" for u in used.itertuples()]
+        notes += [f"quiet stance used: {u.recording} [{u.start_s:.2f}, {u.stop_s:.2f}) s"
+                  for u in vertical.itertuples()]
+        n_rejected = int(((units["role"] == "motion") & (units["accepted"] != True)).sum()) if len(units) else 0  # noqa: E712
+        notes += [f"{n_rejected} candidate unit(s) not used (failed the requirements; see the units table)",
+                  f"sign: {auto.sign_note}" if auto.sign_note else "sign: -", *auto.notes]
+        repetitions = sorted({by_file[r] for r in used["recording"]}) if len(used) else []
+        if auto.calibrated:
+            spread = auto.uncertainty
+            uncertainty = {"heading": spread.heading_deg, "total": spread.total_deg, "reason": spread.reason or None,
+                           "n_units": spread.n_units, "units_to_halve": spread.units_to_halve}
+            entries.append(calfile.calibration_entry(subject, sensor_id, auto.calibration, repetitions=repetitions,
+                                                     sensor=sensor, uncertainty=uncertainty, notes=notes))
+        else:
+            entries.append(calfile.refused_entry(subject, sensor_id, _one_line(auto.reason), repetitions=repetitions,
+                                                 sensor=sensor, notes=notes))
+        counts[entries[-1]["status"]] += 1
+    run_options = {
+        "mode": "auto",
+        "calibration": asdict(options.calibration),
+        "static_test": "auto: quiet stance found in the recordings",
+        "motion_tests": sorted(set(chosen["test"])),
+        "repetitions": None,
+        "subjects": args.subject,
+        "sensors": args.sensor,
+        "right_axis_hint": None if args.sign_rule else "sensors.csv right_axis",
+        "auto": {"requirements": list(options.requirements), "max_uncertainty_deg": MAX_UNCERTAINTY_DEG,
+                 "stance_max_angle_from_walking_deg": STANCE_MAX_ANGLE_FROM_WALKING_DEG,
+                 "transitions": options.transitions, "n_resamples": options.n_resamples,
+                 "confidence": options.confidence, "seed": options.seed,
+                 "rules": "analysis.method.auto (module docstring)"},
+    }
+    calfile.write_calibration_file(out, study={"name": study.name, "path": study.root.resolve().as_posix()},
+                                   inputs=inputs, options=run_options, calibrations=entries)
+    _say(f"wrote {out}: {counts['calibrated']} calibrated, {counts['refused']} refused "
+         f"({len(result.recordings)} subject(s), every recording searched as unlabelled)")
     return EXIT_OK
 
 
@@ -492,7 +567,9 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
                      help="fix the sign of the right axis by this rule instead of the sensors.csv right_axis hint")
     cal.add_argument("--require-requirements", action="store_true",
                      help="refuse calibrations failing the paper's three requirements (default: flag them)")
-    cal.add_argument("--auto", action="store_true", help="unlabelled recordings (bout finding): not yet available")
+    cal.add_argument("--auto", action="store_true",
+                     help="treat every recording as unlabelled: find quiet stance, strides and sit-to-stand "
+                          "transitions, keep the units meeting the paper's requirements (analysis.method.auto)")
     cal.set_defaults(handler=_cmd_calibrate)
 
     app = command("apply", "Write the study rotated into the body frame (d_body = R d_sensor) in the same layout.")
@@ -544,8 +621,9 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "imu-calib") -> int:
     """
     parser = build_parser(prog)
     args = parser.parse_args(argv)
-    if args.command == "calibrate" and not args.auto:
-        missing = [flag for flag, value in (("--motion", args.motion), ("--out", args.out)) if not value]
+    if args.command == "calibrate":
+        needed = (("--out", args.out),) if args.auto else (("--motion", args.motion), ("--out", args.out))
+        missing = [flag for flag, value in needed if not value]
         if missing:
             parser.error(f"calibrate: {' and '.join(missing)} required (e.g. --out cal.json --motion T5 T6)")
     try:

@@ -6,8 +6,9 @@ three requirements), ``rotations`` (eqs. 11-16: angles between calibrations and 
 enumerations of Objectives 3-5), ``segmentation`` (Figure 5 trimming), ``correlation``
 (eqs. 7-10: time alignment and correlation of calibrated signals), ``bouts`` (quiet stance,
 straight walking, sit-to-stand found in unlabelled recordings, gated on the requirements;
-walking bouts cut into strides) and ``uncertainty`` (bootstrap bounds of a calibration over
-its repetitions or strides).
+walking bouts cut into strides), ``uncertainty`` (bootstrap bounds of a calibration over
+its repetitions or strides) and ``auto`` (one sensor calibrated from unlabelled recordings:
+units found, scored, summed, signed, with their uncertainty).
 These modules import only the base layer (:mod:`analysis.frames`, :mod:`analysis.errors`,
 :mod:`analysis.checks`, :mod:`analysis.protocol`), never the study, paper or real-data code.
 """
@@ -32,6 +33,8 @@ _PUBLIC = {
     **{name: "analysis.method.bouts" for name in ("Bout", "bout_table", "find_bouts", "gate", "gate_calibration",
                                                    "quiet_stance_windows", "sit_to_stand_transitions", "split_strides",
                                                    "Stride", "turns", "walking_bouts")},
+    **{name: "analysis.method.auto" for name in ("AutoCalibration", "AutoOptions", "Candidates", "calibrate_candidates",
+                                                 "calibrate_recording", "find_candidates")},
     **{name: "analysis.method.uncertainty" for name in ("CalibrationUncertainty", "calibration_uncertainty",
                                                         "uncertainty_coverage")},
 }

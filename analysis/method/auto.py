@@ -434,9 +434,9 @@ def _score(unit: _Unit, vertical: np.ndarray, opts: AutoOptions) -> Bout:
 
 
 def _sign_hint(accepted: list[tuple[_Unit, Bout]], vertical, segment, right_axis, opts: AutoOptions):
-    """Rule 4: (hint for the combined calibration or None, rule name, note)."""
+    """Rule 4: (hint for the combined calibration or None, rule name, rule confidence, note)."""
     if right_axis is not None:
-        return np.asarray(right_axis, dtype=float), "right_axis", "right_axis hint"
+        return np.asarray(right_axis, dtype=float), "right_axis", None, "right_axis hint"
     if opts.calibration.sign_rule is not None:
         rule, chosen = opts.calibration.sign_rule, accepted
         source = f"sign rule {rule!r} (options) on all accepted units"
@@ -448,15 +448,15 @@ def _sign_hint(accepted: list[tuple[_Unit, Bout]], vertical, segment, right_axis
         source = f"sign rule 'forward_lean' ({segment}) on the accepted transitions"
     else:
         what = "no segment given" if segment is None else f"no sign rule for segment {segment!r}"
-        return None, None, f"unresolved: no right_axis hint and {what}"
+        return None, None, None, f"unresolved: no right_axis hint and {what}"
     if not chosen:
-        return None, None, f"unresolved: {source}: no such unit"
+        return None, None, None, f"unresolved: {source}: no such unit"
     unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
     try:
         signed = calibrate_from_moments(vertical, [u.moments for u, _ in chosen], options=unsigned, sign_rule=rule)
     except CalibrationError as error:
-        return None, None, f"unresolved: {source}: {error}"
-    return signed.normal, rule, f"{source} (confidence {signed.sign_confidence:.3f}, {len(chosen)} unit(s))"
+        return None, None, None, f"unresolved: {source}: {error}"
+    return signed.normal, rule, signed.sign_confidence, f"{source} (confidence {signed.sign_confidence:.3f}, {len(chosen)} unit(s))"
 
 
 def calibrate_candidates(
@@ -529,7 +529,7 @@ def calibrate_candidates(
     if not accepted:
         return result("refused", f"none of the {len(units)} candidate unit(s) meets the paper's requirements "
                       f"({', '.join(opts.requirements)}); see the units table", motion_rows=unit_rows)
-    hint, _, sign_note = _sign_hint(accepted, down, segment, right_axis, opts)
+    hint, rule, confidence, sign_note = _sign_hint(accepted, down, segment, right_axis, opts)
     unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
     moments = [u.moments for u, _ in accepted]
     if hint is not None:
@@ -545,6 +545,9 @@ def calibrate_candidates(
         return result("refused", f"the {len(moments)} accepted unit(s) together: {error}", sign_note=sign_note,
                       motion_rows=unit_rows)
     calibration = spread.calibration
+    if hint is not None and rule != "right_axis":  # the rule's signed axis was the hint: say which rule
+        calibration = replace(calibration, sign_rule=rule, sign_confidence=confidence)
+        spread = replace(spread, calibration=calibration)
     if spread.total_deg is not None and not spread.total_deg <= opts.max_uncertainty_deg:
         return result("refused", f"uncertainty {spread.total_deg:.1f} deg (95 % bootstrap over {spread.n_units} "
                       f"units) exceeds {opts.max_uncertainty_deg:g} deg{': ' + spread.reason if spread.reason else ''}",

@@ -7,7 +7,8 @@ folder to calibrations in one call), ``stats`` (summaries and tests), ``tables``
 (the paper's layouts and the one figure style; builders compute nothing beyond what they draw),
 ``outputs`` (atomic CSV/Markdown/PNG/PDF writers), ``truth`` (a simulated study's ground truth and
 the accuracy against it), ``plane_fit`` (Figure 2's two normals), ``summaries`` (small summaries
-shown by the notebooks), ``notebook`` (the one setup call of every notebook) and ``bench``
+shown by the notebooks), ``auto`` (every sensor calibrated from its recordings as unlabelled, and
+the accuracy of that against a simulated truth), ``notebook`` (the one setup call of every notebook) and ``bench``
 (``make bench``).
 """
 
@@ -26,6 +27,7 @@ _PUBLIC = {
     **{name: "analysis.study.truth" for name in ("accuracy_table", "read_true_calibrations")},
     **{name: "analysis.study.stats" for name in ("ols_anova",)},
     **{name: "analysis.study.notebook" for name in ("setup",)},
+    **{name: "analysis.study.auto" for name in ("StudyAutoCalibrations", "auto_accuracy", "calibrate_study_auto")},
 }
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())

@@ -1,0 +1,278 @@
+"""The automatic calibration of a whole study: every recording treated as unlabelled (issue 9).
+
+:func:`calibrate_study_auto` runs :mod:`analysis.method.auto` on every sensor of every subject
+of a study: each of the subject's recordings is searched for quiet stance, walking and
+transitions without using its test label (:func:`analysis.method.auto.find_candidates`); all
+of a sensor's candidates are judged together (one vertical from the quiet stance found in
+any of them, every accepted unit summed).  What *is* used from the metadata is what a real
+study knows of a sensor: its segment (the sign rule) and, by default, its ``right_axis``
+hint from ``sensors.csv``.
+
+:func:`auto_accuracy` compares the result with a simulated study's truth (coverage and
+error per segment) beside the labelled-test calibrations of
+:func:`analysis.study.objectives.calibrate_study` on the same study.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from analysis.errors import InputError
+from analysis.layout import Study
+from analysis.method.auto import AutoCalibration, AutoOptions, calibrate_candidates, find_candidates
+from analysis.method.rotations import angle_between
+
+__all__ = [
+    "SIGN_SOURCES",
+    "AUTO_COLUMNS",
+    "ACCURACY_SUMMARY_COLUMNS",
+    "StudyAutoCalibrations",
+    "calibrate_study_auto",
+    "auto_accuracy",
+]
+
+#: Where the sign comes from: ``"hint"`` (``sensors.csv`` ``right_axis``, then nothing else is
+#: needed) or ``"rules"`` (no hint: the segment's sign rule of :mod:`analysis.method.auto`).
+SIGN_SOURCES: tuple[str, ...] = ("hint", "rules")
+#: Leading columns of :attr:`StudyAutoCalibrations.table`.
+AUTO_COLUMNS: tuple[str, ...] = ("subject_id", "sensor_id", "set", "segment", "side", "n_recordings")
+#: Columns of the summary of :func:`auto_accuracy`.
+ACCURACY_SUMMARY_COLUMNS: tuple[str, ...] = (
+    "segment", "method", "n", "n_calibrated", "coverage", "n_sign_resolved", "median_error_deg",
+    "max_error_deg", "median_axis_error_deg", "n_bounded", "n_error_within_bound",
+)
+_FLIP = np.diag([-1.0, -1.0, 1.0])  # the other sign of the medial-lateral axis: x0, y0 reversed
+
+
+@dataclass(frozen=True, eq=False)
+class StudyAutoCalibrations:
+    """The automatic calibrations of a study.
+
+    Attributes
+    ----------
+    study
+        The study.
+    options
+        The :class:`~analysis.method.auto.AutoOptions` used.
+    sign
+        One of :data:`SIGN_SOURCES`.
+    calibrations
+        ``(subject_id, sensor_id) -> AutoCalibration``.
+    recordings
+        ``subject_id -> ((test, repetition), ...)`` of every recording searched (the labels
+        only identify the files; they are not used to find anything).
+    table
+        One row per (subject, sensor): :data:`AUTO_COLUMNS` then
+        :meth:`~analysis.method.auto.AutoCalibration.as_row`.
+    """
+
+    study: Study
+    options: AutoOptions
+    sign: str
+    calibrations: Mapping[tuple[str, str], AutoCalibration]
+    recordings: Mapping[str, tuple] = field(default_factory=dict)
+    table: pd.DataFrame = field(default_factory=pd.DataFrame)
+
+
+def _chosen(values, known: list[str], what: str) -> list[str]:
+    if values is None:
+        return list(known)
+    values = list(values)
+    unknown = [v for v in values if v not in known]
+    if unknown:
+        raise InputError(f"{what} {unknown} not in the study (known: {', '.join(known)})")
+    return list(dict.fromkeys(values))
+
+
+def calibrate_study_auto(
+    study: Study,
+    *,
+    options: AutoOptions | None = None,
+    sign: str = "hint",
+    subjects: Iterable[str] | None = None,
+    sensors: Iterable[str] | None = None,
+    progress: bool = False,
+) -> StudyAutoCalibrations:
+    """Calibrate every sensor of every subject from all its recordings, as unlabelled.
+
+    Parameters
+    ----------
+    study
+        From :func:`analysis.layout.load_study` (lazy is best: one recording is read at a time).
+    options
+        :class:`~analysis.method.auto.AutoOptions`.
+    sign
+        ``"hint"`` (default: the ``right_axis`` of ``sensors.csv``) or ``"rules"`` (the
+        segment's sign rule, no hint).
+    subjects, sensors
+        Only these (default all).
+    progress
+        Report each recording on stderr.
+
+    Returns
+    -------
+    StudyAutoCalibrations
+        Every (subject, sensor), calibrated or refused with the reason.
+
+    Raises
+    ------
+    InputError
+        An unknown subject, sensor or ``sign``.
+    StudyError
+        A recording does not load (:meth:`analysis.layout.Study.load_recording`).
+    """
+    opts = AutoOptions() if options is None else options
+    if sign not in SIGN_SOURCES:
+        raise InputError(f"sign must be one of {SIGN_SOURCES}, got {sign!r}")
+    subject_ids = _chosen(subjects, list(study.subjects["subject_id"]), "subject(s)")
+    sensor_ids = _chosen(sensors, list(study.sensor_ids), "sensor(s)")
+    found: dict[tuple[str, str], list] = {(s, i): [] for s in subject_ids for i in sensor_ids}
+    keys: dict[str, list] = {s: [] for s in subject_ids}
+    rows = study.recordings[study.recordings["subject_id"].isin(subject_ids)]
+    for number, row in enumerate(rows.itertuples(index=False), start=1):  # one recording at a time
+        if progress:
+            import sys
+
+            print(f"auto {number}/{len(rows)}: {row.subject_id} {row.file}", file=sys.stderr, flush=True)
+        recording = study.load_recording(row.subject_id, row.test, int(row.repetition))
+        keys[row.subject_id].append((row.test, int(row.repetition)))
+        for sensor_id in sensor_ids:
+            found[(row.subject_id, sensor_id)].append(find_candidates(
+                recording.acc[sensor_id], recording.gyr[sensor_id], recording.sampling_rate_hz,
+                recording=str(row.file), transitions=opts.transitions))
+    meta = study.sensors.set_index("sensor_id")
+    results, table = {}, []
+    for subject_id in subject_ids:
+        for sensor_id in sensor_ids:
+            sensor = meta.loc[sensor_id]
+            hint = study.right_axis_vector(sensor_id) if sign == "hint" else None
+            candidates = found[(subject_id, sensor_id)]
+            if candidates:
+                result = calibrate_candidates(candidates, right_axis=hint, segment=sensor["segment"], options=opts)
+            else:
+                result = AutoCalibration("refused", f"no recording of subject {subject_id!r}", None, None, None,
+                                         pd.DataFrame(), segment=sensor["segment"])
+            results[(subject_id, sensor_id)] = result
+            row = result.as_row() if candidates else {"status": "refused", "reason": result.reason}
+            table.append({"subject_id": subject_id, "sensor_id": sensor_id, "set": sensor["set"],
+                          "segment": sensor["segment"], "side": sensor["side"],
+                          "n_recordings": len(candidates), **row})
+    return StudyAutoCalibrations(study, opts, sign, results, {s: tuple(v) for s, v in keys.items()},
+                                 pd.DataFrame(table))
+
+
+def _errors(auto: StudyAutoCalibrations, truth: Mapping[tuple[str, str], np.ndarray]) -> pd.DataFrame:
+    rows = []
+    for (subject_id, sensor_id), result in auto.calibrations.items():
+        if (subject_id, sensor_id) not in truth:
+            raise InputError(f"no true rotation for subject {subject_id!r}, sensor {sensor_id!r}")
+        true = truth[(subject_id, sensor_id)]
+        row = {"subject_id": subject_id, "sensor_id": sensor_id, "calibrated": result.calibrated,
+               "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan}
+        if result.calibrated:
+            error = float(angle_between(result.matrix, true))
+            row.update(sign_resolved=bool(result.calibration.sign_resolved), error_deg=error,
+                       axis_error_deg=min(error, float(angle_between(_FLIP @ result.matrix, true))))
+            if result.uncertainty is not None and result.uncertainty.total_deg is not None:
+                row["bound_deg"] = float(result.uncertainty.total_deg)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _summary(errors: pd.DataFrame, method: str) -> list[dict]:
+    out = []
+    for segment, group in errors.groupby("segment", sort=False):
+        calibrated = group[group["calibrated"]]
+        resolved = calibrated[calibrated["sign_resolved"] == True]  # noqa: E712 (object column)
+        bounded = calibrated[calibrated["bound_deg"].notna()]
+        out.append({
+            "segment": segment, "method": method, "n": len(group), "n_calibrated": len(calibrated),
+            "coverage": len(calibrated) / len(group), "n_sign_resolved": len(resolved),
+            "median_error_deg": float(resolved["error_deg"].median()) if len(resolved) else np.nan,
+            "max_error_deg": float(resolved["error_deg"].max()) if len(resolved) else np.nan,
+            "median_axis_error_deg": float(calibrated["axis_error_deg"].median()) if len(calibrated) else np.nan,
+            "n_bounded": len(bounded),
+            "n_error_within_bound": int((bounded["error_deg"] <= bounded["bound_deg"]).sum()),
+        })
+    return out
+
+
+def auto_accuracy(
+    autos: Iterable[StudyAutoCalibrations],
+    truth: Mapping[tuple[str, str], np.ndarray],
+    *,
+    labelled: bool = True,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Coverage and error against the truth, per segment, of automatic and labelled calibrations.
+
+    Parameters
+    ----------
+    autos
+        Results of :func:`calibrate_study_auto` on one study (e.g. ``sign="hint"`` and
+        ``sign="rules"``); each is a ``method`` ``"auto (<sign>)"``.
+    truth
+        ``(subject_id, sensor_id) -> 0_iR`` (:func:`analysis.study.truth.read_true_calibrations`).
+    labelled
+        Also the labelled tests of the paper's Table 2 (:func:`analysis.study.objectives.calibrate_study`
+        on :func:`analysis.study.reduce.reduce_study`, right-axis hints), one ``method``
+        ``"labelled <test>"`` per test.
+
+    Returns
+    -------
+    summary : pandas.DataFrame
+        :data:`ACCURACY_SUMMARY_COLUMNS`, one row per (segment, method).  ``median_error_deg``
+        and ``max_error_deg`` are the angle (eq. 14) to the truth over the calibrations whose
+        sign was resolved; ``median_axis_error_deg`` over all calibrated, the sign ignored
+        (the smaller angle of the two signs of the medial-lateral axis); ``n_error_within_bound``
+        counts the errors within the stated 95 % bound (a precision: see
+        :mod:`analysis.method.uncertainty`).
+    errors : pandas.DataFrame
+        One row per (method, subject, sensor): ``calibrated``, ``sign_resolved``,
+        ``error_deg``, ``axis_error_deg``, ``bound_deg``.
+    """
+    autos = list(autos)
+    if not autos:
+        raise InputError("autos: give at least one StudyAutoCalibrations")
+    study = autos[0].study
+    segments = study.sensors.set_index("sensor_id")["segment"]
+    frames, summary = [], []
+    for auto in autos:
+        errors = _errors(auto, truth).assign(method=f"auto ({auto.sign})")
+        errors["segment"] = errors["sensor_id"].map(segments)
+        frames.append(errors)
+        summary += _summary(errors, f"auto ({auto.sign})")
+    if labelled:
+        from analysis.study.objectives import calibrate_study
+        from analysis.study.reduce import reduce_study
+
+        calibrations = calibrate_study(study, reduce_study(study))
+        rows = []
+        for (subject_id, sensor_id, test), _ in sorted(calibrations.subsets.items()):
+            calibration = calibrations.full(subject_id, sensor_id, test)
+            row = {"subject_id": subject_id, "sensor_id": sensor_id, "method": f"labelled {test}",
+                   "segment": segments[sensor_id], "calibrated": calibration is not None,
+                   "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan}
+            if calibration is not None:
+                error = float(angle_between(calibration.matrix, truth[(subject_id, sensor_id)]))
+                row.update(sign_resolved=bool(calibration.sign_resolved), error_deg=error,
+                           axis_error_deg=min(error, float(angle_between(_FLIP @ calibration.matrix,
+                                                                         truth[(subject_id, sensor_id)]))))
+            rows.append(row)
+        for (subject_id, sensor_id, test), _ in sorted(calibrations.failures.items()):
+            if (subject_id, sensor_id, test) not in calibrations.subsets:
+                rows.append({"subject_id": subject_id, "sensor_id": sensor_id, "method": f"labelled {test}",
+                             "segment": segments[sensor_id], "calibrated": False, "sign_resolved": None,
+                             "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan})
+        labelled_errors = pd.DataFrame(rows)
+        frames.append(labelled_errors)
+        for method, group in labelled_errors.groupby("method", sort=True):
+            summary += _summary(group, method)
+    order = {name: k for k, name in enumerate(dict.fromkeys(segments))}
+    table = pd.DataFrame(summary, columns=list(ACCURACY_SUMMARY_COLUMNS))
+    table = table.sort_values(["segment", "method"], key=lambda c: c.map(order) if c.name == "segment" else c,
+                              kind="stable").reset_index(drop=True)
+    return table, pd.concat(frames, ignore_index=True)
