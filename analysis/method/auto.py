@@ -456,7 +456,8 @@ def _sign_hint(accepted: list[tuple[_Unit, Bout]], vertical, segment, right_axis
         signed = calibrate_from_moments(vertical, [u.moments for u, _ in chosen], options=unsigned, sign_rule=rule)
     except CalibrationError as error:
         return None, None, None, f"unresolved: {source}: {error}"
-    return signed.normal, rule, signed.sign_confidence, f"{source} (confidence {signed.sign_confidence:.3f}, {len(chosen)} unit(s))"
+    note = f"{source} (confidence {signed.sign_confidence:.3f}, {len(chosen)} unit(s))"
+    return signed.normal, rule, signed.sign_confidence, note
 
 
 def calibrate_candidates(

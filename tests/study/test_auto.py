@@ -1,0 +1,121 @@
+"""Tests for analysis.study.auto and ``imu-calib calibrate --auto``.
+
+A small simulated study is searched as if nothing were labelled; the slow test measures the
+free-living mode against the simulated truth beside the labelled tests (issue 9).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from analysis.calfile import read_calibration_file
+from analysis.errors import InputError
+from analysis.layout import load_study
+from analysis.method.rotations import angle_between
+from analysis.simulate.cohort import SimulationOptions, generate_study
+from analysis.study.auto import ACCURACY_SUMMARY_COLUMNS, AUTO_COLUMNS, auto_accuracy, calibrate_study_auto
+from analysis.study.truth import read_true_calibrations
+
+LEGS = ["fb_shank_r", "lat_shank_l", "fb_thigh_r", "lat_thigh_l"]
+
+
+@pytest.fixture(scope="module")
+def sagittal_study(tmp_path_factory):
+    options = SimulationOptions(n_subjects=1, repetitions=2, tests=("T3", "T6")).sagittal()
+    return generate_study(tmp_path_factory.mktemp("auto") / "sim", options)
+
+
+def test_every_sensor_gets_a_row_and_the_legs_recover_the_truth(sagittal_study):
+    study = load_study(sagittal_study, load_recordings=False)
+    result = calibrate_study_auto(study, sensors=LEGS + ["fb_chest"])
+    assert list(result.table.columns[: len(AUTO_COLUMNS)]) == list(AUTO_COLUMNS)
+    assert len(result.table) == 5 and set(result.table["status"]) <= {"calibrated", "refused"}
+    assert result.recordings["S1"] == (("T0", 1), ("T3", 1), ("T3", 2), ("T6", 1), ("T6", 2))
+    truth = read_true_calibrations(sagittal_study)
+    for sensor_id in LEGS + ["fb_chest"]:
+        auto = result.calibrations[("S1", sensor_id)]
+        assert auto.calibrated, (sensor_id, auto.reason)
+        # the recordings' files, never their test labels, identify the units
+        assert auto.used["recording"].str.startswith("recordings/").all()
+        assert angle_between(auto.matrix, truth[("S1", sensor_id)]) < 0.1  # exact up to the sway (method tests)
+    shank = result.calibrations[("S1", "fb_shank_r")]
+    assert (shank.used["kind"] == "stride").sum() >= 4
+
+
+def test_rules_without_hints_give_the_same_legs(sagittal_study):
+    study = load_study(sagittal_study, load_recordings=False)
+    hinted = calibrate_study_auto(study, sensors=LEGS)
+    ruled = calibrate_study_auto(study, sensors=LEGS, sign="rules")
+    for key, auto in ruled.calibrations.items():
+        assert auto.calibration.sign_rule == "forward_swing"
+        np.testing.assert_allclose(auto.matrix, hinted.calibrations[key].matrix, atol=1e-9)
+
+
+def test_unknown_names_are_refused(sagittal_study):
+    study = load_study(sagittal_study, load_recordings=False)
+    with pytest.raises(InputError, match="nose"):
+        calibrate_study_auto(study, sensors=["nose"])
+    with pytest.raises(InputError, match="sign"):
+        calibrate_study_auto(study, sign="coin")
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "analysis", *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_cli_auto_writes_the_calibration_file_with_the_units_used(sagittal_study, tmp_path):
+    out = tmp_path / "cal.json"
+    result = run("calibrate", sagittal_study, "--auto", "--out", out, "--sensor", "fb_shank_r", "fb_foot_r", "--quiet")
+    assert result.returncode == 0, result.stderr
+    cal = read_calibration_file(out)
+    assert cal.document["options"]["mode"] == "auto"
+    shank = cal.entry("S1", "fb_shank_r")
+    assert shank["status"] == "calibrated"
+    assert any(note.startswith("unit used: stride recordings/S1/T6_r") for note in shank["notes"])
+    assert {r["test"] for r in shank["repetitions_used"]} <= {"T3", "T6"}
+    assert shank["uncertainty_deg"]["n_units"] >= 4
+    foot = cal.entry("S1", "fb_foot_r")
+    assert foot["status"] in ("calibrated", "refused") and (foot["status"] == "calibrated" or foot["reason"])
+    assert "wrote" in result.stderr
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (("--auto",), "--out"),
+    (("--auto", "--out", "{tmp}/c.json", "--motion", "T6"), "do not apply"),
+])
+def test_cli_auto_bad_arguments(sagittal_study, tmp_path, args, fragment):
+    result = run("calibrate", sagittal_study, *(a.format(tmp=tmp_path) for a in args))
+    assert result.returncode in (1, 2) and fragment in result.stderr and "Traceback" not in result.stderr
+
+
+#: Bounds of the free-living validation (slow test), with where they come from:
+#: the paper (section 3.5 and 4) finds walking-based calibrations of thighs and shanks within
+#: about 5 deg of the designed tests; the automatic mode uses the same strides, found instead
+#: of labelled, so its median error may exceed the labelled T6's by at most that much.
+MAX_EXCESS_OVER_LABELLED_T6_DEG = 5.0
+#: Thighs and shanks walk in every recording of T6: at least 3 in 4 must be calibrated.
+MIN_LEG_COVERAGE = 0.75
+
+
+@pytest.mark.slow
+def test_free_living_validation_against_the_truth(tmp_path):
+    """2 subjects x 2 repetitions of T1-T6, full artefacts; every recording unlabelled."""
+    root = generate_study(tmp_path / "cohort", SimulationOptions(n_subjects=2, repetitions=2))
+    study = load_study(root, load_recordings=False)
+    autos = [calibrate_study_auto(study, sign=sign) for sign in ("hint", "rules")]
+    summary, errors = auto_accuracy(autos, read_true_calibrations(root))
+    assert list(summary.columns) == list(ACCURACY_SUMMARY_COLUMNS)
+    rows = summary.set_index(["segment", "method"])
+    for segment in ("thigh", "shank"):
+        auto = rows.loc[(segment, "auto (hint)")]
+        assert auto["coverage"] >= MIN_LEG_COVERAGE
+        labelled = rows.loc[(segment, "labelled T6")]
+        assert auto["median_error_deg"] <= labelled["median_error_deg"] + MAX_EXCESS_OVER_LABELLED_T6_DEG
+    # never a confident wrong sign: every resolved automatic calibration is within 90 deg of the truth
+    resolved = errors[errors["method"].str.startswith("auto") & (errors["sign_resolved"] == True)]  # noqa: E712
+    assert len(resolved) > 0 and (resolved["error_deg"] < 90.0).all()
