@@ -241,7 +241,7 @@ def test_check_stops_at_a_metadata_problem(tmp_path):
     (("calibrate", "{study}", "--out", "{tmp}/c.json", "--motion", "T1", "--static", "T9"), ("--static T9",), 1),
     (("calibrate", "{tmp}/missing", "--out", "{tmp}/c.json", "--motion", "T1"), ("does not exist",), 1),
     (("calibrate", "{study}", "--out", "{study}/c.json", "--motion", "T1"), ("inside the input",), 1),
-    (("calibrate", "{study}", "--auto"), ("not yet available",), 2),
+    (("calibrate", "{study}", "--auto"), ("--out",), 2),
     (("report", "{study}/sensors.csv"), ("not JSON",), 1),
     (("apply", "{study}", "{tmp}/missing.json", "--out", "{tmp}/o"), ("missing.json",), 1),
     (("simulate", "{study}"), ("exists",), 1),
