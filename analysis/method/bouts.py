@@ -57,11 +57,15 @@ Rules (heuristics, with the thresholds as module constants)
   :data:`WALK_CLOSING_S` closed, :func:`analysis.method.segmentation.close_mask`); minus the turns
   (:func:`turns`: ``|heading change| >`` :data:`TURN_MIN_HEADING_CHANGE_DEG` over
   :data:`TURN_WINDOW_S`) widened by :data:`TURN_MARGIN_S`; each remaining straight part is
-  walking when the autocorrelation of its acceleration norm peaks at a stride lag for a
-  step frequency in :data:`STEP_FREQUENCY_RANGE_HZ` with a value of at least
-  :data:`WALK_MIN_REGULARITY`, and is kept when it lasts :data:`WALK_MIN_DURATION_S`, has
+  walking when the autocorrelation of its acceleration norm is at least
+  :data:`WALK_MIN_REGULARITY` at its stride lag (a step frequency in
+  :data:`STEP_FREQUENCY_RANGE_HZ`, steps/s; at least :data:`MIN_STRIDES_IN_RUN` strides; the
+  stride told from a step and from two strides by the angular velocity and
+  :data:`STRIDE_HARMONIC_FRACTION`), on the whole part or without its first and last stride
+  (start and stop), and is kept when it lasts :data:`WALK_MIN_DURATION_S`, has
   :data:`WALK_MIN_STEPS` steps and its net heading change is within
-  :data:`WALK_MAX_HEADING_CHANGE_DEG`.
+  :data:`WALK_MAX_HEADING_CHANGE_DEG`.  A part that is not walking is reported as a
+  ``"rejected"`` bout with the failing figure.
 * Sit-to-stand (:func:`sit_to_stand_transitions`, trunk and lower-back sensors): runs where
   the angular rate about the horizontal axes (smoothed over :data:`STS_SMOOTHING_S`)
   exceeds :data:`STS_MIN_HORIZONTAL_RATE_RAD_S`, outside walking; within each, the signed
@@ -117,6 +121,8 @@ __all__ = [
     "WALK_CLOSING_S",
     "STEP_FREQUENCY_RANGE_HZ",
     "WALK_MIN_REGULARITY",
+    "STRIDE_HARMONIC_FRACTION",
+    "MIN_STRIDES_IN_RUN",
     "WALK_MIN_DURATION_S",
     "WALK_MIN_STEPS",
     "WALK_MAX_HEADING_CHANGE_DEG",
@@ -154,8 +160,10 @@ __all__ = [
 
 #: Kinds of bout this module reports.  ``"transition"`` is a sit-to-stand or stand-to-sit
 #: whose direction could not be told.
+#: ``"rejected"`` is an active stretch that was a walking candidate but is not walking (not
+#: periodic at a stride lag); it is reported with its figures and the reason, never used.
 BOUT_KINDS: tuple[str, ...] = (
-    "quiet_stance", "walking", "turn", "sit_to_stand", "stand_to_sit", "transition",
+    "quiet_stance", "walking", "turn", "sit_to_stand", "stand_to_sit", "transition", "rejected",
 )
 
 # --------------------------------------------------------------------------- thresholds
@@ -190,11 +198,37 @@ WALK_SD_WINDOW_S: float = 1.0
 WALK_MIN_ACC_SD_M_S2: float = 0.4
 #: Gaps of the walking activity shorter than this are closed, s (as Figure 5's closing).
 WALK_CLOSING_S: float = 1.0
-#: Step frequencies of walking, Hz; the stride (two steps) is the period looked for.
-STEP_FREQUENCY_RANGE_HZ: tuple[float, float] = (1.4, 2.6)
+#: Step frequencies of walking (cadence), **steps** per second, Hz; the stride (two steps)
+#: is the period looked for, so stride lags from ``2 / 2.6`` = 0.77 s to ``2 / 0.8`` = 2.5 s.
+#: The upper end is fast walking (156 steps/min).  The lower end (48 steps/min) was 1.4 Hz
+#: (84 steps/min), the slow end of healthy adults, until two real walks of the project's
+#: issue 9 had cadences below it; it now covers slow pathological gait as that issue
+#: states it (about 50-80 steps/min) with a margin; the figure is the issue's, not
+#: checked here against a published norm.  The range spans more than an octave of stride
+#: lags, so a stride is told from two strides by :data:`STRIDE_HARMONIC_FRACTION` and from
+#: a step by the angular velocity (:func:`walking_bouts`).
+STEP_FREQUENCY_RANGE_HZ: tuple[float, float] = (0.8, 2.6)
 #: Smallest autocorrelation of the acceleration norm at the stride lag ("stride
-#: regularity", Moe-Nilssen and Helbostad 2004, typically 0.6-0.9 in healthy gait).
+#: regularity", Moe-Nilssen and Helbostad 2004, typically 0.6-0.9 in healthy gait), judged
+#: on the *steady part* of the candidate (one stride trimmed at each end,
+#: :func:`walking_bouts`): the regularity is defined on steady-state walking, and gait
+#: initiation and termination (about one stride each) are not periodic.
 WALK_MIN_REGULARITY: float = 0.5
+#: A stride period is looked for only up to this fraction (one over it) of the run: the
+#: regularity is then the correlation of the run with itself shifted by a stride over at
+#: least two thirds of it.  With two (lag up to half the run, as before) a stand-up then a
+#: sit-down, two similar movements 1.5 s apart, scored 0.65 on a simulated chest sensor
+#: (walking, falsely); a plain 5 m walk has about 3.5 strides at 1.8 steps/s, more when
+#: slower.
+MIN_STRIDES_IN_RUN: int = 3
+#: Of the local maxima of the stride score (the mean of the autocorrelations of the
+#: acceleration norm and of the angular-velocity vector) in the stride-lag range, the
+#: stride is the shortest lag scoring at least this fraction of the best one: two strides
+#: score as high as one (0.99 vs 1.0 in simulated gait, 0.72 vs 0.81 on gaitmap's feet),
+#: while a step scores far lower because the angular velocity mirrors between left and
+#: right steps (its autocorrelation is -0.2 to -0.65 at a step on trunk and thigh sensors,
+#: about 0 on shanks and feet, 0.9-1.0 at a stride).
+STRIDE_HARMONIC_FRACTION: float = 0.9
 #: Shortest straight walking bout kept, s (at least about 2.5 strides).
 WALK_MIN_DURATION_S: float = 3.0
 #: Fewest steps in a straight walking bout kept.
@@ -723,34 +757,92 @@ def quiet_stance_windows(
 # --------------------------------------------------------------------------- walking
 
 
-def _stride_period(x: np.ndarray, rate: float, step_frequency_hz: tuple[float, float]) -> tuple[float, float]:
+def _autocorrelation(x: np.ndarray) -> np.ndarray:
+    """Unbiased autocorrelation (lag 0 = 1) of a signal; of a vector signal, of the dot product.
+
+    For (N, k) input it is ``mean(x(t) . x(t + lag)) / mean(|x|^2)`` after removing the mean
+    of each column: unchanged by a fixed rotation of the vectors.  All NaN when the signal
+    is constant.
+    """
+    x = np.asarray(x, dtype=float)
+    x = (x - x.mean(axis=0)).reshape(x.shape[0], -1)
+    n = x.shape[0]
+    power = (np.abs(np.fft.rfft(x, 2 * n, axis=0)) ** 2).sum(axis=1)
+    autocov = np.fft.irfft(power)[:n] / (n - np.arange(n))
+    if not autocov[0] > 0:
+        return np.full(n, np.nan)
+    return autocov / autocov[0]
+
+
+def _stride_period(x: np.ndarray, rate: float, step_frequency_hz: tuple[float, float],
+                   gyr: np.ndarray | None = None, min_strides: int | None = None) -> tuple[float, float]:
     """Stride period (s) and regularity from the unbiased autocorrelation of ``x``.
 
-    The highest autocorrelation at a lag between ``2 / f_max`` and ``2 / f_min`` (two steps),
-    refined by a parabola through the peak; ``(nan, nan)`` when the segment is shorter
-    than two such lags or the maximum lies on the edge of the range (no peak in it).
+    The stride score is the autocorrelation ``r`` of ``x`` (the acceleration norm) or, given
+    ``gyr``, the mean of ``r`` and of the angular-velocity vector's autocorrelation.  Among
+    the local maxima of the score at lags from ``2 / f_max`` to ``2 / f_min`` (two steps;
+    at most the segment / ``min_strides``, default :data:`MIN_STRIDES_IN_RUN`), the stride is the shortest lag scoring
+    at least :data:`STRIDE_HARMONIC_FRACTION` of the best, refined by a parabola through
+    ``r``; the regularity is ``r`` there.  ``(nan, nan)`` when the range is empty, and
+    ``(nan, max r)`` when the score has no local maximum inside it.
     """
-    x = np.asarray(x, dtype=float) - np.mean(x)
+    x = np.asarray(x, dtype=float)
     n = x.size
     f_low, f_high = step_frequency_hz
     lag_low = int(np.floor(2.0 / f_high * rate))
     lag_high = int(np.ceil(2.0 / f_low * rate))
-    lag_high = min(lag_high, n // 2 - 1)  # at least two strides in the segment
+    lag_high = min(lag_high, n // (min_strides or MIN_STRIDES_IN_RUN) - 1)  # strides in the segment
     if lag_low < 1 or lag_high <= lag_low + 1:
         return float("nan"), float("nan")
-    power = np.abs(np.fft.rfft(x, 2 * n)) ** 2
-    autocov = np.fft.irfft(power)[:n] / (n - np.arange(n))
-    if autocov[0] <= 0:
+    r = _autocorrelation(x)
+    if not np.isfinite(r[0]):
         return float("nan"), float("nan")
-    r = autocov / autocov[0]
-    lags = np.arange(lag_low, lag_high + 1)
-    k = int(lags[np.argmax(r[lags])])
-    if k in (lag_low, lag_high):
-        return float("nan"), float(r[k])
+    score = r if gyr is None else 0.5 * (r + np.nan_to_num(_autocorrelation(gyr), nan=0.0))
+    lags = np.arange(lag_low + 1, lag_high)  # interior: a peak has both neighbours in range
+    peaks = lags[(score[lags] >= score[lags - 1]) & (score[lags] > score[lags + 1])]
+    if peaks.size == 0:
+        return float("nan"), float(r[lag_low: lag_high + 1].max())
+    best = score[peaks].max()
+    if best > 0:
+        k = int(peaks[score[peaks] >= STRIDE_HARMONIC_FRACTION * best][0])
+    else:
+        k = int(peaks[np.argmax(score[peaks])])
     a, b, c = r[k - 1], r[k], r[k + 1]
     denom = a - 2.0 * b + c
-    shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
+    shift = float(np.clip(0.5 * (a - c) / denom, -0.5, 0.5)) if denom < 0 else 0.0
     return float((k + shift) / rate), float(b - 0.25 * (a - c) * shift)
+
+
+def _steady_stride(acc_norm: np.ndarray, gyr: np.ndarray, start: int, stop: int, rate: float,
+                   step_frequency_hz: tuple[float, float]) -> dict:
+    """Stride period and regularity of a candidate, on its steady part.
+
+    The whole candidate first; then, if it has a stride period ``T``, the candidate without
+    its first and last ``T`` (gait initiation and termination), if that still holds two
+    strides, with the lag searched within :data:`STRIDE_SEARCH_FRACTION` of ``T``.  The
+    more regular of the two is used: trimming removes the non-periodic ends but shortens
+    the overlap of the autocorrelation, whose noise grows on short runs (a 4.5 s real
+    walk: 0.52 whole, 0.40 trimmed).  Returns the figures ``stride_period_s``,
+    ``stride_regularity`` (of the part used), ``stride_regularity_whole``,
+    ``steady_start``, ``steady_stop`` (indices of the part used).
+    """
+    part = slice(start, stop)
+    period, regularity = _stride_period(acc_norm[part], rate, step_frequency_hz, gyr[part])
+    out = {"stride_period_s": period, "stride_regularity": regularity, "stride_regularity_whole": regularity,
+           "steady_start": start, "steady_stop": stop}
+    if np.isfinite(period):
+        trim = _samples(period, rate)
+        first, last = start + trim, stop - trim
+        if last - first >= 2 * trim + 4:
+            steady = slice(first, last)
+            # the same stride (within STRIDE_SEARCH_FRACTION), re-measured; the whole run
+            # already holds MIN_STRIDES_IN_RUN of them, two suffice here
+            near = (2.0 / ((1.0 + STRIDE_SEARCH_FRACTION) * period),
+                    2.0 / ((1.0 - STRIDE_SEARCH_FRACTION) * period))
+            p2, r2 = _stride_period(acc_norm[steady], rate, near, gyr[steady], min_strides=2)
+            if np.isfinite(p2) and not r2 <= regularity:
+                out.update(stride_period_s=p2, stride_regularity=r2, steady_start=first, steady_stop=last)
+    return out
 
 
 def _walking_activity(motion: _Motion, min_acc_sd_m_s2: float, closing_s: float) -> np.ndarray:
@@ -829,7 +921,7 @@ def turns(
     return _turns(motion, change, float(min_heading_change_deg), window_s, smoothing_s)
 
 
-def _default_walking(motion: _Motion) -> tuple[list[Bout], list[Bout], list[Bout]]:
+def _default_walking(motion: _Motion) -> tuple[list[Bout], list[Bout], list[Bout], list[Bout]]:
     """:func:`_walking` with every threshold at its module default (those of :func:`walking_bouts`)."""
     return _walking(
         motion, min_duration_s=WALK_MIN_DURATION_S, min_steps=WALK_MIN_STEPS,
@@ -854,8 +946,8 @@ def _walking(
     turn_window_s: float,
     turn_smoothing_s: float,
     turn_margin_s: float,
-) -> tuple[list[Bout], list[Bout], list[Bout]]:
-    """(kept walking bouts, rejected straight walking parts, turns)."""
+) -> tuple[list[Bout], list[Bout], list[Bout], list[Bout]]:
+    """(kept walking bouts, rejected straight walking parts, turns, candidates that are not walking)."""
     rate = motion.rate
     active = _walking_activity(motion, min_acc_sd_m_s2, closing_s)
     change = _heading_change(motion, turn_window_s, turn_smoothing_s)
@@ -869,15 +961,36 @@ def _walking(
         f"walking: SD(|acc|) over {WALK_SD_WINDOW_S:g} s > {min_acc_sd_m_s2:g} m/s^2 (gaps < {closing_s:g} s closed), "
         f"minus turns (|heading change| over {turn_window_s:g} s > {turn_heading_change_deg:g} deg) "
         f"+/- {turn_margin_s:g} s; stride autocorrelation of |acc| >= {min_regularity:g} at a step frequency in "
-        f"[{f_low:g}, {f_high:g}] Hz; duration >= {min_duration_s:g} s, steps >= {min_steps}, "
+        f"[{f_low:g}, {f_high:g}] Hz (steps/s), >= {MIN_STRIDES_IN_RUN} strides, on the whole run or without "
+        f"its first and last stride; duration >= {min_duration_s:g} s, steps >= {min_steps}, "
         f"|net heading change| <= {max_heading_change_deg:g} deg"
     )
-    kept, rejected = [], []
+    kept, rejected, not_walking = [], [], []
+    acc_norm = motion.acc_norm
     for start, stop in active_runs(active & ~turning):  # loop over candidate bouts
         duration = (stop - start) / rate
-        stride_s, regularity = _stride_period(motion.acc_norm[start:stop], rate, step_frequency_hz)
+        stride = _steady_stride(acc_norm, motion.gyr, start, stop, rate, step_frequency_hz)
+        stride_s, regularity = stride["stride_period_s"], stride["stride_regularity"]
+        common = {
+            "stride_period_s": stride_s,
+            "step_frequency_hz": 2.0 / stride_s,
+            "stride_regularity": regularity,
+            "stride_regularity_whole": stride["stride_regularity_whole"],
+            "steady_start_s": stride["steady_start"] / rate,
+            "steady_stop_s": stride["steady_stop"] / rate,
+            "acc_norm_sd_m_s2": float(acc_norm[start:stop].std()),
+        }
         if not (np.isfinite(stride_s) and regularity >= min_regularity):
-            continue  # not periodic: not walking at all, not a walking bout
+            # not periodic: not walking at all; reported (kind "rejected") with the failing figure
+            if not np.isfinite(stride_s):
+                why = (f"not walking: no stride period (no autocorrelation peak at a step frequency in "
+                       f"[{f_low:g}, {f_high:g}] Hz with two strides in {duration:.2f} s)")
+            else:
+                why = (f"not walking: stride_regularity={regularity:.3g} < {min_regularity:g} "
+                       f"(|acc| autocorrelation at the stride lag {stride_s:.2f} s, steady part)")
+            not_walking.append(_bout("rejected", start, stop, rate, {"candidate": "walking", **common}, rule,
+                                     accepted=False, reason=why))
+            continue
         n_steps = 2.0 * duration / stride_s
         heading = _net_heading_deg(motion, start, stop, turn_smoothing_s)
         figures = {
@@ -885,10 +998,7 @@ def _walking(
             "mean_yaw_rate_deg_s": heading / duration,
             "max_window_heading_change_deg": float(np.abs(change[start:stop]).max()),
             "n_steps": float(n_steps),
-            "step_frequency_hz": 2.0 / stride_s,
-            "stride_period_s": stride_s,
-            "stride_regularity": regularity,
-            "acc_norm_sd_m_s2": float(motion.acc_norm[start:stop].std()),
+            **common,
         }
         failures = []
         if duration < min_duration_s:
@@ -906,7 +1016,7 @@ def _walking(
             )
         else:
             kept.append(_bout("walking", start, stop, rate, figures, rule))
-    return kept, rejected, turn_bouts
+    return kept, rejected, turn_bouts, not_walking
 
 
 def walking_bouts(
@@ -928,15 +1038,25 @@ def walking_bouts(
     vertical_window_s: float = VERTICAL_WINDOW_S,
     include_rejected: bool = False,
     include_turns: bool = False,
+    include_not_walking: bool = False,
 ) -> list[Bout]:
     """Straight walking bouts, split at turns, from one sensor of unknown mounting.
 
     1. Activity: the moving SD of the acceleration norm over :data:`WALK_SD_WINDOW_S`
        exceeds ``min_acc_sd_m_s2``; gaps shorter than ``closing_s`` are closed.
     2. Turns (:func:`turns`) widened by ``turn_margin_s`` are removed.
-    3. Each remaining run is walking if the autocorrelation of its acceleration norm has a
-       peak of at least ``min_regularity`` at a stride lag (two steps at a step frequency
-       in ``step_frequency_hz``); other runs are dropped silently (they are not walking).
+    3. Each remaining run is walking if the autocorrelation of its acceleration norm is at
+       least ``min_regularity`` at its stride lag, on the whole run or on its steady part:
+       the stride period ``T`` is found on the whole run, then period and regularity again
+       on the run without its first and last ``T`` (gait initiation and termination, lag
+       within :data:`STRIDE_SEARCH_FRACTION` of ``T``) when two strides remain; the more
+       regular of the two counts.  The stride lag is a local maximum, at two steps of a
+       step frequency in ``step_frequency_hz`` (steps/s) and at most a third of the run
+       (:data:`MIN_STRIDES_IN_RUN`), of the mean of the autocorrelations of the
+       acceleration norm and of the angular-velocity vector: the shortest such lag within
+       :data:`STRIDE_HARMONIC_FRACTION` of the best (not two strides; not a step, where
+       the angular velocity mirrors).  Other runs are not walking: ``kind="rejected"``
+       bouts with the failing figure in ``reason`` (``include_not_walking``).
     4. A walking run is kept when it lasts ``min_duration_s``, has ``min_steps`` steps
        (``2 duration / stride period``) and its net heading change (phase-averaged twist
        from its start to its end) is within ``max_heading_change_deg``.
@@ -959,6 +1079,9 @@ def walking_bouts(
         Also return walking parts that failed step 4 (``accepted=False`` with the reason).
     include_turns
         Also return the turns (``kind="turn"``, ``accepted=False``).
+    include_not_walking
+        Also return the runs that failed step 3 (``kind="rejected"``, ``accepted=False``,
+        figure ``candidate="walking"``, the stride figures and the reason).
 
     Returns
     -------
@@ -966,11 +1089,13 @@ def walking_bouts(
         In time order.  Walking figures: ``heading_change_deg`` (net, start to end,
         phase-averaged twist about the vertical), ``mean_yaw_rate_deg_s``,
         ``max_window_heading_change_deg`` (largest ``|heading_change|`` inside), ``n_steps``, ``step_frequency_hz``,
-        ``stride_period_s``, ``stride_regularity``, ``acc_norm_sd_m_s2``.  Kept bouts have
+        ``stride_period_s``, ``stride_regularity`` (the part used), ``stride_regularity_whole``
+        (whole run), ``steady_start_s``, ``steady_stop_s`` (the part used),
+        ``acc_norm_sd_m_s2``.  Kept bouts have
         ``accepted=None`` until :func:`gate` judges them for the calibration.
     """
     motion = _motion(acc, gyr, sampling_rate_hz, vertical_window_s)
-    kept, rejected, turn_bouts = _walking(
+    kept, rejected, turn_bouts, not_walking = _walking(
         motion,
         min_duration_s=float(min_duration_s),
         min_steps=int(min_steps),
@@ -984,7 +1109,8 @@ def walking_bouts(
         turn_smoothing_s=checks.positive(turn_smoothing_s, "turn_smoothing_s"),
         turn_margin_s=float(turn_margin_s),
     )
-    bouts = kept + (rejected if include_rejected else []) + (turn_bouts if include_turns else [])
+    bouts = (kept + (rejected if include_rejected else []) + (turn_bouts if include_turns else [])
+             + (not_walking if include_not_walking else []))
     return sorted(bouts, key=lambda b: (b.start, b.stop))
 
 
@@ -1095,7 +1221,7 @@ def sit_to_stand_transitions(
     motion = _motion(acc, gyr, sampling_rate_hz, vertical_window_s)
     rate = motion.rate
     if exclude is None:
-        exclude, _, _ = _default_walking(motion)
+        exclude, _, _, _ = _default_walking(motion)
     exclude = list(exclude)
     low_s, high_s = duration_range_s
     rotation = Rotation.from_quat(motion.quaternions)
@@ -1384,7 +1510,7 @@ def split_strides(
     if stride_period_s is None and bout is not None and "stride_period_s" in bout.figures:
         stride_period_s = bout.figures["stride_period_s"]
     if stride_period_s is None:
-        stride_period_s, _ = _stride_period(np.linalg.norm(acc[part], axis=1), rate, step_frequency_hz)
+        stride_period_s, _ = _stride_period(np.linalg.norm(acc[part], axis=1), rate, step_frequency_hz, gyr[part])
         if not np.isfinite(stride_period_s):
             raise InputError(f"bout [{start}, {stop}): no stride period (|acc| not periodic at a step frequency "
                              f"in {tuple(step_frequency_hz)} Hz)")
@@ -1417,7 +1543,8 @@ def find_bouts(
     """Every bout of a recording with default thresholds, in time order.
 
     Quiet-stance windows (:func:`quiet_stance_windows`), walking bouts including the rejected
-    straight parts and the turns (:func:`walking_bouts`), and, if ``transitions``, the
+    straight parts, the turns and the active runs that are not walking (``kind="rejected"``,
+    with the reason; :func:`walking_bouts`), and, if ``transitions``, the
     sit-to-stand transitions outside walking (:func:`sit_to_stand_transitions`; meaningful
     for trunk and lower-back sensors).  Nothing is gated: see :func:`gate`.
     """
@@ -1425,8 +1552,8 @@ def find_bouts(
     quiet = quiet_stance_windows(motion.acc, motion.gyr, motion.rate, window_s=quiet_window_s,
                                  reference_vertical=reference_vertical, order="time") \
         if motion.n >= _samples(quiet_window_s, motion.rate, minimum=2) else []
-    kept, rejected, turn_bouts = _default_walking(motion)
-    bouts = quiet + kept + rejected + turn_bouts
+    kept, rejected, turn_bouts, not_walking = _default_walking(motion)
+    bouts = quiet + kept + rejected + turn_bouts + not_walking
     if transitions:
         bouts += sit_to_stand_transitions(motion.acc, motion.gyr, motion.rate, exclude=kept + rejected)
     return sorted(bouts, key=lambda b: (b.start, b.stop, b.kind))
