@@ -9,6 +9,7 @@ Usage (``imu-calib`` is installed by the package; ``python -m analysis`` is the 
     imu-calib report cal.json
     imu-calib simulate OUT_DIR [--subjects N] [--seed S] [--repetitions N] [--tests T1 T4]
     imu-calib import {opensense,gaitmap,mobilised} SRC --out STUDY
+    imu-calib import csv SRC --map map.json --out STUDY
 
 Exit status: 0 when the run completed (refused calibrations are results, not failures);
 1 when the input is bad (a one-line reason on stderr, no traceback) or ``check`` found
@@ -432,6 +433,13 @@ def _cmd_import(args: argparse.Namespace) -> int:
         recordings = real.read_opensense(source)
     elif args.format == "gaitmap":
         recordings = real.read_gaitmap(source, rotated=args.rotated)
+    elif args.format == "csv":
+        if args.map is None:
+            raise InputError("import csv: --map MAP.json is required (the column map, analysis.real.generic_csv)")
+        files = sorted(source.glob("*.csv")) if source.is_dir() else [source]
+        if not files:
+            raise InputError(f"no *.csv file in {source}")
+        recordings = [real.read_csv_recording(path, args.map) for path in files]
     else:
         files = real.mobgap_files(source) if source.is_dir() else [source]
         if not files:
@@ -516,8 +524,9 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     sim.set_defaults(handler=_cmd_simulate)
 
     imp = command("import", "Read third-party exports into a study folder (analysis.real).")
-    imp.add_argument("format", choices=("opensense", "gaitmap", "mobilised"), help="the export format")
-    imp.add_argument("src", type=Path, help="the export folder (mobilised: a folder of CSV files or one file)")
+    imp.add_argument("format", choices=("opensense", "gaitmap", "mobilised", "csv"), help="the export format")
+    imp.add_argument("src", type=Path, help="the export folder (mobilised, csv: a folder of CSV files or one file)")
+    imp.add_argument("--map", type=Path, help="csv: the column map (JSON; see analysis.real.generic_csv)")
     imp.add_argument("--out", type=Path, required=True, help="the study folder to write")
     imp.add_argument("--rotated", action="store_true", help="gaitmap: the rotated (foot-frame) file")
     imp.add_argument("--force", action="store_true", help="replace an existing study folder")

@@ -285,3 +285,36 @@ def test_import_mobilised_file(tmp_path):
     assert list(study.sensor_ids) == ["lower_back"]
     recording = next(iter(study.loaded_recordings.values()))
     np.testing.assert_allclose(recording.acc["lower_back"].mean(axis=0), acc.mean(axis=0) * 9.80665, rtol=1e-6)
+
+
+def test_import_csv_folder_with_a_column_map(tmp_path):
+    rng = np.random.default_rng(1)
+    n = 200
+    source = tmp_path / "exports"
+    source.mkdir()
+    acc_g = np.tile([0.0, 0.0, 1.0], (n, 1)) + rng.normal(0, 0.01, (n, 3))
+    for name in ("trial_a", "trial_b"):
+        frame = pd.DataFrame(np.column_stack([acc_g, rng.normal(0, 2.0, (n, 3))]),
+                             columns=["ax", "ay", "az", "gx", "gy", "gz"])
+        frame.to_csv(source / f"{name}.csv", index=False)
+    column_map = tmp_path / "map.json"
+    column_map.write_text(json.dumps({
+        "sampling_rate_hz": 50, "acc_unit": "g", "gyr_unit": "deg/s", "subject_id": "P1", "test": "walk",
+        "sensors": {"imu1": {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gz"], "segment": "waist"}}}))
+    before = tree_hashes(source)
+    out = tmp_path / "imported"
+    result = run("import", "csv", source, "--map", column_map, "--out", out)
+    assert result.returncode == 0, result.stderr
+    study = load_study(out)
+    assert list(study.sensor_ids) == ["imu1"]
+    assert sorted(study.recordings["repetition"]) == [1, 2] and set(study.recordings["test"]) == {"walk"}
+    recording = next(iter(study.loaded_recordings.values()))
+    np.testing.assert_allclose(recording.acc["imu1"], acc_g * 9.80665, rtol=1e-6)
+    assert tree_hashes(source) == before
+    # without --map, or with a map naming a column the files lack: one-line errors, exit 1
+    result = run("import", "csv", source, "--out", tmp_path / "o2")
+    assert_one_line_error(result, "--map")
+    column_map.write_text(json.dumps({"sampling_rate_hz": 50, "sensors": {
+        "imu1": {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gq"]}}}))
+    result = run("import", "csv", source, "--map", column_map, "--out", tmp_path / "o3")
+    assert_one_line_error(result, "trial_a.csv", "'gq'")

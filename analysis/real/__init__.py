@@ -3,7 +3,8 @@
 One reader module per format returns a :class:`RealRecording` in the project's conventions
 (:mod:`~analysis.real.opensense` for the Xsens MT Manager export of the OpenSense example,
 :mod:`~analysis.real.gaitmap` for gaitmap's foot IMUs with motion capture and stride
-events, :mod:`~analysis.real.mobilised` for the Mobilise-D lower-back CSV files);
+events, :mod:`~analysis.real.mobilised` for the Mobilise-D lower-back CSV files,
+:mod:`~analysis.real.generic_csv` for any CSV export described by a column map);
 :mod:`~analysis.real.recording` holds that type, :class:`ReaderError` and :func:`to_study`,
 which writes recordings as a study folder :func:`analysis.layout.load_study` loads;
 :mod:`~analysis.real.checks` has the checks that need no ground truth (equivariance,
@@ -21,6 +22,7 @@ _PUBLIC = {
                                                    "read_gaitmap_stride_events")},
     **{name: "analysis.real.mobilised" for name in ("mobgap_files", "read_mobgap")},
     "read_opensense": "analysis.real.opensense",
+    **{name: "analysis.real.generic_csv" for name in ("read_column_map", "read_csv_recording")},
     **{name: "analysis.real.recording" for name in ("RealRecording", "SensorInfo", "to_study")},
 }
 
