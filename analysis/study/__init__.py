@@ -25,6 +25,7 @@ _PUBLIC = {
     **{name: "analysis.study.stats" for name in ("format_mean_sd", "mean_sd", "paired_t_test", "summarise")},
     **{name: "analysis.study.outputs" for name in ("rounded", "save_figure", "write_table")},
     **{name: "analysis.study.truth" for name in ("accuracy_table", "read_true_calibrations")},
+    **{name: "analysis.study.auto" for name in ("requirement_rules_table",)},
     **{name: "analysis.study.stats" for name in ("ols_anova",)},
     **{name: "analysis.study.notebook" for name in ("setup",)},
     **{name: "analysis.study.auto" for name in ("StudyAutoCalibrations", "auto_accuracy", "calibrate_study_auto")},

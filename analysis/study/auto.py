@@ -16,7 +16,7 @@ error per segment) beside the labelled-test calibrations of
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -33,6 +33,8 @@ __all__ = [
     "StudyAutoCalibrations",
     "calibrate_study_auto",
     "auto_accuracy",
+    "REQUIREMENT_RULES",
+    "requirement_rules_table",
 ]
 
 #: Where the sign comes from: ``"hint"`` (``sensors.csv`` ``right_axis``, then nothing else is
@@ -276,3 +278,55 @@ def auto_accuracy(
     table = table.sort_values(["segment", "method"], key=lambda c: c.map(order) if c.name == "segment" else c,
                               kind="stable").reset_index(drop=True)
     return table, pd.concat(frames, ignore_index=True)
+
+
+#: The requirement rules compared by :func:`requirement_rules_table`: which of the paper's three
+#: requirements a unit (stride or transition) must meet to be pooled.
+REQUIREMENT_RULES: Mapping[str, tuple[str, ...]] = {
+    "all three (paper)": ("sagittal", "pitch", "range_of_motion"),
+    "sagittal + pitch": ("sagittal", "pitch"),
+    "sagittal only": ("sagittal",),
+    "none": (),
+}
+
+
+def requirement_rules_table(
+    study: Study,
+    truth: Mapping[tuple[str, str], np.ndarray],
+    *,
+    rules: Mapping[str, tuple[str, ...]] | None = None,
+    options: AutoOptions | None = None,
+    sign: str = "hint",
+) -> pd.DataFrame:
+    """Which requirement rule gives the lowest error at which coverage, against the truth.
+
+    The same automatic calibration (:func:`calibrate_study_auto`) is run once per rule, each rule
+    being the set of the paper's requirements a unit must meet to be pooled
+    (:attr:`analysis.method.auto.AutoOptions.requirements`); everything else is unchanged.
+
+    Parameters
+    ----------
+    study : Study
+        A simulated study (its recordings are treated as unlabelled).
+    truth : Mapping
+        ``(subject_id, sensor_id) -> 0_iR`` (:func:`analysis.study.truth.read_true_calibrations`).
+    rules : Mapping, optional
+        ``name -> requirements``; default :data:`REQUIREMENT_RULES`.
+    options : AutoOptions, optional
+        The other options (default :class:`~analysis.method.auto.AutoOptions`).
+    sign : str
+        As in :func:`calibrate_study_auto`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`ACCURACY_SUMMARY_COLUMNS` with ``method`` the rule's name, one row per (segment, rule).
+    """
+    rules = REQUIREMENT_RULES if rules is None else rules
+    base = AutoOptions() if options is None else options
+    tables = []
+    for name, requirements in rules.items():  # loop over a handful of rules
+        autos = calibrate_study_auto(study, options=replace(base, requirements=tuple(requirements)), sign=sign)
+        summary, _ = auto_accuracy([autos], truth, labelled=False)
+        tables.append(summary.assign(method=name))
+    return pd.concat(tables, ignore_index=True)[list(ACCURACY_SUMMARY_COLUMNS)]

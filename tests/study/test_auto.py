@@ -119,3 +119,21 @@ def test_free_living_validation_against_the_truth(tmp_path):
     # never a confident wrong sign: every resolved automatic calibration is within 90 deg of the truth
     resolved = errors[errors["method"].str.startswith("auto") & (errors["sign_resolved"] == True)]  # noqa: E712
     assert len(resolved) > 0 and (resolved["error_deg"] < 90.0).all()
+
+
+@pytest.mark.slow
+def test_requirement_rules_table_compares_each_rule_on_the_same_calibrations(tmp_path):
+    from analysis.study.auto import REQUIREMENT_RULES, requirement_rules_table
+
+    root = generate_study(tmp_path / "rules", SimulationOptions(n_subjects=1, repetitions=2, tests=("T5", "T6")))
+    study = load_study(root, load_recordings=False)
+    rules = {"all three (paper)": REQUIREMENT_RULES["all three (paper)"], "none": ()}
+    table = requirement_rules_table(study, read_true_calibrations(root), rules=rules)
+    assert list(table.columns) == list(ACCURACY_SUMMARY_COLUMNS)
+    assert set(table["method"]) == set(rules)
+    by_rule = table.set_index(["method", "segment"])
+    # the same sensors are judged under each rule, and each rule's figures are in range
+    assert (by_rule.loc["none", "n"] == by_rule.loc["all three (paper)", "n"]).all()
+    assert table["coverage"].between(0, 1).all()
+    calibrated = table[table["n_sign_resolved"] > 0]
+    assert len(calibrated) > 0 and (calibrated["median_error_deg"].between(0, 180)).all()
