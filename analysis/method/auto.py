@@ -50,6 +50,33 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
    its bootstrap bound ``total_deg`` exceeds :data:`MAX_UNCERTAINTY_DEG`.  One accepted unit
    is calibrated with its uncertainty unknown (``None``, the reason said), as the labelled
    ``imu-calib calibrate`` does with one repetition.
+6. **Walking direction** (a flagged alternative, :func:`walking_direction`).  The pelvis and
+   the trunk barely pitch in gait (a few degrees): their strides fail the paper's
+   requirements.  For a trunk sensor (:data:`LEAN_SEGMENTS`) for which no unit is accepted
+   (rule 3) but strides exist, the forward axis is the principal horizontal direction of the
+   specific force over whole strides: over a stride the mean horizontal specific force is
+   about zero, but its variance is largest fore-aft (the trunk brakes at each heel strike
+   and is pushed at each push-off, twice a stride) and smaller medio-laterally (one sway a
+   stride).  ``i_x0`` is that axis, ``i_z0`` the vertical, ``i_y0 = i_z0 x i_x0``; its
+   uncertainty is the bootstrap over the strides (the same confidence, small-sample factor
+   and :data:`MAX_UNCERTAINTY_DEG` refusal limit as rule 5); ``method`` says
+   ``"walking direction"``.  The axis of a variance has no sign: only a ``right_axis``
+   hint fixes it (no rule of the repository applies to it), else ``sign_resolved=False``.
+   **Off by default** (:attr:`AutoOptions.walking_direction`), because the premise does not
+   hold for every trunk sensor: on the simulated cohort (``SimulationOptions()``, T6) the
+   principal axis is within 7.3 deg of the true forward axis on the pelvis but 92 deg off
+   (the medial-lateral axis, with a 5 deg bootstrap bound) on the chest, and on the
+   OpenSense example both the pelvis and the torso give the medial-lateral axis (within
+   3-8 deg of the documented right axis; bounds 31 and 43 deg, refused).  Measured in
+   ``notebooks/10_real_data_validation.ipynb``.
+
+Synchronous sensors
+-------------------
+:func:`find_candidates` finds the bouts on the sensor itself.  The sensors of one recording
+are synchronous, so the caller may find the bouts once on a *reference* sensor and give
+them (``bouts``), and give the strides cut on the reference (``strides``, e.g. where the
+straight parts between turns are shorter than the finder's minimum); every sensor's units
+are then the same sample windows, each still judged on that sensor's own signals.
 """
 
 from __future__ import annotations
@@ -71,6 +98,7 @@ from analysis.method.bouts import (
     split_strides,
 )
 from analysis.method.calibration import (
+    MAX_HINT_ANGLE_DEG,
     Calibration,
     CalibrationOptions,
     MotionMoments,
@@ -84,6 +112,7 @@ from analysis.method.uncertainty import (
     DEFAULT_RESAMPLES,
     CalibrationUncertainty,
     calibration_uncertainty,
+    small_sample_factor,
 )
 
 __all__ = [
@@ -99,6 +128,10 @@ __all__ = [
     "find_candidates",
     "calibrate_candidates",
     "calibrate_recording",
+    "WalkingDirection",
+    "walking_direction",
+    "METHOD_SAGITTAL",
+    "METHOD_WALKING_DIRECTION",
 ]
 
 #: Largest accepted bootstrap bound (``total_deg``, 95 %) of the combined calibration, deg.
@@ -128,6 +161,13 @@ UNIT_COLUMNS: tuple[str, ...] = (
     "recording", "kind", "start", "stop", "start_s", "stop_s", "role", "accepted", "reason",
     "sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio", "n_samples",
 )
+#: Estimator of the ``vertical`` figure of a quiet bout given by the caller (that of
+#: :func:`analysis.method.bouts.quiet_stance_windows`).
+QUIET_VERTICAL_ESTIMATOR: str = "geometric_median"
+#: :attr:`AutoCalibration.method` of the paper's calibration (rules 3-5).
+METHOD_SAGITTAL: str = "sagittal plane"
+#: :attr:`AutoCalibration.method` of rule 6.
+METHOD_WALKING_DIRECTION: str = "walking direction"
 _FIGURES = ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio")
 _NOT_MOTION = ("quiet_stance", "turn", "walking")
 
@@ -152,6 +192,9 @@ class AutoOptions:
         Look for sit-to-stand transitions (:func:`analysis.method.bouts.find_bouts`).
     n_resamples, confidence, seed
         Of the bootstrap (:func:`analysis.method.uncertainty.calibration_uncertainty`).
+    walking_direction : bool
+        Rule 6 for trunk sensors whose units all fail (:func:`walking_direction`); off by
+        default (the module notes say why).
     """
 
     calibration: CalibrationOptions = field(default_factory=CalibrationOptions)
@@ -162,6 +205,7 @@ class AutoOptions:
     n_resamples: int = DEFAULT_RESAMPLES
     confidence: float = DEFAULT_CONFIDENCE
     seed: int = 0
+    walking_direction: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.calibration, CalibrationOptions):
@@ -241,6 +285,11 @@ class AutoCalibration:
         The segment given (or ``None``).
     notes
         Remarks (e.g. the standing posture not verified).
+    method
+        :data:`METHOD_SAGITTAL` (the paper's plane fit) or :data:`METHOD_WALKING_DIRECTION`
+        (rule 6: then ``calibration`` is ``None`` and ``walking`` holds the result).
+    walking
+        The :class:`WalkingDirection` of rule 6, or ``None``.
     """
 
     status: str
@@ -252,6 +301,8 @@ class AutoCalibration:
     sign_note: str = ""
     segment: str | None = None
     notes: tuple[str, ...] = ()
+    method: str = METHOD_SAGITTAL
+    walking: WalkingDirection | None = None
 
     @property
     def calibrated(self) -> bool:
@@ -261,7 +312,17 @@ class AutoCalibration:
     @property
     def matrix(self) -> np.ndarray | None:
         """``0_i R`` of a calibrated sensor, else ``None``."""
-        return self.calibration.matrix if self.calibrated else None
+        if not self.calibrated:
+            return None
+        return self.walking.matrix if self.method == METHOD_WALKING_DIRECTION else self.calibration.matrix
+
+    @property
+    def sign_resolved(self) -> bool | None:
+        """Whether the sign of ``i_x0`` / ``i_y0`` is fixed (``None`` when refused)."""
+        if not self.calibrated:
+            return None
+        return self.walking.sign_resolved if self.method == METHOD_WALKING_DIRECTION else \
+            self.calibration.sign_resolved
 
     @property
     def used(self) -> pd.DataFrame:
@@ -279,20 +340,155 @@ class AutoCalibration:
         calibration = self.calibration if self.calibrated else None
         spread = self.uncertainty
         counts = self.units.groupby("kind")["accepted"].apply(lambda s: int((s == True).sum()))  # noqa: E712
+        walking = self.walking if self.calibrated and self.method == METHOD_WALKING_DIRECTION else None
         return {
-            "status": self.status, "reason": self.reason, "segment": self.segment,
+            "status": self.status, "reason": self.reason, "segment": self.segment, "method": self.method,
             "n_units": self.n_units, "n_candidates": int((self.units["role"] == "motion").sum()),
             "n_strides": int(counts.get("stride", 0)),
             "n_transitions": int(sum(counts.get(kind, 0) for kind in TRANSITION_KINDS)),
-            "heading_deg": None if spread is None else spread.heading_deg,
-            "total_deg": None if spread is None else spread.total_deg,
-            "sign_rule": None if calibration is None else calibration.sign_rule,
-            "sign_resolved": None if calibration is None else calibration.sign_resolved,
+            "heading_deg": (None if spread is None else spread.heading_deg) if walking is None else walking.bound_deg,
+            "total_deg": (None if spread is None else spread.total_deg) if walking is None else walking.bound_deg,
+            "sign_rule": (None if calibration is None else calibration.sign_rule) if walking is None
+            else ("right_axis" if walking.sign_resolved else "none"),
+            "sign_resolved": self.sign_resolved,
+            "horizontal_variance_ratio": None if walking is None else walking.variance_ratio,
             "sign_note": self.sign_note,
             "sagittal_fraction": None if calibration is None else calibration.sagittal_fraction,
             "pitch_fraction": None if calibration is None else calibration.pitch_fraction,
             "range_of_motion_deg": None if calibration is None else calibration.range_of_motion_deg,
         }
+
+
+@dataclass(frozen=True, eq=False)
+class WalkingDirection:
+    """The forward axis of a trunk sensor from the direction of travel (rule 6).
+
+    Attributes
+    ----------
+    matrix
+        ``0_i R`` (rows ``i_x0, i_y0, i_z0``): ``i_x0`` the fore-aft axis, ``i_z0`` the vertical.
+    forward
+        ``i_x0``, sensor frame (unit, horizontal).
+    variance_ratio
+        Largest over smallest eigenvalue of the horizontal within-stride covariance of the
+        specific force (1: no preferred direction; the axis is then undetermined).
+    n_units
+        Strides used.
+    bound_deg
+        Bootstrap bound (``confidence``) of the angle of ``i_x0`` about the vertical, deg
+        (the vertical is fixed, so it is also the whole rotation angle); ``None`` with one
+        stride.
+    confidence
+        Of the bound.
+    sign_resolved
+        ``True`` when a ``right_axis`` hint fixed the sign.
+    sign_note
+        How the sign was fixed, or why not.
+    """
+
+    matrix: np.ndarray
+    forward: np.ndarray
+    variance_ratio: float
+    n_units: int
+    bound_deg: float | None
+    confidence: float
+    sign_resolved: bool
+    sign_note: str
+
+
+def _horizontal_scatter(vertical: np.ndarray, moments: Sequence[MotionMoments]) -> np.ndarray:
+    """(K, 3, 3): each unit's within-unit scatter of the specific force, projected horizontally."""
+    projector = np.eye(3) - np.outer(vertical, vertical)
+    scatter = np.stack([m.acc_second_moment - np.outer(m.acc_sum, m.acc_sum) / m.n_samples for m in moments])
+    return projector @ scatter @ projector
+
+
+def _principal(scatter: np.ndarray, vertical: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Principal horizontal axes of (R, 3, 3) scatters and the ratios of their two horizontal eigenvalues.
+
+    The eigenvector most along the vertical (eigenvalue ~0 after the projection) is left out;
+    of the other two, the one of the larger eigenvalue is the axis.
+    """
+    values, vectors = np.linalg.eigh(scatter)  # (R, 3) ascending, (R, 3, 3) columns
+    rows = np.arange(len(values))
+    along = np.abs(np.einsum("rik,i->rk", vectors, vertical))
+    vertical_k = np.argmax(along, axis=1)
+    masked = values.copy()
+    masked[rows, vertical_k] = -np.inf
+    high = np.argmax(masked, axis=1)
+    low = 3 - high - vertical_k
+    with np.errstate(divide="ignore"):
+        ratio = np.where(values[rows, low] > 0, values[rows, high] / values[rows, low], np.inf)
+    return vectors[rows, :, high], ratio
+
+
+def walking_direction(vertical, strides: Sequence[MotionMoments], *, right_axis=None,
+                      n_resamples: int = DEFAULT_RESAMPLES, confidence: float = DEFAULT_CONFIDENCE,
+                      seed: int = 0) -> WalkingDirection:
+    """The forward axis of a trunk sensor from the specific force over whole strides (rule 6).
+
+    Parameters
+    ----------
+    vertical
+        ``i_z0`` (down, sensor frame).
+    strides
+        One :class:`~analysis.method.calibration.MotionMoments` per stride of straight walking
+        (with ``acc_sum``).
+    right_axis
+        Optional 3-vector pointing roughly right: fixes the sign (``i_y0`` on its side);
+        it must lie within :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG` of
+        ``i_y0`` or ``-i_y0``, else the sign is left unresolved.
+    n_resamples, confidence, seed
+        Of the bootstrap over the strides (:func:`analysis.method.uncertainty.small_sample_factor`
+        applied, as in :func:`analysis.method.uncertainty.calibration_uncertainty`).
+
+    Returns
+    -------
+    WalkingDirection
+        The axis, its variance ratio and bootstrap bound.
+
+    Raises
+    ------
+    InputError
+        No stride, a stride without ``acc_sum``, or a bad vertical / hint.
+    """
+    down = checks.vectors(np.atleast_2d(np.asarray(vertical, dtype=float)), "vertical", min_samples=1)
+    if down.shape != (1, 3) or not np.linalg.norm(down) > 0:
+        raise InputError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
+    down = down[0] / np.linalg.norm(down[0])
+    strides = list(strides)
+    if not strides or any(m.acc_sum is None for m in strides):
+        raise InputError("strides: give at least one MotionMoments with acc_sum (reduce_repetition of a stride)")
+    scatter = _horizontal_scatter(down, strides)
+    forward, ratio = _principal(scatter.sum(axis=0)[None], down)
+    forward, ratio = forward[0] - (forward[0] @ down) * down, float(ratio[0])
+    forward /= np.linalg.norm(forward)
+    note = "unresolved: the walking direction is an axis (no right_axis hint)"
+    resolved = False
+    if right_axis is not None:
+        hint = np.asarray(right_axis, dtype=float)
+        if hint.shape != (3,) or not np.all(np.isfinite(hint)) or not np.linalg.norm(hint) > 0:
+            raise InputError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
+        right = np.cross(down, forward)
+        angle = _angle_deg(right, hint)
+        if min(angle, 180.0 - angle) <= MAX_HINT_ANGLE_DEG:
+            resolved, note = True, "right_axis hint"
+            forward = forward if angle <= 90.0 else -forward
+        else:
+            note = (f"unresolved: right_axis {hint.tolist()} is {min(angle, 180.0 - angle):.1f} deg from the "
+                    f"medial-lateral axis (at most {MAX_HINT_ANGLE_DEG:g})")
+    matrix = np.vstack([forward, np.cross(down, forward), down])
+    n = len(strides)
+    bound = None
+    if n >= 2:
+        rng = np.random.default_rng(seed)
+        draws = rng.integers(0, n, size=(int(checks.positive(n_resamples, "n_resamples")), n))
+        sums = scatter[draws].sum(axis=1)  # (R, 3, 3)
+        axes = _principal(sums, down)[0]
+        angles = np.degrees(np.arccos(np.clip(np.abs(axes @ forward) / np.linalg.norm(axes, axis=1), 0.0, 1.0)))
+        bound = float(np.quantile(angles, confidence) * small_sample_factor(n, confidence))
+    return WalkingDirection(matrix, forward, ratio, n, bound, confidence, resolved, note)
+
 
 
 # --------------------------------------------------------------------------- candidates
@@ -307,7 +503,8 @@ def _pair(acc, gyr) -> tuple[np.ndarray, np.ndarray]:
 
 
 def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "recording",
-                    transitions: bool = True) -> Candidates:
+                    transitions: bool = True, bouts: Sequence[Bout] | None = None,
+                    strides: Sequence[tuple[int, int]] | None = None) -> Candidates:
     """Quiet stance, strides and transitions of one recording of one sensor (rules 1-2).
 
     Parameters
@@ -319,7 +516,13 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     recording
         Label of the recording in the units table.
     transitions
-        Look for sit-to-stand transitions too.
+        Look for sit-to-stand transitions too (ignored when ``bouts`` is given).
+    bouts
+        Bouts found on a synchronous reference sensor of the same recording (module notes),
+        used instead of finding them on this sensor; ``None``: :func:`find_bouts` here.
+    strides
+        ``(start, stop)`` sample windows of strides cut on a synchronous reference sensor:
+        each is one ``"stride"`` unit, besides the strides of the walking bouts.
 
     Returns
     -------
@@ -329,14 +532,35 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     Raises
     ------
     InputError
-        Bad arrays or sampling rate.
+        Bad arrays or sampling rate, a bout or stride outside the recording.
     """
     acc, gyr = _pair(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
+    n = len(acc)
+    windows = [] if strides is None else [(int(a), int(b)) for a, b in strides]
+    for start, stop in windows:
+        if not 0 <= start < stop <= n:
+            raise InputError(f"{recording}: stride [{start}, {stop}) is not within the recording's {n} samples")
+    given = bouts is not None
+    if not given:
+        bouts = find_bouts(acc, gyr, rate, transitions=transitions)
+    for bout in bouts:
+        if not 0 <= bout.start < bout.stop <= n:
+            raise InputError(f"{recording}: {bout.kind} bout [{bout.start}, {bout.stop}) is not within the "
+                             f"recording's {n} samples")
     quiet, units, excluded = [], [], []
     walking_sum, walking_n = np.zeros(3), 0
-    for bout in find_bouts(acc, gyr, rate, transitions=transitions):  # loop over bouts
+    for start, stop in windows:  # loop over the given strides
+        stride_bout = Bout("walking", start, stop, start / rate, stop / rate, {}, "stride cut on a reference sensor")
+        units.append(_Unit(recording, "stride", stride_bout,
+                           reduce_repetition(acc[start:stop], gyr[start:stop], sampling_rate_hz=rate)))
+        walking_sum = walking_sum + acc[start:stop].sum(axis=0)
+        walking_n += stop - start
+    for bout in bouts:  # loop over bouts
         if bout.kind == "quiet_stance":
+            if given:  # found on another sensor: the vertical figure is this sensor's
+                bout = replace(bout, figures={**bout.figures, "vertical": estimate_vertical(
+                    acc[bout.slice], estimator=QUIET_VERTICAL_ESTIMATOR, min_samples=1)})
             quiet.append((bout, np.array(acc[bout.slice])))
         elif bout.accepted is False:
             excluded.append(bout)
@@ -509,14 +733,16 @@ def calibrate_candidates(
     rows += [_row(c.recording, b.kind, b, "none", False, b.reason) for c in items for b in c.excluded]
     units = [u for c in items for u in c.units]
 
-    def result(status, reason, calibration=None, spread=None, sign_note="", motion_rows=()):
+    def result(status, reason, calibration=None, spread=None, sign_note="", motion_rows=(),
+               method=METHOD_SAGITTAL, walking=None, extra_notes=()):
         table = pd.DataFrame(list(rows) + list(motion_rows))
         if table.empty:
             table = pd.DataFrame(columns=list(UNIT_COLUMNS))
         else:
             table = table[list(UNIT_COLUMNS) + [c for c in table.columns if c not in UNIT_COLUMNS]]
             table = table.sort_values(["recording", "start", "kind"], kind="stable").reset_index(drop=True)
-        return AutoCalibration(status, reason, calibration, spread, down, table, sign_note, segment, tuple(notes))
+        return AutoCalibration(status, reason, calibration, spread, down, table, sign_note, segment,
+                               tuple(notes) + tuple(extra_notes), method, walking)
 
     unit_rows = [_row(u.recording, u.kind, u.bout, "motion", False, "not judged: no vertical") for u in units]
     if down is None:
@@ -528,8 +754,12 @@ def calibrate_candidates(
         return result("refused", "no candidate motion found (no straight walking, no sit-to-stand or other "
                       "transition)", motion_rows=unit_rows)
     if not accepted:
-        return result("refused", f"none of the {len(units)} candidate unit(s) meets the paper's requirements "
-                      f"({', '.join(opts.requirements)}); see the units table", motion_rows=unit_rows)
+        why = (f"none of the {len(units)} candidate unit(s) meets the paper's requirements "
+               f"({', '.join(opts.requirements)}); see the units table")
+        strides = [u for u in units if u.kind == "stride"]
+        if not (opts.walking_direction and segment in LEAN_SEGMENTS and strides):
+            return result("refused", why, motion_rows=unit_rows)
+        return _walking_result(result, why, strides, unit_rows, down, right_axis, opts)
     hint, rule, confidence, sign_note = _sign_hint(accepted, down, segment, right_axis, opts)
     unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
     moments = [u.moments for u, _ in accepted]
@@ -556,6 +786,24 @@ def calibrate_candidates(
     return result("calibrated", "", calibration, spread, sign_note, unit_rows)
 
 
+def _walking_result(result, why: str, strides: list, unit_rows: list, down, right_axis, opts: AutoOptions):
+    """Rule 6: the trunk's forward axis from the walking direction over all its strides."""
+    found = walking_direction(down, [u.moments for u in strides], right_axis=right_axis,
+                              n_resamples=opts.n_resamples, confidence=opts.confidence, seed=opts.seed)
+    ids = {(u.recording, u.bout.start, u.bout.stop) for u in strides}
+    rows = [{**row, "accepted": True, "reason": f"walking direction (rule 6); {row['reason']}"}
+            if row["kind"] == "stride" and (row["recording"], row["start"], row["stop"]) in ids else row
+            for row in unit_rows]
+    note = f"{why}; walking direction (rule 6) over {found.n_units} stride(s), horizontal variance ratio " \
+           f"{found.variance_ratio:.2f}"
+    if found.bound_deg is not None and not found.bound_deg <= opts.max_uncertainty_deg:
+        return result("refused", f"{note}: uncertainty {found.bound_deg:.1f} deg (95 % bootstrap over "
+                      f"{found.n_units} strides) exceeds {opts.max_uncertainty_deg:g} deg", sign_note=found.sign_note,
+                      motion_rows=rows, method=METHOD_WALKING_DIRECTION, walking=found)
+    return result("calibrated", "", sign_note=found.sign_note, motion_rows=rows, method=METHOD_WALKING_DIRECTION,
+                  walking=found, extra_notes=(note,))
+
+
 def calibrate_recording(
     acc,
     gyr,
@@ -566,6 +814,8 @@ def calibrate_recording(
     vertical=None,
     options: AutoOptions | None = None,
     recording: str = "recording",
+    bouts: Sequence[Bout] | None = None,
+    strides: Sequence[tuple[int, int]] | None = None,
 ) -> AutoCalibration:
     """Calibrate one sensor from one unlabelled recording (the module's rules 1-5).
 
@@ -585,6 +835,8 @@ def calibrate_recording(
         :class:`AutoOptions`.
     recording
         Label of the recording in the units table.
+    bouts, strides
+        Found on a synchronous reference sensor (:func:`find_candidates`).
 
     Returns
     -------
@@ -597,5 +849,6 @@ def calibrate_recording(
         Bad arrays, sampling rate, hint or options (the data lacking something is a refusal).
     """
     opts = AutoOptions() if options is None else options
-    found = find_candidates(acc, gyr, sampling_rate_hz, recording=recording, transitions=opts.transitions)
+    found = find_candidates(acc, gyr, sampling_rate_hz, recording=recording, transitions=opts.transitions,
+                            bouts=bouts, strides=strides)
     return calibrate_candidates(found, right_axis=right_axis, segment=segment, vertical=vertical, options=opts)

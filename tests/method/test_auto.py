@@ -157,3 +157,91 @@ def test_bad_input_names_the_argument():
         A.AutoOptions(requirements=("beauty",))
     with pytest.raises(InputError, match="max_uncertainty_deg"):
         A.AutoOptions(max_uncertainty_deg=-1.0)
+
+
+# --- rule 6: the walking direction of a trunk sensor (off by default) ----------------------
+
+
+def _trunk_strides(mounting: np.ndarray, n_strides: int = 6, fore_aft: float = 1.5, lateral: float = 0.6):
+    """Specific force (sensor frame) of a trunk walking straight: fore-aft at twice, lateral at
+    once the stride frequency, vertical bounce, gravity; body x forward, y right, z down."""
+    t = np.arange(int(n_strides * 1.1 * FS)) / FS
+    phase = 2 * np.pi * t / 1.1
+    body = np.column_stack([fore_aft * np.sin(2 * phase), lateral * np.sin(phase + 0.3),
+                            -9.81 + 1.0 * np.cos(2 * phase)])
+    acc = body @ mounting  # rows of mounting: body axes in the sensor frame (d_body = R d_sensor)
+    cut = np.linspace(0, len(t), n_strides + 1).astype(int)
+    from analysis.method.calibration import reduce_repetition
+    return [reduce_repetition(acc[a:b]) for a, b in zip(cut[:-1], cut[1:])]
+
+
+def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint():
+    from scipy.spatial.transform import Rotation
+    mounting = Rotation.from_euler("zyx", [130.0, 20.0, -35.0], degrees=True).as_matrix()
+    strides = _trunk_strides(mounting)
+    found = A.walking_direction(mounting[2], strides, right_axis=mounting[1] + 0.3 * mounting[2])
+    assert found.sign_resolved and found.sign_note == "right_axis hint"
+    np.testing.assert_allclose(found.forward, mounting[0], atol=1e-9)
+    np.testing.assert_allclose(found.matrix, mounting, atol=1e-9)
+    # the variance ratio is that of the amplitudes: (1.5 / 0.6)^2
+    assert found.variance_ratio == pytest.approx((1.5 / 0.6) ** 2, rel=1e-6)
+    # identical strides: no spread
+    assert found.bound_deg == pytest.approx(0.0, abs=1e-4)  # arccos near 1: sqrt(eps) resolution
+    # the opposite hint gives the opposite forward and right axes; no hint leaves the sign open
+    flipped = A.walking_direction(mounting[2], strides, right_axis=-mounting[1])
+    np.testing.assert_allclose(flipped.forward, -mounting[0], atol=1e-9)
+    open_sign = A.walking_direction(mounting[2], strides)
+    assert not open_sign.sign_resolved and open_sign.sign_note.startswith("unresolved")
+    assert abs(open_sign.forward @ mounting[0]) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_walking_direction_is_undetermined_when_lateral_dominates():
+    """The premise (fore-aft variance largest) fails: the axis found is the lateral one."""
+    mounting = np.eye(3)
+    found = A.walking_direction(mounting[2], _trunk_strides(mounting, fore_aft=0.5, lateral=1.5))
+    assert abs(found.forward @ mounting[1]) == pytest.approx(1.0, abs=1e-9)
+    assert found.variance_ratio == pytest.approx(9.0, rel=1e-6)
+
+
+def test_walking_direction_with_noise_has_a_bound_that_covers_its_error():
+    mounting = np.eye(3)
+    rng = np.random.default_rng(4)
+    strides = []
+    from analysis.method.calibration import reduce_repetition
+    for _ in range(12):  # 12 strides, each with its own lateral leak into fore-aft
+        t = np.arange(110) / FS
+        leak = rng.normal(0, 0.15)
+        ap = 1.5 * np.sin(4 * np.pi * t / 1.1)
+        ml = 0.6 * np.sin(2 * np.pi * t / 1.1) + leak * ap
+        strides.append(reduce_repetition(np.column_stack([ap, ml, -9.81 + 0 * t])))
+    found = A.walking_direction(mounting[2], strides, right_axis=mounting[1])
+    error = np.degrees(np.arccos(found.forward @ mounting[0]))
+    assert 0 < error <= found.bound_deg < 15
+
+
+def test_rule_6_is_off_by_default_and_flagged_when_on():
+    acc, gyr = signals("sagittal", "lat_waist", "T0", "T6")
+    hint = truth("sagittal", "lat_waist")[1]
+    default = A.calibrate_recording(acc, gyr, FS, segment="waist", right_axis=hint)
+    assert default.status == "refused" and default.method == A.METHOD_SAGITTAL and default.walking is None
+    on = A.calibrate_recording(acc, gyr, FS, segment="waist", right_axis=hint,
+                               options=A.AutoOptions(walking_direction=True))
+    assert on.calibrated and on.method == A.METHOD_WALKING_DIRECTION and on.calibration is None
+    assert on.as_row()["method"] == "walking direction" and on.sign_resolved
+    # the sagittal cohort's trunk moves in its sagittal plane only: the axis is exact
+    assert angle_between(on.matrix, truth("sagittal", "lat_waist")) < TOLERANCE_DEG
+    assert (on.used["kind"] == "stride").all() and on.n_units == on.walking.n_units >= 3
+    with pytest.raises(InputError, match="strides"):
+        A.walking_direction([0, 0, 1], [])
+
+
+def test_given_strides_are_units_and_are_checked():
+    acc, gyr = signals("sagittal", "fb_shank_r", "T0", "T6")
+    found = A.calibrate_recording(acc, gyr, FS, segment="shank")
+    strides = [(int(r.start), int(r.stop)) for r in found.used.itertuples()]
+    quiet = [b for b, _ in A.find_candidates(acc, gyr, FS).quiet]
+    given = A.calibrate_recording(acc, gyr, FS, segment="shank", bouts=quiet, strides=strides)
+    assert given.calibrated and given.n_units == len(strides)
+    np.testing.assert_allclose(given.matrix, found.matrix, atol=1e-9)  # the same windows, the same answer
+    with pytest.raises(InputError, match="stride .* not within"):
+        A.calibrate_recording(acc, gyr, FS, strides=[(0, len(acc) + 1)])
