@@ -1,26 +1,36 @@
 """The method on the three example data sets: OpenSense (8 Xsens), gaitmap (feet + mocap), Mobilise-D (lower back).
 
-Every ``analyse_*`` function returns tidy tables (and the bouts it used) for the real-data
-notebook; :func:`summary` puts them in one table and :func:`bout_panels` selects what the
-bout figure (:func:`analysis.study.figures.figure_bouts`) draws.  Rules used throughout,
-stated once:
+Every number goes through the automatic pipeline that ``imu-calib calibrate --auto`` uses
+(:func:`analysis.method.auto.calibrate_recording`: candidates found, each unit scored on the
+paper's requirements, accepted units summed, bootstrap uncertainty, refusal with the
+reason).  Every ``analyse_*`` function returns tidy tables (and the units) for the
+real-data notebook; :func:`summary` puts them in one table and :func:`bout_panels` selects
+what the bout figure (:func:`analysis.study.figures.figure_bouts`) draws.  Rules used
+throughout, stated once:
 
-* Sensors of one recording are synchronous, so the bouts are found once per recording on a
-  *reference* sensor (trunk or pelvis for turns and walking: its heading is not corrupted
-  by the coning of swinging limbs, see :mod:`analysis.method.bouts`; a shank for quiet stance)
-  and the same sample windows are used for every sensor.
-* The vertical is the paper's coordinate-wise median over the quiet-stance window, unless
-  an ``estimator`` is given.
-* Each candidate bout is gated per sensor on the paper's requirements
-  (:func:`analysis.method.bouts.gate`); the calibration uses the union of the accepted bouts
-  (sum of their moments).  A sensor with no accepted bout is *refused*, with the reasons
-  (:func:`calibrate_sensor`).
+* Sensors of one recording are synchronous.  Where a sensor's own bouts are not enough
+  (OpenSense: no straight part between its 180-degree turns lasts the finder's 3 s),
+  the bouts are found once on a *reference* sensor and given to every sensor
+  (``bouts`` / ``strides`` of :func:`analysis.method.auto.find_candidates`): quiet stance
+  on the right shank; turns on the pelvis (its heading is not corrupted by the coning of
+  swinging limbs, :mod:`analysis.method.bouts`); strides cut on the right shank
+  (:func:`analysis.method.bouts.split_strides`, step frequencies down to
+  :data:`SLOW_STEP_FREQUENCY_HZ`), kept when the pelvis turns by at most
+  :data:`analysis.method.bouts.WALK_MAX_HEADING_CHANGE_DEG` over the stride (the finder's
+  rule for straight walking).
+* The documented ``right_axis`` of each sensor is the sign hint.
+* Split-half: the accepted units in time order, first half against second half, each
+  half calibrated with the full calibration's ``i_y0`` as hint (the sign is not what is
+  tested).  Its prediction: each half has half the units, so its deviation from the
+  infinite-unit calibration has sqrt(2) times the full one's spread, and the
+  difference of two independent halves 2 times; the 95 % bound of the split-half
+  angle is therefore ``2 * total_deg`` (:data:`SPLIT_HALF_BOUND_FACTOR`), and *coverage*
+  says whether the angle is within it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,18 +39,21 @@ from scipy.spatial.transform import Rotation
 
 from analysis.frames import parse_axis
 from analysis.method import bouts as bt
+from analysis.method.auto import (
+    METHOD_WALKING_DIRECTION,
+    AutoCalibration,
+    AutoOptions,
+    calibrate_recording,
+)
 from analysis.method.calibration import (
-    Calibration,
     CalibrationError,
-    MotionMoments,
     calibrate_from_moments,
-    estimate_vertical,
     reduce_repetition,
 )
-from analysis.method.rotations import angle_between
 from analysis.paths import SHARED_DATASETS
 from analysis.real.checks import (
     equivariance,
+    heading_deg,
     heading_spread,
     split_half,
     vertical_agreement,
@@ -53,33 +66,30 @@ from analysis.study.stats import summarise
 
 __all__ = [
     "GAITMAP_QUIET_WINDOW_S",
-    "SHORT_WALK_MIN_DURATION_S",
-    "SHORT_WALK_MIN_STEPS",
-    "SensorResult",
+    "SLOW_STEP_FREQUENCY_HZ",
+    "SPLIT_HALF_BOUND_FACTOR",
     "analyse_gaitmap",
     "analyse_mobgap",
     "analyse_opensense",
     "available",
     "bout_panels",
-    "calibrate_sensor",
     "fixed_rotation",
     "gaitmap_per_stride_table",
     "mean_rotation",
-    "quiet_window",
-    "straight_between_turns",
+    "opensense_strides",
+    "split_half_coverage",
     "summary",
-    "walking_windows",
 ]
 
-#: Straight-walking bouts in a small lab (walking back and forth): shorter than the
-#: default :data:`analysis.method.bouts.WALK_MIN_DURATION_S`, stated where used.
-SHORT_WALK_MIN_DURATION_S = 1.0
-SHORT_WALK_MIN_STEPS = 2
-#: The gaitmap example's only quiet stance lasts 1.8 s (at the end): a 1 s window.
+#: The OpenSense subject walks slowly (strides of 1.3-1.6 s): the lower end of the step
+#: frequencies searched for its stride period, Hz (the finder's default starts at 1.4).
+SLOW_STEP_FREQUENCY_HZ: tuple[float, float] = (0.8, bt.STEP_FREQUENCY_RANGE_HZ[1])
+#: The gaitmap example's only quiet stance lasts 1.8 s (at the end): quiet windows of 1 s
+#: (the finder's default is 2 s).
 GAITMAP_QUIET_WINDOW_S = 1.0
-
-_TRANSITION_KINDS = ("sit_to_stand", "stand_to_sit", "transition")
-
+#: The split-half angle's 95 % bound over the full calibration's ``total_deg`` (module notes).
+SPLIT_HALF_BOUND_FACTOR = 2.0
+_LIMBS = ("thigh", "shank", "foot")
 
 def available(folder: str | Path = SHARED_DATASETS) -> bool:
     """True if the three example data sets are present under ``folder``.
@@ -146,49 +156,7 @@ def fixed_rotation(raw: np.ndarray, rotated: np.ndarray) -> np.ndarray:
     return rotation.as_matrix()
 
 
-# --- one sensor: bouts, gating, calibration ------------------------------------------------
-
-
-@dataclass
-class SensorResult:
-    """One sensor of a recording: its vertical, gated bouts and calibration, or why it was refused.
-
-    Attributes
-    ----------
-    sensor_id, segment, side
-        From the recording's sensor table.
-    vertical
-        ``i_z0`` from the quiet-stance window (``None`` if it could not be estimated).
-    bouts
-        The candidate bouts, gated (``accepted`` and ``reason`` set).
-    calibration
-        From the sum of the accepted bouts' moments, or ``None``.
-    reason
-        Why there is no calibration (empty if there is one).
-    moments
-        The accepted bouts' moments, in time order.
-    """
-
-    sensor_id: str
-    segment: str
-    side: str
-    vertical: np.ndarray | None
-    bouts: list = field(default_factory=list)
-    calibration: Calibration | None = None
-    reason: str = ""
-    moments: list[MotionMoments] = field(default_factory=list)
-
-    def row(self) -> dict:
-        """One row of the per-sensor calibration table (quality figures when calibrated)."""
-        accepted = [b for b in self.bouts if b.accepted]
-        row = {"sensor_id": self.sensor_id, "segment": self.segment, "side": self.side,
-               "bouts_candidate": len(self.bouts), "bouts_accepted": len(accepted),
-               "calibrated": self.calibration is not None, "refused_because": self.reason}
-        if self.calibration is not None:
-            quality = self.calibration.quality()
-            row.update({k: quality[k] for k in ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg",
-                                                 "planarity_ratio", "plane_agreement_deg", "sign_rule")})
-        return row
+# --- shared: one sensor through the automatic pipeline ------------------------------------
 
 
 def _arrays(recording: RealRecording, sensor_id: str):
@@ -199,153 +167,95 @@ def _info(recording: RealRecording, sensor_id: str) -> pd.Series:
     return recording.sensors.set_index("sensor_id").loc[sensor_id]
 
 
-def quiet_window(recording: RealRecording, reference_sensor: str, **kwargs) -> bt.Bout:
-    """The longest quiet-stance window of the reference sensor (the first if equal).
+def _used_moments(acc: np.ndarray, gyr: np.ndarray, fs: float, result: AutoCalibration) -> list:
+    """The moments of the accepted motion units, in time order (re-reduced from their windows)."""
+    used = result.used.sort_values("start")
+    return [reduce_repetition(acc[int(r.start):int(r.stop)], gyr[int(r.start):int(r.stop)], sampling_rate_hz=fs)
+            for r in used.itertuples()]
+
+
+def _quiet_samples(acc: np.ndarray, result: AutoCalibration) -> np.ndarray:
+    table = result.units
+    rows = table[(table["role"] == "vertical") & (table["accepted"] == True)]  # noqa: E712 (object column)
+    return np.concatenate([acc[int(r.start):int(r.stop)] for r in rows.itertuples()])
+
+
+def _row(result: AutoCalibration, **extra) -> dict:
+    row = {**extra, **result.as_row()}
+    row["n_candidates"] = int((result.units["role"] == "motion").sum())
+    return row
+
+
+def split_half_coverage(result: AutoCalibration, moments: Sequence) -> dict | None:
+    """Split-half of a calibrated sensor's units and whether the stated uncertainty predicts it.
 
     Parameters
     ----------
-    recording, reference_sensor
-        The recording and the sensor the window is found on.
-    **kwargs
-        Passed on to :func:`analysis.method.bouts.quiet_stance_windows` (e.g. ``window_s``).
+    result
+        A calibrated :class:`~analysis.method.auto.AutoCalibration` (paper's method).
+    moments
+        Its accepted units' moments in time order (at least 2).
 
     Returns
     -------
-    analysis.method.bouts.Bout
-        The window (sample indices valid for every sensor of the recording).
-
-    Raises
-    ------
-    CalibrationError
-        The sensor has no quiet-stance window.
+    dict or None
+        ``units_first``, ``units_second``, ``angle_deg``, ``total_deg`` (of the full
+        calibration), ``predicted_bound_deg`` (:data:`SPLIT_HALF_BOUND_FACTOR` times it) and
+        ``covered`` (angle within it; ``None`` when the bound is unknown); ``None`` when
+        not calibrated by the plane fit or with fewer than 2 units.
     """
-    acc, gyr = _arrays(recording, reference_sensor)
-    windows = bt.quiet_stance_windows(acc, gyr, recording.sampling_rate_hz, order="time", **kwargs)
-    if not windows:
-        raise CalibrationError(f"{recording.name}: no quiet-stance window on {reference_sensor}")
-    return max(windows, key=lambda b: (b.stop - b.start, -b.start))
-
-
-def walking_windows(recording: RealRecording, reference_sensor: str, **kwargs) -> list[bt.Bout]:
-    """Straight walking bouts and turns (rejected) on the reference sensor.
-
-    Parameters
-    ----------
-    recording, reference_sensor
-        The recording and the sensor the bouts are found on.
-    **kwargs
-        Passed on to :func:`analysis.method.bouts.walking_bouts` (e.g. ``min_duration_s``).
-
-    Returns
-    -------
-    list of analysis.method.bouts.Bout
-        Walking bouts (rejected ones included, with the reason) and turns, in time order.
-    """
-    acc, gyr = _arrays(recording, reference_sensor)
-    return bt.walking_bouts(acc, gyr, recording.sampling_rate_hz, include_rejected=True, include_turns=True,
-                            **kwargs)
-
-
-def _straight(windows: Sequence[bt.Bout]) -> list[bt.Bout]:
-    """The walking bouts not rejected by the walking detector (turns excluded)."""
-    return [b for b in windows if b.kind == "walking" and b.accepted is not False]
-
-
-def straight_between_turns(windows: Sequence[bt.Bout], quiet: bt.Bout, n_samples: int, sampling_rate_hz: float,
-                           *, min_duration_s: float = SHORT_WALK_MIN_DURATION_S) -> list[bt.Bout]:
-    """The stretches between detected turns (after the quiet window), as walking candidates.
-
-    For recordings that walk back and forth over a few metres, where no straight part lasts
-    the 3 s / 4 steps of :func:`analysis.method.bouts.walking_bouts`; the turns themselves are
-    excluded, and each candidate is still gated on the paper's requirements per sensor.
-
-    Parameters
-    ----------
-    windows
-        Bouts of :func:`walking_windows` (only the turns are used).
-    quiet
-        The quiet-stance window; candidates start after it.
-    n_samples, sampling_rate_hz
-        Of the recording.
-    min_duration_s
-        Shortest stretch kept, s (:data:`SHORT_WALK_MIN_DURATION_S`).
-
-    Returns
-    -------
-    list of analysis.method.bouts.Bout
-        ``walking`` candidates (not yet gated), in time order.
-    """
-    turns = sorted((b for b in windows if b.kind == "turn"), key=lambda b: b.start)
-    edges = [quiet.stop] + [x for b in turns for x in (b.start, b.stop)] + [n_samples]
-    pieces = []
-    for start, stop in zip(edges[0::2], edges[1::2]):
-        start = max(start, quiet.stop)
-        if stop - start >= min_duration_s * sampling_rate_hz:
-            pieces.append(bt.Bout("walking", int(start), int(stop), start / sampling_rate_hz, stop / sampling_rate_hz,
-                                  rule=f"between detected turns, after quiet stance, at least {min_duration_s:g} s "
-                                       "(no 3 s straight walk in this recording)"))
-    return pieces
-
-
-def calibrate_sensor(recording: RealRecording, sensor_id: str, quiet: bt.Bout, candidates: Sequence[bt.Bout], *,
-                     right_axis=None, sign_rule: str | None = None, plane_source: str = "acc",
-                     estimator: str = "median") -> SensorResult:
-    """Gate every candidate bout on one sensor and calibrate from the accepted ones.
-
-    Parameters
-    ----------
-    recording, sensor_id
-        The sensor.
-    quiet
-        The quiet-stance window (sample indices) of the vertical.
-    candidates
-        Candidate bouts (turns are skipped).
-    right_axis, sign_rule, plane_source
-        Of :func:`analysis.method.calibration.calibrate_from_moments`.
-    estimator
-        Of the vertical (:func:`analysis.method.calibration.estimate_vertical`).
-
-    Returns
-    -------
-    SensorResult
-        With the calibration, or the reason for refusing it (no vertical, no accepted
-        bout with the bouts' reasons, or the calibration's error).
-    """
-    info = _info(recording, sensor_id)
-    acc, gyr = _arrays(recording, sensor_id)
-    result = SensorResult(sensor_id, info["segment"], info["side"], None)
-    try:
-        result.vertical = estimate_vertical(acc[quiet.slice], estimator=estimator)
-    except CalibrationError as error:
-        result.reason = f"vertical: {error}"
-        return result
-    fs = recording.sampling_rate_hz
-    options = {"plane_source": plane_source}
-    for bout in candidates:
-        if bout.kind == "turn":
-            continue
-        gated = bt.gate(bout, acc, gyr, fs, result.vertical, right_axis=right_axis, **options)
-        result.bouts.append(gated)
-        if gated.accepted:
-            result.moments.append(reduce_repetition(acc[bout.slice], gyr[bout.slice], sampling_rate_hz=fs))
-    if not result.moments:
-        reasons = sorted({b.reason for b in result.bouts if not b.accepted})
-        result.reason = "no accepted bout: " + ("; ".join(reasons) if reasons else "no candidate bout")
-        return result
-    try:
-        result.calibration = calibrate_from_moments(result.vertical, result.moments, right_axis=right_axis,
-                                                    sign_rule=sign_rule, plane_source=plane_source)
-    except CalibrationError as error:
-        result.reason = str(error)
-    return result
+    if not result.calibrated or result.method == METHOD_WALKING_DIRECTION or len(moments) < 2:
+        return None
+    halves = split_half(result.vertical, list(moments), right_axis=result.matrix[1])
+    total = None if result.uncertainty is None else result.uncertainty.total_deg
+    bound = None if total is None else SPLIT_HALF_BOUND_FACTOR * total
+    return {"units_first": halves["bouts_first"], "units_second": halves["bouts_second"],
+            "angle_deg": halves["angle_deg"], "total_deg": total, "predicted_bound_deg": bound,
+            "covered": None if bound is None else bool(halves["angle_deg"] <= bound)}
 
 
 # --- OpenSense -----------------------------------------------------------------------------
 
 
+def opensense_strides(recording: RealRecording, *, turn_reference: str, stride_reference: str,
+                      start: int) -> tuple[list[tuple[int, int]], pd.DataFrame]:
+    """Strides of straight walking cut on one sensor, judged straight on another (module notes).
+
+    Parameters
+    ----------
+    recording
+        The recording (synchronous sensors).
+    turn_reference, stride_reference
+        Sensor ids: the heading change is measured on the first, the strides cut on the second.
+    start
+        First sample of the walking (the end of the quiet stance).
+
+    Returns
+    -------
+    tuple
+        The kept ``(start, stop)`` windows, and a table of every stride with its
+        ``heading_change_deg`` and ``kept``.
+    """
+    fs = recording.sampling_rate_hz
+    acc, gyr = _arrays(recording, stride_reference)
+    walk = bt.Bout("walking", int(start), acc.shape[0], start / fs, acc.shape[0] / fs, {}, "after quiet stance")
+    strides = bt.split_strides(acc, gyr, fs, walk, step_frequency_hz=SLOW_STEP_FREQUENCY_HZ)
+    t_acc, t_gyr = _arrays(recording, turn_reference)
+    rows = []
+    for stride in strides:  # loop over strides (one heading window each)
+        change = bt.heading_change(t_acc, t_gyr, fs, window_s=(stride.stop - stride.start) / fs,
+                                   smoothing_s=1.0 / fs)[(stride.start + stride.stop) // 2]
+        rows.append({"start": stride.start, "stop": stride.stop, "start_s": stride.start_s, "stop_s": stride.stop_s,
+                     "heading_change_deg": float(change),
+                     "kept": bool(abs(change) <= bt.WALK_MAX_HEADING_CHANGE_DEG)})
+    table = pd.DataFrame(rows)
+    kept = [(int(r.start), int(r.stop)) for r in table.itertuples() if r.kept] if len(table) else []
+    return kept, table
+
+
 def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, turn_reference: str | None = None,
                       quiet_reference: str | None = None) -> dict:
-    """All OpenSense checks: vertical vs Xsens, calibration per sensor, headings, split-half, equivariance.
+    """All OpenSense checks through the automatic pipeline (module notes).
 
     Parameters
     ----------
@@ -354,168 +264,225 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
     rng
         For the random rotations of the equivariance check.
     turn_reference, quiet_reference
-        Sensor ids the turns and walking / the quiet stance are found on (default the
-        pelvis / the right shank).
+        Sensor ids the turns / the quiet stance and strides are found on (default the pelvis
+        / the right shank).
 
     Returns
     -------
     dict
-        ``quiet`` (the window), ``windows`` (turns and walking candidates), ``results``
-        (sensor id -> :class:`SensorResult`), the tables ``vertical``, ``calibration``,
-        ``headings``, ``split_half``, ``equivariance``, and ``turn_reference``,
-        ``quiet_reference`` (sensor ids).
+        ``quiet`` (the bout), ``turns``, ``strides`` (table), ``results`` (sensor id ->
+        :class:`~analysis.method.auto.AutoCalibration`; trunk sensors with rule 6 on), the
+        tables ``vertical``, ``calibration``, ``headings`` (limbs), ``walking_direction``
+        (trunk against the limbs), ``split_half``, ``equivariance``, and the reference ids.
     """
     sensors = recording.sensors
+    fs = recording.sampling_rate_hz
     by_segment = sensors.set_index(["segment", "side"])["sensor_id"]
     turn_reference = turn_reference or by_segment.get(("waist", "none"))
     quiet_reference = quiet_reference or by_segment.get(("shank", "right"))
-    quiet = quiet_window(recording, quiet_reference)
-    windows = walking_windows(recording, turn_reference, min_duration_s=SHORT_WALK_MIN_DURATION_S,
-                              min_steps=SHORT_WALK_MIN_STEPS)
-    straight = _straight(windows)
-    if not straight:
-        straight = straight_between_turns(windows, quiet, recording.time_s.size, recording.sampling_rate_hz)
-        windows = windows + straight
-    hints = {row.sensor_id: parse_axis(row.right_axis) for row in sensors.itertuples(index=False)}
-    results = {sensor_id: calibrate_sensor(recording, sensor_id, quiet, straight, right_axis=hints[sensor_id])
-               for sensor_id in sensors["sensor_id"]}
-    return {"quiet": quiet, "windows": windows, "results": results,
-            "vertical": _vertical_vs_xsens(recording, results, quiet),
-            "calibration": pd.DataFrame([r.row() for r in results.values()]),
-            "headings": _headings(recording, results, quiet),
-            "split_half": _split_halves(results, hints),
-            "equivariance": _equivariance(recording, results, quiet, hints, rng),
-            "turn_reference": turn_reference, "quiet_reference": quiet_reference}
-
-
-def _vertical_vs_xsens(recording: RealRecording, results: dict, quiet: bt.Bout) -> pd.DataFrame:
-    """The vertical against the Xsens orientation filter's (global z up -> down = -up)."""
+    q_acc, q_gyr = _arrays(recording, quiet_reference)
+    quiet_bouts = [b for b in bt.find_bouts(q_acc, q_gyr, fs, transitions=False) if b.kind == "quiet_stance"]
+    if not quiet_bouts:
+        raise CalibrationError(f"{recording.name}: no quiet stance on {quiet_reference}")
+    quiet = max(quiet_bouts, key=lambda b: (b.n_samples, -b.start))
+    t_acc, t_gyr = _arrays(recording, turn_reference)
+    turns = [b for b in bt.find_bouts(t_acc, t_gyr, fs, transitions=False) if b.kind == "turn"]
+    kept, stride_table = opensense_strides(recording, turn_reference=turn_reference,
+                                           stride_reference=quiet_reference, start=quiet.stop)
+    results, moments, rows = {}, {}, []
+    for info in sensors.itertuples(index=False):  # loop over sensors
+        acc, gyr = _arrays(recording, info.sensor_id)
+        options = AutoOptions(walking_direction=info.segment in ("waist", "chest"))
+        result = calibrate_recording(acc, gyr, fs, right_axis=parse_axis(info.right_axis), segment=info.segment,
+                                     options=options, recording=recording.name, bouts=[quiet, *turns], strides=kept)
+        results[info.sensor_id] = result
+        moments[info.sensor_id] = _used_moments(acc, gyr, fs, result)
+        rows.append(_row(result, sensor_id=info.sensor_id, side=info.side))
+    orientation_at_rest = {sid: mean_rotation(np.asarray(recording.orientation[sid])[quiet.slice])
+                           for sid in sensors["sensor_id"]}
+    names = sensors[["sensor_id", "segment", "side"]]
     references = {sid: -global_up_in_sensor(np.asarray(recording.orientation[sid])[quiet.slice]).mean(axis=0)
                   for sid in results}
     verticals = {sid: r.vertical for sid, r in results.items() if r.vertical is not None}
-    return vertical_agreement(verticals, references).merge(
-        recording.sensors[["sensor_id", "segment", "side"]], on="sensor_id")
-
-
-def _headings(recording: RealRecording, results: dict, quiet: bt.Bout) -> pd.DataFrame:
-    """Forward axes in the global frame through the orientation at quiet stance (limbs only)."""
-    forward = {sid: r.calibration.matrix[0] for sid, r in results.items()
-               if r.calibration is not None and r.segment in ("thigh", "shank", "foot")}
-    sensor_to_global = {sid: mean_rotation(np.asarray(recording.orientation[sid])[quiet.slice]) for sid in forward}
-    return heading_spread(forward, sensor_to_global).merge(recording.sensors[["sensor_id", "segment", "side"]],
-                                                           on="sensor_id")
-
-
-def _split_halves(results: dict, hints: dict) -> pd.DataFrame:
+    limbs = {sid: r.matrix[0] for sid, r in results.items() if r.calibrated and r.segment in _LIMBS}
+    headings = heading_spread(limbs, orientation_at_rest).merge(names, on="sensor_id")
     halves = []
-    for sid, r in results.items():
-        if r.calibration is not None and len(r.moments) >= 2:
-            halves.append({"sensor_id": sid, "segment": r.segment, "side": r.side,
-                           **split_half(r.vertical, r.moments, right_axis=hints[sid])})
-    return pd.DataFrame(halves)
-
-
-def _equivariance(recording: RealRecording, results: dict, quiet: bt.Bout, hints: dict,
-                  rng: np.random.Generator) -> pd.DataFrame:
-    """Mean and max deviation from equivariance per vertical estimator, over the calibrated sensors."""
-    tables = []
-    for sid, r in results.items():
-        if r.calibration is not None:
+    for sid, result in results.items():
+        row = split_half_coverage(result, moments[sid])
+        if row is not None:
+            halves.append({"sensor_id": sid, **row})
+    equi = []
+    for sid, result in results.items():
+        if result.calibrated and result.method != METHOD_WALKING_DIRECTION:
             acc, _ = _arrays(recording, sid)
-            table = equivariance(acc[quiet.slice], r.moments, right_axis=hints[sid], n_rotations=20, rng=rng)
-            tables.append(table.assign(sensor_id=sid))
-    if not tables:
-        return pd.DataFrame()
-    return pd.concat(tables).groupby(["estimator"])["angle_deg"].agg(["mean", "max"]).reset_index()
+            equi.append(equivariance(_quiet_samples(acc, result), moments[sid], right_axis=result.matrix[1],
+                                     n_rotations=20, rng=rng).assign(sensor_id=sid))
+    return {"quiet": quiet, "turns": turns, "strides": stride_table, "results": results,
+            "vertical": vertical_agreement(verticals, references).merge(names, on="sensor_id"),
+            "calibration": pd.DataFrame(rows),
+            "headings": headings,
+            "walking_direction": _walking_vs_limbs(results, orientation_at_rest, headings, names),
+            "split_half": pd.DataFrame(halves).merge(names, on="sensor_id") if halves else pd.DataFrame(),
+            "equivariance": (pd.concat(equi).groupby("estimator")["angle_deg"].agg(["mean", "max"]).reset_index()
+                             if equi else pd.DataFrame()),
+            "turn_reference": turn_reference, "quiet_reference": quiet_reference}
+
+
+def _walking_vs_limbs(results: dict, orientation_at_rest: dict, headings: pd.DataFrame,
+                      names: pd.DataFrame) -> pd.DataFrame:
+    """Rule 6 on the trunk sensors: the axis found, against the calibrated limbs' headings (Xsens)."""
+    if len(headings):
+        angles = np.radians(headings["heading_deg"].to_numpy())
+        limb_mean = float(np.degrees(np.arctan2(np.sin(angles).mean(), np.cos(angles).mean())))
+    else:
+        limb_mean = np.nan
+    rows = []
+    for sid, result in results.items():
+        found = result.walking
+        if found is None:
+            continue
+        heading = heading_deg(orientation_at_rest[sid] @ found.forward)
+        rows.append({"sensor_id": sid, "status": result.status, "reason": result.reason,
+                     "n_strides": found.n_units, "horizontal_variance_ratio": found.variance_ratio,
+                     "bound_deg": found.bound_deg, "sign": found.sign_note, "heading_deg": heading,
+                     "limb_mean_heading_deg": limb_mean,
+                     "vs_limbs_deg": (heading - limb_mean + 180.0) % 360.0 - 180.0})
+    return pd.DataFrame(rows).merge(names, on="sensor_id") if rows else pd.DataFrame()
 
 
 # --- gaitmap -------------------------------------------------------------------------------
 
 
-def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFrame, strides: pd.DataFrame) -> dict:
-    """Feet: forward axis per stride against gaitmap's foot frame, toe-out from the mocap markers.
+def _foot_frames(mocap: pd.DataFrame, foot: str) -> tuple[Rotation, np.ndarray]:
+    """Marker foot frame (x heel to toe, z up from the heel-toe-5th-metatarsal plane) and the heel track."""
+    wide = mocap[mocap.foot == foot].pivot_table(index="sample", columns="marker", values=["x_m", "y_m", "z_m"])
+    point = {m: np.column_stack([wide[(c, m)] for c in ("x_m", "y_m", "z_m")]) for m in ("FCC", "TOE", "FM5")}
+    x = point["TOE"] - point["FCC"]
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    z = np.cross(point["FM5"] - point["FCC"], x)  # up for either foot when FM5 is lateral? sign fixed below
+    z *= np.sign(z[:, 2:3])
+    z -= np.sum(z * x, axis=1, keepdims=True) * x
+    z /= np.linalg.norm(z, axis=1, keepdims=True)
+    return Rotation.from_matrix(np.stack([x, np.cross(z, x), z], axis=2)), point["FCC"]
 
-    Each foot is its own reference: quiet stance (:data:`GAITMAP_QUIET_WINDOW_S` windows;
-    the recording starts walking at once, its only quiet stance, 1.8 s, is at the end) and
-    straight walking found on the foot, gated with the documented right axis.
+
+def _sensor_to_marker_frame(gyr: np.ndarray, imu_rate_hz: float, frames: Rotation, mocap_rate_hz: float):
+    """Fixed rotation ``Q`` (sensor -> marker foot frame) from the angular velocities, and its RMS residual.
+
+    The marker frame's angular velocity (central differences of its orientation, in its own
+    frame) against the gyroscope resampled at the mocap instants: ``w_marker = Q w_sensor``.
+    """
+    n = len(frames)
+    rates = (frames[:-2].inv() * frames[2:]).as_rotvec() * mocap_rate_hz / 2.0  # at samples 1..n-2
+    t = np.arange(1, n - 1) / mocap_rate_hz
+    t_imu = np.arange(gyr.shape[0]) / imu_rate_hz
+    inside = t <= t_imu[-1]
+    sensor = np.column_stack([np.interp(t[inside], t_imu, gyr[:, k]) for k in range(3)])
+    q = fixed_rotation(sensor, rates[inside])
+    residual = rates[inside] - sensor @ q.T
+    return q, float(np.degrees(np.sqrt(np.mean(np.sum(residual ** 2, axis=1)))))
+
+
+def _signed_heading_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Signed angle (deg) from horizontal ``b`` to horizontal ``a`` about global +z (z-up frame)."""
+    return float(np.degrees(np.arctan2(b[0] * a[1] - b[1] * a[0], a[:2] @ b[:2])))
+
+
+def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFrame, strides: pd.DataFrame) -> dict:
+    """Feet: the automatic calibration from walking, its forward axis against the mocap walking direction.
+
+    Each foot is its own reference: :func:`analysis.method.bouts.find_bouts` on the foot,
+    with quiet windows of :data:`GAITMAP_QUIET_WINDOW_S` (the only quiet stance, 1.8 s, is
+    at the end); the units are the strides of its straight walking; the documented right
+    axis is the hint.  The forward axis ``x0`` is taken into the marker foot frame by the
+    fixed rotation fitted between the gyroscope and the marker frame's angular velocity
+    (:func:`fixed_rotation`), then into the mocap frame through the marker frame at each
+    mocap sample of a unit, and its horizontal heading is compared with the heel's
+    displacement over the same unit (the walking direction).  The toe-out (heel-to-toe
+    axis against the same displacement) and gaitmap's own foot ``x`` axis are reported
+    beside it.
 
     Parameters
     ----------
     raw, rotated
-        :func:`analysis.real.gaitmap.read_gaitmap` of the device frame and of the foot
-        frame (the fixed rotation between them gives gaitmap's foot axis).
+        :func:`analysis.real.gaitmap.read_gaitmap` of the device frame and of the foot frame.
     mocap, strides
         :func:`~analysis.real.gaitmap.read_gaitmap_mocap`,
-        :func:`~analysis.real.gaitmap.read_gaitmap_stride_events`.
+        :func:`~analysis.real.gaitmap.read_gaitmap_stride_events` (gaitmap's own stride
+        events; only the toe-out table uses them).
 
     Returns
     -------
     dict
-        ``feet`` (one row per foot), ``per_stride`` (one calibration per stride event),
-        ``toe_out`` (mocap foot axis against the walking direction, per stride).
+        ``results`` (sensor id -> AutoCalibration), ``feet`` (one row per foot), ``per_stride``
+        (one row per accepted unit), ``split_half``, ``toe_out`` (per gaitmap stride).
     """
-    rows, per_stride = [], []
-    for sensor_id in raw.sensors["sensor_id"]:
-        row, strides_rows = _gaitmap_foot(raw, rotated, strides, sensor_id)
-        rows.append(row)
-        per_stride.extend(strides_rows)
-    return {"feet": pd.DataFrame(rows), "per_stride": pd.DataFrame(per_stride),
-            "toe_out": pd.DataFrame(_toe_out(mocap, strides, raw.sampling_rate_hz))}
-
-
-def _forward_swing_check(vertical: np.ndarray, moments: list, calibration: Calibration | None) -> str:
-    """The hint-free ``forward_swing`` sign rule against the calibration with the documented axis."""
-    try:
-        by_rule = calibrate_from_moments(vertical, moments, sign_rule="forward_swing")
-    except CalibrationError as error:
-        return f"refused: {str(error).split(';')[0]}"
-    agrees = calibration is not None and angle_between(by_rule.matrix, calibration.matrix) < 90
-    return f"{'agrees' if agrees else 'WRONG'} (skewness {by_rule.sign_confidence:.2f})"
-
-
-def _gaitmap_foot(raw: RealRecording, rotated: RealRecording, strides: pd.DataFrame,
-                  sensor_id: str) -> tuple[dict, list[dict]]:
-    """One foot: its row of the ``feet`` table and its per-stride rows."""
     fs = raw.sampling_rate_hz
-    side = _info(raw, sensor_id)["side"]
-    acc, gyr = _arrays(raw, sensor_id)
-    q = fixed_rotation(acc, np.array(rotated.acc[sensor_id]))  # raw -> gaitmap foot frame
-    try:
-        quiet = quiet_window(raw, sensor_id, window_s=GAITMAP_QUIET_WINDOW_S)
-    except CalibrationError:
-        return {"sensor_id": sensor_id, "side": side, "refused_because": "no quiet-stance window"}, []
-    straight = _straight(walking_windows(raw, sensor_id))
-    hint = parse_axis(_info(raw, sensor_id)["right_axis"])  # documented frame
-    result = calibrate_sensor(raw, sensor_id, quiet, straight, right_axis=hint)
-    calibration, vertical = result.calibration, result.vertical
-    # gaitmap's foot frame: x forward along the foot, expressed in the raw sensor frame
-    gaitmap_x = q.T @ np.array([1.0, 0.0, 0.0])
-    row = {"sensor_id": sensor_id, "side": side, "quiet_window_s": f"{quiet.start_s:.1f}-{quiet.stop_s:.1f}",
-           "walking_bouts": len(straight),
-           "accepted": sum(1 for b in result.bouts if b.accepted), "refused_because": result.reason}
-    if calibration is None:
-        return row, []
-    row.update({"forward_vs_gaitmap_foot_x_deg": _horizontal_angle(calibration.matrix[0], gaitmap_x, vertical),
-                "forward_swing_sign_rule": _forward_swing_check(vertical, result.moments, calibration),
-                "sagittal_fraction": calibration.sagittal_fraction,
-                "pitch_fraction": calibration.pitch_fraction})
-    per_stride = []
-    for stride in strides[strides.foot == side].itertuples():
-        segment = slice(int(stride.start), int(stride.end))
-        try:
-            single = calibrate_from_moments(vertical, reduce_repetition(acc[segment], gyr[segment],
-                                                                        sampling_rate_hz=fs),
-                                            right_axis=calibration.matrix[1])
-        except CalibrationError:
+    mocap_rate = 1.0 / float(np.median(np.diff(np.unique(mocap["time_s"]))))
+    results, feet, per_stride, halves = {}, [], [], []
+    for sensor_id in raw.sensors["sensor_id"]:
+        info = _info(raw, sensor_id)
+        acc, gyr = _arrays(raw, sensor_id)
+        found = [b for b in bt.find_bouts(acc, gyr, fs) if b.kind != "quiet_stance"]
+        quiet = bt.quiet_stance_windows(acc, gyr, fs, window_s=GAITMAP_QUIET_WINDOW_S, order="time")
+        hint = parse_axis(info["right_axis"])
+        result = calibrate_recording(acc, gyr, fs, right_axis=hint, segment="foot", recording=raw.name,
+                                     bouts=sorted(quiet + found, key=lambda b: b.start))
+        results[sensor_id] = result
+        row = _row(result, sensor_id=sensor_id, side=info["side"])
+        moments = _used_moments(acc, gyr, fs, result)
+        halves_row = split_half_coverage(result, moments)
+        if halves_row is not None:
+            halves.append({"sensor_id": sensor_id, "side": info["side"], **halves_row})
+        if result.calibrated:
+            frames, heel = _foot_frames(mocap, info["side"])
+            q, residual = _sensor_to_marker_frame(gyr, fs, frames, mocap_rate)
+            gaitmap_x = fixed_rotation(acc, np.array(rotated.acc[sensor_id])).T @ np.array([1.0, 0.0, 0.0])
+            stride_rows = _foot_per_unit(result, moments, q, frames, heel, fs, mocap_rate, gaitmap_x)
+            for r in stride_rows:
+                r.update(sensor_id=sensor_id, side=info["side"])
+            per_stride.extend(stride_rows)
+            angles = pd.DataFrame(stride_rows)
+            row.update({"gyr_fit_residual_deg_s": residual,
+                        "x0_vs_walking_direction_deg": float(angles["x0_vs_walking_direction_deg"].mean())
+                        if len(angles) else None,
+                        "x0_vs_walking_direction_sd_deg": float(angles["x0_vs_walking_direction_deg"].std())
+                        if len(angles) > 1 else None})
+        feet.append(row)
+    return {"results": results, "feet": pd.DataFrame(feet), "per_stride": pd.DataFrame(per_stride),
+            "split_half": pd.DataFrame(halves), "toe_out": pd.DataFrame(_toe_out(mocap, strides, fs))}
+
+
+def _foot_per_unit(result: AutoCalibration, moments: list, q: np.ndarray, frames: Rotation, heel: np.ndarray,
+                   fs: float, mocap_rate: float, gaitmap_x: np.ndarray) -> list[dict]:
+    """Per accepted unit: x0 (all units, and the unit alone) and gaitmap's x against the heel's displacement."""
+    x0 = result.matrix[0]
+    rows = []
+    used = result.used.sort_values("start")
+    for unit, single_moments in zip(used.itertuples(), moments):  # loop over units
+        a, b = int(round(unit.start / fs * mocap_rate)), int(round(unit.stop / fs * mocap_rate))
+        if b >= len(heel):
             continue
-        per_stride.append({"sensor_id": sensor_id, "side": side, "stride": int(stride.s_id),
-                           "forward_vs_gaitmap_foot_x_deg": _horizontal_angle(single.matrix[0], gaitmap_x, vertical),
-                           "forward_vs_all_strides_deg": angle_between(single.matrix, calibration.matrix)})
-    return row, per_stride
+        progression = heel[b] - heel[a]
+        through = frames[a:b].apply(np.tile(q @ x0, (b - a, 1))).mean(axis=0)
+        try:
+            alone = calibrate_from_moments(result.vertical, single_moments, right_axis=result.matrix[1]).matrix[0]
+        except CalibrationError:
+            alone = None
+        row = {"start_s": float(unit.start_s), "stop_s": float(unit.stop_s),
+               "x0_vs_walking_direction_deg": _signed_heading_deg(through, progression),
+               "gaitmap_x_vs_walking_direction_deg": _signed_heading_deg(
+                   frames[a:b].apply(np.tile(q @ gaitmap_x, (b - a, 1))).mean(axis=0), progression),
+               "stride_length_m": float(np.linalg.norm(progression[:2]))}
+        if alone is not None:
+            row["unit_x0_vs_walking_direction_deg"] = _signed_heading_deg(
+                frames[a:b].apply(np.tile(q @ alone, (b - a, 1))).mean(axis=0), progression)
+        rows.append(row)
+    return rows
 
 
 def _toe_out(mocap: pd.DataFrame, strides: pd.DataFrame, imu_rate_hz: float) -> list[dict]:
-    """Per stride: the heel-to-toe axis against the heel's displacement (deg, positive toward +y)."""
+    """Per gaitmap stride: the heel-to-toe axis against the heel's displacement (deg, positive toward +y)."""
     rows = []
     for foot, markers in mocap.groupby("foot"):
         wide = markers.pivot_table(index="sample", columns="marker", values=["x_m", "y_m"])
@@ -534,80 +501,8 @@ def _toe_out(mocap: pd.DataFrame, strides: pd.DataFrame, imu_rate_hz: float) -> 
     return rows
 
 
-def _horizontal_angle(a: np.ndarray, b: np.ndarray, vertical: np.ndarray) -> float:
-    """Signed angle (deg) from ``b`` to ``a`` about the vertical, both projected horizontally."""
-    v = vertical / np.linalg.norm(vertical)
-    a_h = a - (a @ v) * v
-    b_h = b - (b @ v) * v
-    return float(np.degrees(np.arctan2(np.cross(b_h, a_h) @ v, a_h @ b_h)))
-
-
-# --- Mobilise-D ----------------------------------------------------------------------------
-
-
-def analyse_mobgap(recordings: Sequence[RealRecording]) -> dict:
-    """Lower back: calibration from sit-to-stand transitions vs from walking (Objective 5 for the waist).
-
-    Bouts are found by :func:`analysis.method.bouts.find_bouts`; the vertical is that of the
-    quiet window closest to the median vertical of all of them (the upright one);
-    transitions use the ``forward_lean`` sign rule.
-
-    Parameters
-    ----------
-    recordings
-        From :func:`analysis.real.mobilised.read_mobgap` (one sensor each).
-
-    Returns
-    -------
-    dict
-        ``summary`` (one row per recording; ``sit_to_stand_vs_walking_deg`` only when some
-        recording has both calibrations) and ``bouts`` (``(name, bouts found)`` per
-        recording).
-    """
-    rows, all_bouts = [], []
-    for recording in recordings:
-        sensor_id = recording.sensors["sensor_id"].iloc[0]
-        acc, gyr = _arrays(recording, sensor_id)
-        fs = recording.sampling_rate_hz
-        found = bt.find_bouts(acc, gyr, fs)
-        all_bouts.append((recording.name, found))
-        quiet = [b for b in found if b.kind == "quiet_stance"]
-        row = {"recording": recording.name, "quiet_windows": len(quiet),
-               "walking_bouts": sum(b.kind == "walking" and b.accepted is not False for b in found),
-               "transitions": sum(b.kind in _TRANSITION_KINDS for b in found)}
-        if not quiet:
-            row["result"] = "refused: no quiet-stance window"
-            rows.append(row)
-            continue
-        # the upright quiet window: the one whose vertical is closest to the median vertical of all
-        verticals = np.array([estimate_vertical(acc[b.slice]) for b in quiet])
-        typical = np.median(verticals, axis=0)
-        vertical = verticals[np.argmax(verticals @ typical)]
-        calibrations = {}
-        for label, kinds, rule in (("sit_to_stand", _TRANSITION_KINDS, "forward_lean"),
-                                   ("walking", ("walking",), None)):
-            candidates = [b for b in found if b.kind in kinds and b.accepted is not False]
-            gated = [bt.gate(b, acc, gyr, fs, vertical, sign_rule=rule) for b in candidates]
-            accepted = [b for b in gated if b.accepted]
-            row[f"{label}_accepted"] = f"{len(accepted)} of {len(gated)}"
-            if accepted:
-                moments = [reduce_repetition(acc[b.slice], gyr[b.slice], sampling_rate_hz=fs) for b in accepted]
-                try:
-                    calibrations[label] = calibrate_from_moments(vertical, moments, sign_rule=rule or "forward_lean")
-                except CalibrationError as error:
-                    row[f"{label}_refused"] = str(error)[:120]
-            else:
-                reasons = sorted({b.reason.split(";")[0] for b in gated})
-                row[f"{label}_refused"] = ("; ".join(reasons) if reasons else "no candidate bout")[:160]
-        if len(calibrations) == 2:
-            row["sit_to_stand_vs_walking_deg"] = angle_between(calibrations["sit_to_stand"].matrix,
-                                                               calibrations["walking"].matrix)
-        rows.append(row)
-    return {"summary": pd.DataFrame(rows), "bouts": all_bouts}
-
-
 def gaitmap_per_stride_table(gaitmap_result: dict) -> pd.DataFrame:
-    """The gaitmap feet per stride as mean ± SD per side: x0 vs gaitmap's foot x, per stride vs all strides, toe-out.
+    """The gaitmap feet per unit as mean ± SD per side: x0 and gaitmap's x vs the walking direction, toe-out.
 
     Parameters
     ----------
@@ -617,18 +512,63 @@ def gaitmap_per_stride_table(gaitmap_result: dict) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Columns ``quantity``, ``side``, ``formatted`` (mean ± SD, 2 decimals) and ``n``.  The
-        toe-out (foot axis vs the walking direction from the motion capture) is reported, not an
-        error of the calibration.
+        Columns ``quantity``, ``side``, ``formatted`` (mean ± SD, 2 decimals) and ``n``.
     """
     per_stride, toe_out = gaitmap_result["per_stride"], gaitmap_result["toe_out"].rename(columns={"foot": "side"})
     parts = [
-        (per_stride, "forward_vs_gaitmap_foot_x_deg", "x0 per stride vs gaitmap foot x (deg)"),
-        (per_stride, "forward_vs_all_strides_deg", "per stride vs all strides (deg)"),
-        (toe_out, "foot_axis_vs_progression_deg", "mocap toe-out: foot axis vs walking direction (deg)"),
+        (per_stride, "x0_vs_walking_direction_deg", "x0 (all units) vs mocap walking direction (deg)"),
+        (per_stride, "unit_x0_vs_walking_direction_deg", "x0 of the unit alone vs mocap walking direction (deg)"),
+        (per_stride, "gaitmap_x_vs_walking_direction_deg", "gaitmap foot x vs mocap walking direction (deg)"),
+        (toe_out, "foot_axis_vs_progression_deg", "mocap toe-out: heel-toe axis vs walking direction (deg)"),
     ]
-    frames = [summarise(frame, ["side"], column, 2).assign(quantity=label) for frame, column, label in parts]
+    frames = [summarise(frame, ["side"], column, 2).assign(quantity=label) for frame, column, label in parts
+              if column in frame.columns]
     return pd.concat(frames, ignore_index=True)[["quantity", "side", "formatted", "n"]]
+
+
+# --- Mobilise-D ----------------------------------------------------------------------------
+
+
+def analyse_mobgap(recordings: Sequence[RealRecording]) -> dict:
+    """Lower back through the automatic pipeline: sit-to-stand transitions and strides, with the uncertainty.
+
+    Parameters
+    ----------
+    recordings
+        From :func:`analysis.real.mobilised.read_mobgap` (one sensor each).
+
+    Returns
+    -------
+    dict
+        ``summary`` (one row per recording: :meth:`AutoCalibration.as_row` and counts),
+        ``results`` (name -> AutoCalibration), ``split_half``, ``bouts`` (``(name, bouts)``
+        of the units table per recording, for the figure).
+    """
+    rows, results, halves, bouts = [], {}, [], []
+    for recording in recordings:
+        sensor_id = recording.sensors["sensor_id"].iloc[0]
+        acc, gyr = _arrays(recording, sensor_id)
+        fs = recording.sampling_rate_hz
+        result = calibrate_recording(acc, gyr, fs, segment="lower_back", recording=recording.name)
+        results[recording.name] = result
+        units = result.units
+        rows.append(_row(result, recording=recording.name,
+                         quiet_bouts=int((units["kind"] == "quiet_stance").sum()),
+                         transitions_found=int(units["kind"].isin(("sit_to_stand", "stand_to_sit",
+                                                                   "transition")).sum())))
+        row = split_half_coverage(result, _used_moments(acc, gyr, fs, result))
+        if row is not None:
+            halves.append({"recording": recording.name, **row})
+        bouts.append((recording.name, _bouts_of(units, fs)))
+    return {"summary": pd.DataFrame(rows), "results": results, "split_half": pd.DataFrame(halves), "bouts": bouts}
+
+
+def _bouts_of(units: pd.DataFrame, fs: float) -> list[bt.Bout]:
+    """The units table as bouts (accepted solid, left out hatched) for the bout figure."""
+    kinds = {"stride": "walking"}
+    return [bt.Bout(kinds.get(r.kind, r.kind), int(r.start), int(r.stop), float(r.start_s), float(r.stop_s), {},
+                    "", accepted=bool(r.accepted) if r.role != "vertical" else None)
+            for r in units.itertuples()]
 
 
 # --- the summary table and the bout figure's panels ---------------------------------------
@@ -651,25 +591,49 @@ def summary(opensense_result: dict, gaitmap_result: dict, mobgap_result: dict) -
     return pd.DataFrame(rows, columns=["data set", "check", "result"])
 
 
+def _bound(value) -> str:
+    return "unknown (one unit)" if value is None or pd.isna(value) else f"±{value:.1f} deg"
+
+
+def _coverage_text(halves: pd.DataFrame, label) -> str:
+    if not len(halves):
+        return "no sensor with 2 or more units"
+    parts = []
+    for r in halves.itertuples():
+        bound = "no bound" if pd.isna(r.predicted_bound_deg) else \
+            f"bound {r.predicted_bound_deg:.1f} -> {'covered' if r.covered else 'NOT covered'}"
+        parts.append(f"{label(r)} {r.angle_deg:.1f} deg ({r.units_first}+{r.units_second} units; {bound})")
+    return "; ".join(parts)
+
+
 def _opensense_rows(result: dict) -> list[dict]:
     name = "OpenSense (8 Xsens)"
     rows = []
     vertical = result["vertical"]
     rows.append({"data set": name, "check": "quiet-stance vertical vs Xsens orientation vertical",
                  "result": f"median {vertical.angle_deg.median():.2f} deg, "
-                           f"max {vertical.angle_deg.max():.2f} deg (8 sensors)"})
-    calibration = result["calibration"]
-    ok = calibration[calibration.calibrated]
-    refused = calibration[~calibration.calibrated]
-    calibrated = ", ".join(ok.segment + "_" + ok.side.str[0])
-    refusals = "; ".join(f"{r.segment}_{r.side[0]}: {_short(r.refused_because)}" for r in refused.itertuples())
-    rows.append({"data set": name, "check": "calibration from straight walking (turns excluded)",
-                 "result": f"{len(ok)} of {len(calibration)} calibrated ({calibrated}); refused: {refusals}"})
+                           f"max {vertical.angle_deg.max():.2f} deg ({len(vertical)} sensors)"})
+    table = result["calibration"]
+    strides = result["strides"]
+    ok = table[table.status == "calibrated"]
+    refused = table[table.status != "calibrated"]
+    short = lambda r: f"{r.segment}_{r.side[0]}"  # noqa: E731
+    calibrated = ", ".join(f"{short(r)} ({r.n_units} units, {_bound(r.total_deg)})" for r in ok.itertuples())
+    refusals = "; ".join(f"{short(r)}: {_short(r.reason)}" for r in refused.itertuples())
+    rows.append({"data set": name, "check": "automatic calibration from straight strides (calibrate_recording)",
+                 "result": f"{len(ok)} of {len(table)} calibrated: {calibrated}; refused: {refusals} "
+                           f"[{int(strides.kept.sum())} of {len(strides)} strides straight]"})
     headings = result["headings"]
     if len(headings):
         rows.append({"data set": name, "check": "forward axis x0 in the global frame, spread across limb sensors",
                      "result": f"max |deviation| {headings.deviation_deg.abs().max():.1f} deg "
                                f"over {len(headings)} sensors (Xsens heading itself good to ~10-15 deg indoors)"})
+    walking = result["walking_direction"]
+    for r in walking.itertuples():
+        rows.append({"data set": name, "check": f"{r.segment}: walking direction (rule 6) vs limbs' heading",
+                     "result": f"{r.vs_limbs_deg:+.1f} deg from the limbs' mean heading ({r.n_strides} strides, "
+                               f"variance ratio {r.horizontal_variance_ratio:.2f}, bound {_bound(r.bound_deg)}); "
+                               f"{r.status}{': ' + _short(r.reason.split(': ')[-1]) if r.reason else ''}"})
     equi = result["equivariance"]
     if len(equi):
         by = equi.set_index("estimator")["max"]
@@ -677,50 +641,50 @@ def _opensense_rows(result: dict) -> list[dict]:
                      "result": f"coordinate-wise median off by up to {by.get('median', np.nan):.3f} deg; mean "
                                f"{_tiny(by.get('mean', np.nan))}, geometric median "
                                f"{_tiny(by.get('geometric_median', np.nan))}"})
-    halves = result["split_half"]
-    if len(halves):
-        rows.append({"data set": name, "check": "split-half (first vs second half of the bouts)",
-                     "result": ", ".join(f"{r.segment}_{r.side[0]} {r.angle_deg:.1f} deg"
-                                         for r in halves.itertuples())})
+    rows.append({"data set": name, "check": "split-half (first vs second half of the units) vs 2 x stated bound",
+                 "result": _coverage_text(result["split_half"], short)})
     return rows
 
 
 def _gaitmap_rows(result: dict) -> list[dict]:
     name = "gaitmap (feet + mocap)"
     rows = []
-    strides = result["per_stride"]
-    toe = result["toe_out"]
+    per = result["per_stride"]
     for foot in result["feet"].itertuples():
-        if foot.refused_because:
-            rows.append({"data set": name, "check": f"{foot.side} foot", "result": f"refused: {foot.refused_because}"})
+        if foot.status != "calibrated":
+            rows.append({"data set": name, "check": f"{foot.side} foot", "result": f"refused: {foot.reason}"})
             continue
-        per = strides[strides.side == foot.side]
-        toe_side = toe[toe.foot == foot.side]
-        rows.append({"data set": name, "check": f"{foot.side} foot: x0 vs gaitmap's foot x axis",
-                     "result": f"{foot.forward_vs_gaitmap_foot_x_deg:+.1f} deg over all bouts; per stride "
-                               f"{per.forward_vs_gaitmap_foot_x_deg.mean():+.1f} ± "
-                               f"{per.forward_vs_gaitmap_foot_x_deg.std():.1f} deg "
-                               f"(n = {len(per)}); mocap toe-out {toe_side.foot_axis_vs_progression_deg.mean():+.1f} ± "
-                               f"{toe_side.foot_axis_vs_progression_deg.std():.1f} deg (reported, not error); "
-                               f"forward_swing sign rule: {foot.forward_swing_sign_rule}"})
+        units = per[per.side == foot.side]
+        rows.append({"data set": name, "check": f"{foot.side} foot: x0 vs mocap walking direction",
+                     "result": f"{foot.x0_vs_walking_direction_deg:+.1f} ± {foot.x0_vs_walking_direction_sd_deg:.1f} "
+                               f"deg over {len(units)} strides (x0 from {foot.n_units} units, "
+                               f"{_bound(foot.total_deg)}; "
+                               f"unit alone {units.unit_x0_vs_walking_direction_deg.std():.1f} deg SD); "
+                               f"gaitmap foot x {units.gaitmap_x_vs_walking_direction_deg.mean():+.1f} deg; "
+                               f"gyro-to-marker fit residual {foot.gyr_fit_residual_deg_s:.0f} deg/s RMS"})
+    toe = result["toe_out"]
+    if len(toe):
+        rows.append({"data set": name, "check": "mocap toe-out (heel-toe axis vs walking direction; not an error)",
+                     "result": ", ".join(f"{side} {g.foot_axis_vs_progression_deg.mean():+.1f} ± "
+                                         f"{g.foot_axis_vs_progression_deg.std():.1f} deg"
+                                         for side, g in toe.groupby("foot"))})
+    rows.append({"data set": name, "check": "split-half (first vs second half of the units) vs 2 x stated bound",
+                 "result": _coverage_text(result["split_half"], lambda r: f"{r.side} foot")})
     return rows
 
 
 def _mobgap_rows(result: dict) -> list[dict]:
+    name = "Mobilise-D (lower back)"
     rows = []
-    for row in result["summary"].to_dict("records"):
-        parts = []
-        for label in ("sit_to_stand", "walking"):
-            if f"{label}_accepted" in row and isinstance(row.get(f"{label}_accepted"), str):
-                parts.append(f"{label.replace('_', '-')} bouts accepted {row[f'{label}_accepted']}")
-            refusal = row.get(f"{label}_refused")
-            if isinstance(refusal, str):
-                parts.append(f"{label.replace('_', '-')} refused: {_short(refusal)}")
-        if isinstance(row.get("result"), str):
-            parts.append(row["result"])
-        if pd.notna(row.get("sit_to_stand_vs_walking_deg", np.nan)):
-            parts.append(f"sit-to-stand vs walking {row['sit_to_stand_vs_walking_deg']:.1f} deg")
-        rows.append({"data set": "Mobilise-D (lower back)", "check": row["recording"], "result": "; ".join(parts)})
+    for row in result["summary"].itertuples():
+        if row.status == "calibrated":
+            text = (f"calibrated from {row.n_units} of {row.n_candidates} units ({row.n_transitions} transitions, "
+                    f"{row.n_strides} strides), {_bound(row.total_deg)}; sign {row.sign_rule}")
+        else:
+            text = f"refused: {_short(row.reason, 110)}"
+        rows.append({"data set": name, "check": row.recording, "result": text})
+    rows.append({"data set": name, "check": "split-half (first vs second half of the units) vs 2 x stated bound",
+                 "result": _coverage_text(result["split_half"], lambda r: r.recording.split("_Test")[0])})
     return rows
 
 
@@ -735,14 +699,15 @@ def _short(text: str, limit: int = 70) -> str:
     return first if len(first) <= limit else first[: limit - 1] + "…"
 
 
+
+
 def bout_panels(opensense_recording: RealRecording, opensense_result: dict,
                 mobgap_recordings: Sequence[RealRecording], mobgap_result: dict) -> list[dict]:
     """The panels of the bout figure (:func:`analysis.study.figures.figure_bouts`).
 
     OpenSense: the turn reference (pelvis) and the quiet reference (right shank), each with
-    the quiet window, the turns and that sensor's gated walking candidates.  Mobilise-D:
-    every recording with a quiet-stance window (the others are refused before any bout is
-    gated), with all the bouts found in it.
+    the quiet stance, the turns and that sensor's units (accepted solid, left out hatched).
+    Mobilise-D: every recording with a quiet-stance bout, with its units.
 
     Parameters
     ----------
@@ -757,13 +722,15 @@ def bout_panels(opensense_recording: RealRecording, opensense_result: dict,
         ``title``, ``time_s``, ``acc``, ``gyr`` (the sensor's signals), ``bouts``.
     """
     panels = []
-    turns = [b for b in opensense_result["windows"] if b.kind == "turn"]
+    fs = opensense_recording.sampling_rate_hz
     for sid in (opensense_result["turn_reference"], opensense_result["quiet_reference"]):
         result = opensense_result["results"][sid]
+        info = _info(opensense_recording, sid)
         acc, gyr = _arrays(opensense_recording, sid)
-        panels.append({"title": f"OpenSense {result.segment} ({result.side}) {sid}",
+        units = result.units[result.units["role"] == "motion"]
+        panels.append({"title": f"OpenSense {info['segment']} ({info['side']}) {sid}",
                        "time_s": opensense_recording.time_s, "acc": acc, "gyr": gyr,
-                       "bouts": [opensense_result["quiet"], *turns, *result.bouts]})
+                       "bouts": [opensense_result["quiet"], *opensense_result["turns"], *_bouts_of(units, fs)]})
     by_name = {recording.name: recording for recording in mobgap_recordings}
     for name, found in mobgap_result["bouts"]:
         if not any(b.kind == "quiet_stance" for b in found):

@@ -78,74 +78,103 @@ def test_fixed_rotation_recovers_the_documented_gaitmap_device_to_foot_rotation(
 
 
 @pytest.mark.real_data
-def test_opensense_vertical_agrees_with_xsens_and_the_trunk_is_refused(opensense_result):
+def test_opensense_through_the_automatic_pipeline(opensense_result):
     result = opensense_result
     assert len(result["vertical"]) == 8 and result["vertical"]["angle_deg"].max() < 1.0
     table = result["calibration"].set_index(["segment", "side"])
-    # pelvis and torso do not move in a sagittal plane when walking: refused, not a confident matrix
-    assert not table.loc[("waist", "none"), "calibrated"] and not table.loc[("chest", "none"), "calibrated"]
-    assert table["calibrated"].any()
+    assert set(table["status"]) <= {"calibrated", "refused"} and (table["status"] == "calibrated").any()
+    for row in table.itertuples():  # a refusal always says why, a calibration never does
+        assert (row.status == "refused") == bool(row.reason)
+    # every sensor saw the same stride windows (found once on the references)
+    kept = result["strides"]
+    assert kept["kept"].sum() >= 1 and (kept.loc[kept.kept, "heading_change_deg"].abs() <= 20).all()
+    for sid, auto in result["results"].items():
+        strides = auto.units[auto.units["kind"] == "stride"]
+        assert len(strides) == kept["kept"].sum(), sid
+    # pelvis and torso: rule 6 was tried, and its axis is reported against the limbs
+    walking = result["walking_direction"].set_index("segment")
+    assert set(walking.index) == {"waist", "chest"}
+    assert walking["n_strides"].min() >= 1 and walking["vs_limbs_deg"].notna().all()
     equi = result["equivariance"].set_index("estimator")["max"]
     assert equi["geometric_median"] < 1e-9 and equi["mean"] < 1e-9 and equi["median"] > 1e-4
 
 
 @pytest.mark.real_data
-def test_gaitmap_feet_are_calibrated_and_compared_per_stride(gaitmap_device, gaitmap_foot):
+def test_gaitmap_feet_against_the_mocap_walking_direction(gaitmap_device, gaitmap_foot):
     from analysis.real import read_gaitmap_mocap, read_gaitmap_stride_events
 
     result = analyses.analyse_gaitmap(gaitmap_device, gaitmap_foot, read_gaitmap_mocap(), read_gaitmap_stride_events())
     feet = result["feet"]
-    assert len(feet) == 2 and (feet["refused_because"] == "").all()
-    assert len(result["per_stride"]) > 40
-    # the per-stride spread is a few degrees: the calibration is repeatable stride to stride
-    assert result["per_stride"]["forward_vs_all_strides_deg"].median() < 10
+    assert len(feet) == 2 and (feet["status"] == "calibrated").all()
+    assert (feet["n_units"] >= 10).all() and (feet["total_deg"] < 15).all()
+    per = result["per_stride"]
+    assert len(per) == feet["n_units"].sum() and (per["stride_length_m"] > 0.5).all()
+    # the angles are physical: forward, not reversed, within a few tens of degrees of travel
+    assert per["x0_vs_walking_direction_deg"].abs().max() < 45
+    halves = result["split_half"]
+    assert len(halves) == 2 and halves["covered"].notna().all()
 
 
 @pytest.mark.real_data
-def test_mobgap_walking_lower_back_is_refused(mobgap_result):
+def test_mobgap_is_refused_with_reasons_and_tables_its_units(mobgap_result):
     summary = mobgap_result["summary"].set_index("recording")
-    gated = summary[summary["walking_accepted"].notna()]
-    assert len(gated) >= 2  # recordings whose walking bouts were gated at all
+    assert len(summary) == 3
+    assert summary.loc["HA_001_TimeMeasure1_Test5_Trial1", "reason"].startswith("no quiet stance")
     for name, row in summary.iterrows():
-        if pd.isna(row["walking_accepted"]):  # refused before any bout was gated
-            assert row["result"] == "refused: no quiet-stance window", name
-        else:  # no walking bout accepted, and the reason is given
-            assert row["walking_accepted"].startswith("0 of "), name
-            assert isinstance(row["walking_refused"], str) and row["walking_refused"], name
-    assert "fails requirement 1" in summary.loc["MS_001_TimeMeasure1_Test11_Trial1", "walking_refused"]
-    # so no recording has a sit-to-stand vs walking comparison (the column exists only with one)
-    assert "sit_to_stand_vs_walking_deg" not in summary.columns
+        assert (row["status"] == "refused") == bool(row["reason"]), name
+    assert summary.loc["HA_001_TimeMeasure1_Test11_Trial1", "n_transitions"] >= 1
 
 
 @pytest.mark.real_data
-def test_bout_panels_show_the_references_and_the_gated_mobgap_recordings(opensense, opensense_result, mobgap,
-                                                                         mobgap_result):
+def test_bout_panels_show_the_references_and_the_mobgap_recordings(opensense, opensense_result, mobgap,
+                                                                   mobgap_result):
     panels = analyses.bout_panels(opensense, opensense_result, mobgap, mobgap_result)
     turn, quiet = opensense_result["turn_reference"], opensense_result["quiet_reference"]
-    assert [p["title"] for p in panels] == [
-        f"OpenSense waist (none) {turn}", f"OpenSense shank (right) {quiet}",
-        "Mobilise-D HA_001_TimeMeasure1_Test11_Trial1", "Mobilise-D MS_001_TimeMeasure1_Test11_Trial1"]
+    assert [p["title"] for p in panels][:2] == [f"OpenSense waist (none) {turn}", f"OpenSense shank (right) {quiet}"]
     np.testing.assert_array_equal(panels[1]["acc"], opensense.acc[quiet])
     kinds = [b.kind for b in panels[0]["bouts"]]
-    assert kinds[0] == "quiet_stance" and kinds.count("turn") == 5
-    assert panels[0]["bouts"][6:] == opensense_result["results"][turn].bouts
-    found = dict(mobgap_result["bouts"])
-    assert panels[3]["bouts"] == list(found["MS_001_TimeMeasure1_Test11_Trial1"])
+    assert kinds[0] == "quiet_stance" and kinds.count("turn") == len(opensense_result["turns"]) >= 1
     for panel in panels:
         assert panel["acc"].shape == panel["gyr"].shape == (panel["time_s"].size, 3)
+
+
+def test_split_half_bound_is_twice_the_stated_one():
+    assert analyses.SPLIT_HALF_BOUND_FACTOR == 2.0  # sqrt(2) per half, sqrt(2) for the difference
 
 
 def test_gaitmap_per_stride_table_on_known_values():
     per_stride = pd.DataFrame({
         "side": ["left", "left", "right"],
-        "forward_vs_gaitmap_foot_x_deg": [20.0, 24.0, -22.0],
-        "forward_vs_all_strides_deg": [1.0, 3.0, 2.0],
+        "x0_vs_walking_direction_deg": [-4.0, -6.0, 7.0],
+        "unit_x0_vs_walking_direction_deg": [-3.0, -7.0, 8.0],
+        "gaitmap_x_vs_walking_direction_deg": [20.0, 24.0, -22.0],
     })
     toe_out = pd.DataFrame({"foot": ["left", "right"], "foot_axis_vs_progression_deg": [12.0, -7.0]})
     table = analyses.gaitmap_per_stride_table({"per_stride": per_stride, "toe_out": toe_out})
     assert list(table.columns) == ["quantity", "side", "formatted", "n"]
-    assert len(table) == 6
-    left_x = table[(table.side == "left") & table.quantity.str.startswith("x0 per stride")]
-    assert left_x["formatted"].item() == "22.00 ± 2.83" and left_x["n"].item() == 2
+    assert len(table) == 8
+    left_x = table[(table.side == "left") & table.quantity.str.startswith("x0 (all units)")]
+    assert left_x["formatted"].item() == "-5.00 ± 1.41" and left_x["n"].item() == 2
     toe = table[table.quantity.str.startswith("mocap toe-out")]
     assert toe["formatted"].tolist() == ["12.00", "-7.00"]
+
+
+def test_sensor_to_marker_rotation_and_signed_heading_on_a_known_case():
+    # marker frames rotating with a known body-frame rate; the sensor is mounted by a known Q
+    rate = 100.0
+    t = np.arange(400) / rate
+    w_marker = np.column_stack([3 * np.sin(2 * np.pi * t), 2 * np.cos(3 * t), 1.0 + 0 * t])  # rad/s, marker frame
+    steps = Rotation.from_rotvec(w_marker[:-1] / rate)
+    frames = [Rotation.identity()]
+    for step in steps:  # exact integration of the body-frame rate
+        frames.append(frames[-1] * step)
+    frames = Rotation.concatenate(frames)
+    q = Rotation.from_euler("xyz", [30.0, -50.0, 100.0], degrees=True).as_matrix()
+    w_true = (frames[:-2].inv() * frames[2:]).as_rotvec() * rate / 2.0
+    gyr = np.vstack([w_true[:1], w_true, w_true[-1:]]) @ q  # w_sensor = Q^T w_marker
+    fitted, residual = analyses._sensor_to_marker_frame(gyr, rate, frames, rate)
+    np.testing.assert_allclose(fitted, q, atol=1e-9)
+    assert residual < 1e-6
+    # signed heading about +z (z up): from x to y is +90
+    assert analyses._signed_heading_deg(E_Y, E_X) == pytest.approx(90.0)
+    assert analyses._signed_heading_deg(E_X + 0.2 * E_Z, E_Y) == pytest.approx(-90.0)
