@@ -55,30 +55,17 @@ def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
-def _inside(path: Path, folder: Path) -> bool:
-    try:
-        path.relative_to(folder)
-    except ValueError:
-        return False
-    return True
-
-
 def _checked_output(out: Path, inputs: Sequence[Path], *, force: bool) -> Path:
     """The resolved output folder: never an input, inside one or holding one; replaced only with ``force``."""
     target = out.resolve()
     for source in inputs:
         source = source.resolve()
-        if target == source or _inside(target, source) or _inside(source, target):
+        if target == source or target.is_relative_to(source) or source.is_relative_to(target):
             raise InputError(f"--out {out} would overwrite or contain the input {source}; "
                              "choose a folder outside it")
-    if target.exists():
-        if not force:
-            raise InputError(f"{out} exists (pass --force to replace it)")
-        from analysis.layout import RECORDINGS_FILE
+    from analysis.layout import output_study_folder
 
-        if not target.is_dir() or (any(target.iterdir()) and not (target / RECORDINGS_FILE).is_file()):
-            raise InputError(f"{out} exists and is not a study folder; not replaced")
-    return target
+    return output_study_folder(out, replace=force, flag="--force", error=InputError)
 
 
 # --------------------------------------------------------------------------------------
@@ -182,7 +169,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                                  sign_rule=args.sign_rule, require_requirements=args.require_requirements)
     study = load_study(args.study, load_recordings=False)
     out = Path(args.out)
-    if _inside(out.resolve(), study.root.resolve()):
+    if out.resolve().is_relative_to(study.root.resolve()):
         raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
     subjects, sensors, static, motion = _selection(args, study)
     inputs = [calfile.file_record(study.root / name, study.root)
@@ -287,7 +274,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule))
     study = load_study(args.study, load_recordings=False)
     out = Path(args.out)
-    if _inside(out.resolve(), study.root.resolve()):
+    if out.resolve().is_relative_to(study.root.resolve()):
         raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
     sign = "rules" if args.sign_rule else "hint"
     result = calibrate_study_auto(study, options=options, sign=sign, subjects=args.subject, sensors=args.sensor,

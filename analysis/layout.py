@@ -51,7 +51,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from analysis.atomic import atomic_write
-from analysis.errors import StudyError
+from analysis.errors import AnalysisError, StudyError
 from analysis.frames import (
     ACC_UNIT_TO_M_S2,
     GYR_UNIT_TO_RAD_S,
@@ -89,6 +89,7 @@ __all__ = [
     "load_study",
     "read_recording",
     "write_recording",
+    "output_study_folder",
     "write_metadata_table",
 ]
 
@@ -1163,6 +1164,38 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
 # --------------------------------------------------------------------------------------
 # Writing (atomic: a failed write leaves any previous file intact)
 # --------------------------------------------------------------------------------------
+
+
+def output_study_folder(out_dir: str | Path, *, replace: bool, flag: str = "replace=True",
+                        error: type[AnalysisError] = StudyError, prefix: str = "") -> Path:
+    """The resolved folder a study may be written to: a new one, or with ``replace`` a study folder.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder to write.
+    replace : bool
+        Whether an existing folder may be replaced; it must then be a study (it holds
+        ``recordings.csv``) or empty, so that no other folder is ever replaced by a study.
+    flag : str
+        How the caller spells "replace" (e.g. ``--force``), for the message.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+    prefix : str
+        Put before the message (e.g. ``"to_study: "``).
+
+    Returns
+    -------
+    Path
+        ``out_dir`` resolved.
+    """
+    target = Path(out_dir).resolve()
+    if target.exists():
+        if not replace:
+            raise error(f"{prefix}{out_dir} exists (pass {flag} to replace it)")
+        if not target.is_dir() or (any(target.iterdir()) and not (target / RECORDINGS_FILE).is_file()):
+            raise error(f"{prefix}{out_dir} exists and is not a study folder; not replaced")
+    return target
 
 
 def write_metadata_table(path: str | Path, frame: pd.DataFrame) -> None:

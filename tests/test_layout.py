@@ -496,3 +496,23 @@ def test_nan_gap_report(study_dir: Path, start: int, length: int) -> None:
         r".*'shank_l\.gyr_y' has 2 NaN value\(s\), first gap starts at row 60",
     ):
         load_study(study_dir)
+
+
+def test_output_study_folder_replaces_only_studies(tmp_path):
+    from analysis.errors import InputError
+    from analysis.layout import output_study_folder
+
+    assert output_study_folder(tmp_path / "new", replace=False) == (tmp_path / "new").resolve()
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "recordings.csv").write_text("subject_id\n")
+    with pytest.raises(StudyError, match="exists \\(pass replace=True to replace it\\)"):
+        output_study_folder(study, replace=False)
+    assert output_study_folder(study, replace=True) == study.resolve()
+    (tmp_path / "empty").mkdir()
+    assert output_study_folder(tmp_path / "empty", replace=True) == (tmp_path / "empty").resolve()
+    other = tmp_path / "photos"
+    other.mkdir()
+    (other / "a.jpg").write_text("x")
+    with pytest.raises(InputError, match="x: .*photos exists and is not a study folder"):
+        output_study_folder(other, replace=True, flag="--force", error=InputError, prefix="x: ")

@@ -38,6 +38,7 @@ from analysis.layout import (
     SUBJECTS_FILE,
     TIME_COLUMN,
     load_study,
+    output_study_folder,
     write_metadata_table,
     write_recording,
 )
@@ -456,28 +457,16 @@ def _named_recordings(recordings) -> list[tuple[str, RealRecording]]:
     return items
 
 
-def _inside(path: Path, folder: Path) -> bool:
-    try:
-        path.relative_to(folder)
-    except ValueError:
-        return False
-    return True
-
-
 def _checked_target(out_dir: Path, *, overwrite: bool, allow_inside_repository: bool) -> Path:
     """The resolved study folder, refused inside the repository or over a non-study."""
     target = out_dir.resolve()
-    if _inside(target, ROOT.resolve()) and not allow_inside_repository:
+    if target.is_relative_to(ROOT.resolve()) and not allow_inside_repository:
         raise ReaderError(
             f"to_study: {out_dir} is inside the repository ({ROOT}); the shared data must not "
             "be copied into it (pass allow_inside_repository=True to do it anyway)"
         )
-    if target.exists():
-        if not overwrite:
-            raise ReaderError(f"to_study: {out_dir} exists (pass overwrite=True to replace it)")
-        if not target.is_dir() or (any(target.iterdir()) and not (target / RECORDINGS_FILE).is_file()):
-            raise ReaderError(f"to_study: {out_dir} exists and is not a study folder; not replaced")
-    return target
+    return output_study_folder(out_dir, replace=overwrite, flag="overwrite=True", error=ReaderError,
+                               prefix="to_study: ")
 
 
 def _check_same_sensors(items: Sequence[tuple[str, RealRecording]]) -> None:
