@@ -22,6 +22,7 @@ Nothing in an input folder is ever written; every output appears whole or not at
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -624,6 +625,9 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "imu-calib") -> int:
             parser.error(f"calibrate: {' and '.join(missing)} required (e.g. --out cal.json --motion T5 T6)")
     try:
         return args.handler(args)
+    except BrokenPipeError:  # the reader of our output went away (e.g. `imu-calib report cal.json | head`)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 0
     except AnalysisError as error:
         print(f"{prog} {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return EXIT_PROBLEM

@@ -318,3 +318,20 @@ def test_import_csv_folder_with_a_column_map(tmp_path):
         "imu1": {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gq"]}}}))
     result = run("import", "csv", source, "--map", column_map, "--out", tmp_path / "o3")
     assert_one_line_error(result, "trial_a.csv", "'gq'")
+
+
+def test_report_into_a_closed_pipe_is_not_an_error(calibrated, tmp_path):
+    # `imu-calib report cal.json | head -1`: the reader leaves after one line; the report of a
+    # large study (here 400 copies of the subject) is far longer than a pipe's buffer
+    doc = json.loads(calibrated["cal"].read_text())
+    doc["calibrations"] = [{**entry, "subject_id": f"S{copy}"} for copy in range(400) for entry in doc["calibrations"]]
+    large = tmp_path / "large.json"
+    large.write_text(json.dumps(doc))
+    command = [sys.executable, "-m", "analysis", "report", str(large)]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as process:
+        first = process.stdout.readline()
+        process.stdout.close()
+        stderr = process.stderr.read().decode()
+        status = process.wait()
+    assert first.startswith(b"calibration file")
+    assert status == 0 and "Broken pipe" not in stderr and "Traceback" not in stderr
