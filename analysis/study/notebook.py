@@ -21,8 +21,10 @@ import warnings
 from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
 import pandas as pd
 
+from analysis import paths
 from analysis.layout import Study
 from analysis.study.figures import use_style
 from analysis.study.pipeline import Prepared, prepare, resolve
@@ -69,14 +71,19 @@ def describe(study: Study) -> str:
             f"recordings: {len(study.recordings)}")
 
 
-def apply_display_options() -> None:
+def apply_display_options(**extra: int) -> None:
     """The notebook-wide options: FutureWarnings silenced, :data:`DISPLAY_OPTIONS`, the figure style.
 
     These change process-wide state (the ``warnings`` filters, pandas options, matplotlib
     rcParams); they are meant for a notebook's kernel.
+
+    Parameters
+    ----------
+    **extra : int
+        More pandas display options, without the ``display.`` prefix (e.g. ``max_colwidth=90``).
     """
     warnings.simplefilter("ignore", category=FutureWarning)
-    for option, value in DISPLAY_OPTIONS.items():
+    for option, value in {**DISPLAY_OPTIONS, **{f"display.{k}": v for k, v in extra.items()}}.items():
         pd.set_option(option, value)
     use_style()
 
@@ -102,4 +109,58 @@ def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Pat
                          study=prepared.study)
 
 
-__all__ = ["DISPLAY_OPTIONS", "NotebookSetup", "apply_display_options", "describe", "setup"]
+class RealDataSetup(NamedTuple):
+    """What :func:`setup_real_data` returns; unpacks as ``figures, datasets, available, rng``.
+
+    Attributes
+    ----------
+    figures
+        The folder of the tables and figures (absolute).
+    datasets
+        The folder of the shared real data sets.
+    available
+        Whether the three example data sets are there (:func:`analysis.real.available`).
+    rng
+        The notebook's seeded generator.
+    """
+
+    figures: Path
+    datasets: Path
+    available: bool
+    rng: np.random.Generator
+
+
+#: What the real-data notebook prints when the shared data sets are absent.
+REAL_DATA_SKIPPED = ("SKIPPED: the real data sets (../shared/datasets) are not present on this machine; "
+                     "nothing below runs.")
+
+
+def setup_real_data(datasets_dir: str | Path, figures_dir: str | Path, seed: int) -> RealDataSetup:
+    """Set up the real-data notebook: options, output folder, the data sets; print whether they are there.
+
+    Parameters
+    ----------
+    datasets_dir : str or Path
+        The shared data sets; empty: :data:`analysis.paths.SHARED_DATASETS`.
+    figures_dir : str or Path
+        The folder of the tables and figures (relative to the repository root or absolute).
+    seed : int
+        Seed of the notebook's generator.
+
+    Returns
+    -------
+    RealDataSetup
+        ``figures``, ``datasets``, ``available`` and ``rng``.
+    """
+    from analysis.real import available
+
+    apply_display_options(max_colwidth=90)
+    datasets = resolve(datasets_dir) if datasets_dir else paths.SHARED_DATASETS
+    found = available(datasets)
+    print("real data sets available:" if found else REAL_DATA_SKIPPED)
+    return RealDataSetup(figures=resolve(figures_dir), datasets=datasets, available=found,
+                         rng=np.random.default_rng(seed))
+
+
+__all__ = ["DISPLAY_OPTIONS", "REAL_DATA_SKIPPED", "NotebookSetup", "RealDataSetup", "apply_display_options",
+           "describe", "setup", "setup_real_data"]

@@ -4,6 +4,7 @@ import warnings
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -54,3 +55,32 @@ def test_describe_is_the_line_the_notebooks_print():
         recordings = [1] * 7
 
     assert describe(Study()) == "s subjects: 2 sensors: 3 recordings: 7"
+
+
+def test_setup_real_data_without_the_data_sets_says_skipped(restored_state, tmp_path, capsys):
+    from analysis.study.notebook import REAL_DATA_SKIPPED, setup_real_data
+
+    saved = pd.get_option("display.max_colwidth")
+    try:
+        figures, datasets, available, rng = setup_real_data(tmp_path / "none", tmp_path / "figs", seed=5)
+        assert pd.get_option("display.max_colwidth") == 90
+    finally:
+        pd.set_option("display.max_colwidth", saved)
+    assert capsys.readouterr().out == REAL_DATA_SKIPPED + "\n"
+    assert available is False and datasets == tmp_path / "none" and figures == tmp_path / "figs"
+    assert rng.integers(1 << 30) == np.random.default_rng(5).integers(1 << 30)
+
+
+def test_setup_real_data_finds_the_shared_data_sets(restored_state, tmp_path, capsys):
+    from analysis.real import available as real_available
+    from analysis.study.notebook import setup_real_data
+
+    if not real_available(paths.SHARED_DATASETS):
+        pytest.skip("the shared real data sets are not on this machine")
+    saved = pd.get_option("display.max_colwidth")
+    try:
+        _, datasets, available, _ = setup_real_data("", tmp_path / "figs", seed=0)
+    finally:
+        pd.set_option("display.max_colwidth", saved)
+    assert available is True and datasets == paths.SHARED_DATASETS
+    assert capsys.readouterr().out == "real data sets available:\n"
