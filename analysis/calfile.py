@@ -161,9 +161,13 @@ def software_record() -> dict:
     return {"name": "analysis", "version": __version__, "git_commit": commit}
 
 
-def _uncertainty(uncertainty: Mapping | None) -> dict:
+def _uncertainty(uncertainty) -> dict:
     if uncertainty is None:
         return {"heading": None, "total": None, "reason": UNCERTAINTY_NOT_COMPUTED}
+    if hasattr(uncertainty, "heading_deg"):  # an analysis.method.uncertainty.CalibrationUncertainty
+        uncertainty = {"heading": uncertainty.heading_deg, "total": uncertainty.total_deg,
+                       "reason": uncertainty.reason or None, "n_units": uncertainty.n_units,
+                       "units_to_halve": uncertainty.units_to_halve}
     return {"heading": _json_value(uncertainty.get("heading")), "total": _json_value(uncertainty.get("total")),
             "reason": uncertainty.get("reason"), "n_units": uncertainty.get("n_units"),
             "units_to_halve": uncertainty.get("units_to_halve")}
@@ -180,8 +184,7 @@ def _identity(subject_id: str, sensor_id: str, sensor: Mapping | None) -> dict:
 
 
 def calibration_entry(subject_id: str, sensor_id: str, calibration, *, repetitions: Sequence[tuple[str, int]],
-                      sensor: Mapping | None = None, uncertainty: Mapping | None = None,
-                      notes: Sequence[str] = ()) -> dict:
+                      sensor: Mapping | None = None, uncertainty=None, notes: Sequence[str] = ()) -> dict:
     """The ``calibrations`` entry of a sensor that was calibrated.
 
     Parameters
@@ -194,8 +197,10 @@ def calibration_entry(subject_id: str, sensor_id: str, calibration, *, repetitio
         ``(test, repetition)`` of every repetition whose moments went into it.
     sensor : mapping, optional
         The sensor's ``sensors.csv`` row (``segment``, ``side``, ``right_axis`` are copied).
-    uncertainty : mapping, optional
-        ``{"heading", "total"}`` 95 % bounds in degrees (and a ``reason``); default: not computed.
+    uncertainty : CalibrationUncertainty or mapping, optional
+        The bootstrap of :func:`analysis.method.uncertainty.calibration_uncertainty`, or a mapping
+        ``{"heading", "total"}`` of 95 % bounds in degrees (and ``reason``, ``n_units``,
+        ``units_to_halve``); default: not computed.
     notes : sequence of str
         Remarks (e.g. repetitions that could not be reduced).
 

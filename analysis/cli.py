@@ -26,7 +26,6 @@ import os
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -150,31 +149,49 @@ def _selection(args: argparse.Namespace, study):
     return subjects, sensors, static, motion
 
 
-def _file_of(study, subject: str, test: str, repetition: int) -> Path:
-    table = study.recordings
-    row = table[(table["subject_id"] == subject) & (table["test"] == test) & (table["repetition"] == repetition)]
-    return study.root / row["file"].iloc[0]
+def _calibration_out(out: str, study) -> Path:
+    """``--out`` of ``calibrate``: the calibration file, never inside the input study."""
+    path = Path(out)
+    if path.resolve().is_relative_to(study.root.resolve()):
+        raise InputError(f"--out {path} is inside the input study {study.root}; write it elsewhere")
+    return path
+
+
+def _metadata_inputs(study) -> list[dict]:
+    """The calibration file's ``inputs`` records of the study's three tables."""
+    from analysis import calfile
+    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE
+
+    names = (SUBJECTS_FILE, SENSORS_FILE, RECORDINGS_FILE)
+    return [calfile.file_record(study.root / name, study.root) for name in names]
+
+
+def _write_calibrations(out: Path, study, inputs, run_options: dict, entries: list[dict], what: str) -> int:
+    """Write the calibration file and say how many sensors were calibrated and refused."""
+    from analysis import calfile
+
+    calfile.write_calibration_file(out, study={"name": study.name, "path": study.root.resolve().as_posix()},
+                                   inputs=inputs, options=run_options, calibrations=entries)
+    calibrated = sum(entry["status"] == "calibrated" for entry in entries)
+    _say(f"wrote {out}: {calibrated} calibrated, {len(entries) - calibrated} refused ({what})")
+    return EXIT_OK
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     if args.auto:
         return _cmd_calibrate_auto(args)
     from analysis import calfile
-    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
-    from analysis.method.calibration import CalibrationOptions, calibrate_from_moments, estimate_vertical
-    from analysis.method.rotations import SubsetCalibrations
+    from analysis.layout import load_study
+    from analysis.method.calibration import CalibrationOptions, estimate_vertical
     from analysis.method.uncertainty import calibration_uncertainty
     from analysis.study.reduce import SegmentationSettings, reduce_recording
 
     options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
                                  sign_rule=args.sign_rule, require_requirements=args.require_requirements)
     study = load_study(args.study, load_recordings=False)
-    out = Path(args.out)
-    if out.resolve().is_relative_to(study.root.resolve()):
-        raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
+    out = _calibration_out(args.out, study)
     subjects, sensors, static, motion = _selection(args, study)
-    inputs = [calfile.file_record(study.root / name, study.root)
-              for name in (SUBJECTS_FILE, SENSORS_FILE, RECORDINGS_FILE)]
+    inputs = _metadata_inputs(study)
     jobs = [(s, args.static, static[s]) for s in subjects if s in static] + motion
     verticals: dict[tuple[str, str], np.ndarray] = {}
     vertical_failures: dict[tuple[str, str], str] = {}
@@ -184,7 +201,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         if not args.quiet:
             _say(f"calibrate {number}/{len(jobs)}: {subject} {test} repetition {repetition}")
         recording = study.load_recording(subject, test, repetition)
-        inputs.append(calfile.file_record(_file_of(study, subject, test, repetition), study.root))
+        inputs.append(calfile.file_record(recording.file, study.root))
         if test == args.static:
             for sensor_id in sensors:
                 try:
@@ -202,8 +219,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         for (subj, sensor_id, test_, rep), moment in reduced.moments.items():
             moments.setdefault((subj, sensor_id), {})[(test_, rep)] = moment
 
-    calibrate = partial(calibrate_from_moments, options=options)
-    entries, counts = [], {"calibrated": 0, "refused": 0}
+    entries = []
     rows = study.sensors.set_index("sensor_id")
     for subject in subjects:
         for sensor_id in sensors:
@@ -220,21 +236,16 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                 reason = f"no usable repetition of {', '.join(args.motion)}"
             if reason is None:
                 hint = None if args.sign_rule else study.right_axis_vector(sensor_id)
-                try:
-                    result = SubsetCalibrations(verticals[(subject, sensor_id)], reps, right_axis=hint,
-                                                calibrate=calibrate).full
+                try:  # the calibration from all the repetitions, and its bootstrap over them
+                    spread = calibration_uncertainty(verticals[(subject, sensor_id)], [reps[k] for k in labels],
+                                                     right_axis=hint, options=options, seed=0)
                 except CalibrationError as error:
                     reason = _one_line(error)
             if reason is None:
-                spread = calibration_uncertainty(verticals[(subject, sensor_id)], [reps[k] for k in labels],
-                                                 right_axis=hint, options=options, seed=0)
-                uncertainty = {"heading": spread.heading_deg, "total": spread.total_deg,
-                               "reason": spread.reason or None,
-                               "n_units": spread.n_units, "units_to_halve": spread.units_to_halve}
-                entries.append(calfile.calibration_entry(subject, sensor_id, result, uncertainty=uncertainty, **common))
+                entries.append(calfile.calibration_entry(subject, sensor_id, spread.calibration, uncertainty=spread,
+                                                         **common))
             else:
                 entries.append(calfile.refused_entry(subject, sensor_id, reason, **common))
-            counts[entries[-1]["status"]] += 1
     segmentation = SegmentationSettings()
     run_options = {
         "calibration": asdict(options),
@@ -249,17 +260,14 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                          "closing_s": segmentation.closing_s, "combine": segmentation.combine,
                          "rules": "analysis.protocol.DEFAULT_SEGMENTATION_DRIVERS"},
     }
-    calfile.write_calibration_file(out, study={"name": study.name, "path": study.root.resolve().as_posix()},
-                                   inputs=inputs, options=run_options, calibrations=entries)
-    _say(f"wrote {out}: {counts['calibrated']} calibrated, {counts['refused']} refused "
-         f"({len(subjects)} subject(s) x {len(sensors)} sensor(s))")
-    return EXIT_OK
+    return _write_calibrations(out, study, inputs, run_options, entries,
+                               f"{len(subjects)} subject(s) x {len(sensors)} sensor(s)")
 
 
 def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
     """``calibrate --auto``: every recording searched as unlabelled (:mod:`analysis.study.auto`)."""
     from analysis import calfile
-    from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, load_study
+    from analysis.layout import load_study
     from analysis.method.auto import (
         MAX_UNCERTAINTY_DEG,
         STANCE_MAX_ANGLE_FROM_WALKING_DEG,
@@ -274,20 +282,17 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
     options = AutoOptions(calibration=CalibrationOptions(
         static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule))
     study = load_study(args.study, load_recordings=False)
-    out = Path(args.out)
-    if out.resolve().is_relative_to(study.root.resolve()):
-        raise InputError(f"--out {out} is inside the input study {study.root}; write it elsewhere")
+    out = _calibration_out(args.out, study)
     sign = "rules" if args.sign_rule else "hint"
     result = calibrate_study_auto(study, options=options, sign=sign, subjects=args.subject, sensors=args.sensor,
                                   progress=not args.quiet)
     table = study.recordings
     by_file = {str(row.file): (row.test, int(row.repetition)) for row in table.itertuples(index=False)}
     chosen = table[table["subject_id"].isin(list(result.recordings))]
-    inputs = [calfile.file_record(study.root / name, study.root)
-              for name in (SUBJECTS_FILE, SENSORS_FILE, RECORDINGS_FILE)]
+    inputs = _metadata_inputs(study)
     inputs += [calfile.file_record(study.root / row.file, study.root) for row in chosen.itertuples(index=False)]
     rows = study.sensors.set_index("sensor_id")
-    entries, counts = [], {"calibrated": 0, "refused": 0}
+    entries = []
     for (subject, sensor_id), auto in result.calibrations.items():
         sensor = rows.loc[sensor_id].to_dict()
         units = auto.units
@@ -301,15 +306,11 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                   f"sign: {auto.sign_note}" if auto.sign_note else "sign: -", *auto.notes]
         repetitions = sorted({by_file[r] for r in used["recording"]}) if len(used) else []
         if auto.calibrated:
-            spread = auto.uncertainty
-            uncertainty = {"heading": spread.heading_deg, "total": spread.total_deg, "reason": spread.reason or None,
-                           "n_units": spread.n_units, "units_to_halve": spread.units_to_halve}
             entries.append(calfile.calibration_entry(subject, sensor_id, auto.calibration, repetitions=repetitions,
-                                                     sensor=sensor, uncertainty=uncertainty, notes=notes))
+                                                     sensor=sensor, uncertainty=auto.uncertainty, notes=notes))
         else:
             entries.append(calfile.refused_entry(subject, sensor_id, _one_line(auto.reason), repetitions=repetitions,
                                                  sensor=sensor, notes=notes))
-        counts[entries[-1]["status"]] += 1
     run_options = {
         "mode": "auto",
         "calibration": asdict(options.calibration),
@@ -325,11 +326,8 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                  "confidence": options.confidence, "seed": options.seed,
                  "rules": "analysis.method.auto (module docstring)"},
     }
-    calfile.write_calibration_file(out, study={"name": study.name, "path": study.root.resolve().as_posix()},
-                                   inputs=inputs, options=run_options, calibrations=entries)
-    _say(f"wrote {out}: {counts['calibrated']} calibrated, {counts['refused']} refused "
-         f"({len(result.recordings)} subject(s), every recording searched as unlabelled)")
-    return EXIT_OK
+    return _write_calibrations(out, study, inputs, run_options, entries,
+                               f"{len(result.recordings)} subject(s), every recording searched as unlabelled")
 
 
 # --------------------------------------------------------------------------------------
