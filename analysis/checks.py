@@ -18,6 +18,7 @@ import numpy as np
 from analysis.errors import AnalysisError, InputError
 
 __all__ = [
+    "imu_samples",
     "fixed_shape",
     "non_negative_int",
     "positive",
@@ -127,6 +128,31 @@ def vectors(
     if array.ndim != 2 or array.shape[1] != 3:
         raise error(f"{name}: expected an (N, 3) array, got shape {array.shape}")
     return _enough_finite_samples(array, name, min_samples, error)
+
+
+def imu_samples(acc: object, gyr: object, *, min_samples: int = 2,
+                error: type[AnalysisError] = InputError) -> tuple[np.ndarray, np.ndarray]:
+    """One sensor's accelerometer and gyroscope samples: two finite ``(N, 3)`` arrays of equal N.
+
+    Parameters
+    ----------
+    acc, gyr : array_like
+        Specific force (m/s^2) and angular velocity (rad/s), one row per sample.
+    min_samples : int
+        The least number of samples accepted.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``acc`` and ``gyr`` as by :func:`vectors`.
+    """
+    acc = vectors(acc, "acc", min_samples=min_samples, error=error)
+    gyr = vectors(gyr, "gyr", min_samples=min_samples, error=error)
+    if acc.shape != gyr.shape:
+        raise error(f"acc and gyr must have the same shape, got {acc.shape} and {gyr.shape}")
+    return acc, gyr
 
 
 def signal(

@@ -100,3 +100,12 @@ def test_runs_half_open(mask, expected):
 def test_runs_refuses_2d():
     with pytest.raises(InputError, match="1-D"):
         checks.runs(np.ones((2, 2), dtype=bool))
+
+
+def test_imu_samples_pairs_two_sensors_of_equal_length():
+    acc, gyr = checks.imu_samples(np.zeros((4, 3)), np.ones((4, 3)))
+    assert acc.shape == gyr.shape == (4, 3)
+    with pytest.raises(InputError, match=r"same shape, got \(4, 3\) and \(5, 3\)"):
+        checks.imu_samples(np.zeros((4, 3)), np.zeros((5, 3)))
+    with pytest.raises(InputError, match="acc: 1 samples, fewer than the 2 needed"):
+        checks.imu_samples(np.zeros((1, 3)), np.zeros((1, 3)))

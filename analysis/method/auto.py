@@ -107,6 +107,7 @@ from analysis.method.calibration import (
     estimate_vertical,
     reduce_repetition,
 )
+from analysis.method.rotations import vector_angle_deg
 from analysis.method.uncertainty import (
     DEFAULT_CONFIDENCE,
     DEFAULT_RESAMPLES,
@@ -470,7 +471,7 @@ def walking_direction(vertical, strides: Sequence[MotionMoments], *, right_axis=
         if hint.shape != (3,) or not np.all(np.isfinite(hint)) or not np.linalg.norm(hint) > 0:
             raise InputError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
         right = np.cross(down, forward)
-        angle = _angle_deg(right, hint)
+        angle = vector_angle_deg(right, hint)
         if min(angle, 180.0 - angle) <= MAX_HINT_ANGLE_DEG:
             resolved, note = True, "right_axis hint"
             forward = forward if angle <= 90.0 else -forward
@@ -485,21 +486,13 @@ def walking_direction(vertical, strides: Sequence[MotionMoments], *, right_axis=
         draws = rng.integers(0, n, size=(int(checks.positive(n_resamples, "n_resamples")), n))
         sums = scatter[draws].sum(axis=1)  # (R, 3, 3)
         axes = _principal(sums, down)[0]
-        angles = np.degrees(np.arccos(np.clip(np.abs(axes @ forward) / np.linalg.norm(axes, axis=1), 0.0, 1.0)))
+        angles = vector_angle_deg(axes, forward, sign_free=True)
         bound = float(np.quantile(angles, confidence) * small_sample_factor(n, confidence))
     return WalkingDirection(matrix, forward, ratio, n, bound, confidence, resolved, note)
 
 
 
 # --------------------------------------------------------------------------- candidates
-
-
-def _pair(acc, gyr) -> tuple[np.ndarray, np.ndarray]:
-    acc = checks.vectors(acc, "acc", min_samples=2)
-    gyr = checks.vectors(gyr, "gyr", min_samples=2)
-    if acc.shape != gyr.shape:
-        raise InputError(f"acc and gyr must have the same shape, got {acc.shape} and {gyr.shape}")
-    return acc, gyr
 
 
 def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "recording",
@@ -534,7 +527,7 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     InputError
         Bad arrays or sampling rate, a bout or stride outside the recording.
     """
-    acc, gyr = _pair(acc, gyr)
+    acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     n = len(acc)
     windows = [] if strides is None else [(int(a), int(b)) for a, b in strides]
@@ -587,10 +580,6 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
 # --------------------------------------------------------------------------- judging
 
 
-def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
-
-
 def _row(recording: str, kind: str, bout: Bout, role: str, accepted, reason: str, **figures) -> dict:
     row = {"recording": recording, "kind": kind, "start": bout.start, "stop": bout.stop,
            "start_s": bout.start_s, "stop_s": bout.stop_s, "role": role, "accepted": accepted,
@@ -613,7 +602,7 @@ def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions):
     tilt_from_walking = {}
     if walking_n:
         walking_down = -sum(c.walking_acc_sum for c in candidates) / walking_n
-        tilt_from_walking = {id(bout): _angle_deg(np.asarray(bout.figures["vertical"]), walking_down)
+        tilt_from_walking = {id(bout): vector_angle_deg(np.asarray(bout.figures["vertical"]), walking_down)
                              for _, bout, _ in quiet}
         standing = [q for q in quiet if tilt_from_walking[id(q[1])] <= opts.stance_max_angle_from_walking_deg]
     else:
@@ -628,7 +617,7 @@ def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions):
                       f"(> {opts.stance_max_angle_from_walking_deg:g}): sitting or lying, not standing")
             rows.append(_row(recording, "quiet_stance", bout, "vertical", False, reason, **extra))
             continue
-        tilt = _angle_deg(np.asarray(bout.figures["vertical"]), np.asarray(anchor.figures["vertical"]))
+        tilt = vector_angle_deg(np.asarray(bout.figures["vertical"]), np.asarray(anchor.figures["vertical"]))
         extra["tilt_from_anchor_deg"] = tilt
         if tilt > QUIET_MAX_TILT_DEG:
             rows.append(_row(recording, "quiet_stance", bout, "vertical", False,

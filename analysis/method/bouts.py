@@ -378,14 +378,6 @@ def _bout(kind: str, start: int, stop: int, rate: float, figures: dict, rule: st
 # --------------------------------------------------------------------------- validation
 
 
-def _as_pair(acc, gyr) -> tuple[np.ndarray, np.ndarray]:
-    acc = checks.vectors(acc, "acc", min_samples=2)
-    gyr = checks.vectors(gyr, "gyr", min_samples=2)
-    if acc.shape != gyr.shape:
-        raise ValueError(f"acc and gyr must have the same shape, got {acc.shape} and {gyr.shape}")
-    return acc, gyr
-
-
 def _samples(duration_s: float, rate: float, *, minimum: int = 1) -> int:
     return max(minimum, int(round(duration_s * rate)))
 
@@ -455,7 +447,7 @@ class _Motion:
 
 
 def _motion(acc, gyr, sampling_rate_hz, vertical_window_s: float = VERTICAL_WINDOW_S) -> _Motion:
-    acc, gyr = _as_pair(acc, gyr)
+    acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     vertical_window_s = checks.positive(vertical_window_s, "vertical_window_s")
     quaternions = _attitude_quaternions(gyr, rate)
@@ -515,7 +507,7 @@ def gravity_direction(
         (N, 3) unit vectors, sensor frame.
     """
     if method == "low-pass":
-        acc, _ = _as_pair(acc, gyr)
+        acc, _ = checks.imu_samples(acc, gyr)
         rate = checks.sampling_rate(sampling_rate_hz)
         return -_unit_rows(_moving_mean(acc, _samples(checks.positive(window_s, "window_s"), rate)))
     if method != "gyro-aided":
@@ -699,7 +691,7 @@ def quiet_stance_windows(
         with ``vertical_estimator``), ``tilt_deg`` (from the reference,
         if given), ``window_s``.
     """
-    acc, gyr = _as_pair(acc, gyr)
+    acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     window_s = checks.positive(window_s, "window_s")
     if order not in ("stillness", "time"):
@@ -1381,7 +1373,7 @@ def gate(
         e.g. no predominant plane), the bout is rejected with ``"calibration failed: ..."``
         and the message.
     """
-    acc, gyr = _as_pair(acc, gyr)
+    acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     if bout.stop > acc.shape[0]:
         raise ValueError(f"bout [{bout.start}, {bout.stop}) is outside the recording ({acc.shape[0]} samples)")
@@ -1499,7 +1491,7 @@ def split_strides(
         Bad arrays, an ``event`` other than ``"gyr"`` / ``"acc"``, a bout outside the recording,
         or no stride period (not periodic within ``step_frequency_hz``).
     """
-    acc, gyr = _as_pair(acc, gyr)
+    acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     if event not in ("gyr", "acc"):
         raise InputError(f"event must be 'gyr' or 'acc', got {event!r}")

@@ -69,6 +69,29 @@ def angle_between(ra, rb) -> np.ndarray | float:
     return rotation_angle_deg(ra @ np.swapaxes(rb, -1, -2))
 
 
+def vector_angle_deg(a, b, *, sign_free: bool = False) -> np.ndarray | float:
+    """Angle in degrees between 3-vectors (any length), accurate to rounding near 0 and 180.
+
+    Parameters
+    ----------
+    a, b
+        (3,) vectors or broadcastable stacks (..., 3).
+    sign_free : bool
+        Angle between the *lines* (0-90 deg): for axes whose sign is arbitrary, e.g. plane
+        normals.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        ``atan2(|a x b|, a . b)`` in degrees (0-180, or 0-90 with ``sign_free``).
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    dot = np.einsum("...i,...i->...", a, b)
+    angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.abs(dot) if sign_free else dot))
+    return float(angle) if np.ndim(angle) == 0 else angle
+
+
 # --- subset enumeration -------------------------------------------------------------
 
 

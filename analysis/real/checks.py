@@ -29,13 +29,7 @@ from analysis.method.calibration import (
     combine,
     estimate_vertical,
 )
-from analysis.method.rotations import angle_between
-
-
-def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
-    a = a / np.linalg.norm(a)
-    b = b / np.linalg.norm(b)
-    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), float(a @ b))))
+from analysis.method.rotations import angle_between, vector_angle_deg
 
 
 def equivariance(static_acc: np.ndarray, moments: MotionMoments | Sequence[MotionMoments], *,
@@ -114,7 +108,7 @@ def vertical_agreement(verticals: Mapping[str, np.ndarray], references: Mapping[
     pandas.DataFrame
         sensor_id (sorted), angle_deg.
     """
-    rows = [{"sensor_id": sensor_id, "angle_deg": _angle_deg(verticals[sensor_id], references[sensor_id])}
+    rows = [{"sensor_id": sensor_id, "angle_deg": vector_angle_deg(verticals[sensor_id], references[sensor_id])}
             for sensor_id in sorted(verticals) if sensor_id in references]
     return pd.DataFrame(rows, columns=["sensor_id", "angle_deg"])
 

@@ -14,6 +14,7 @@ import pandas as pd
 
 from analysis.layout import Study
 from analysis.method.calibration import fit_plane
+from analysis.method.rotations import vector_angle_deg
 from analysis.study.reduce import SegmentationSettings, sensor_masks
 
 #: The two fits of Figure 2, in its panel order: label of each row of :func:`plane_normal_errors`.
@@ -72,10 +73,9 @@ def axis_angle_deg(normal, axis) -> float:
     Returns
     -------
     float
-        ``arccos |normal . axis|`` in degrees, 0-90.
+        The angle between the lines in degrees, 0-90 (:func:`analysis.method.rotations.vector_angle_deg`).
     """
-    cosine = abs(float(np.asarray(normal, dtype=float) @ np.asarray(axis, dtype=float)))
-    return float(np.degrees(np.arccos(min(1.0, cosine))))
+    return vector_angle_deg(normal, axis, sign_free=True)
 
 
 def plane_normal_errors(samples, true_calibration) -> pd.DataFrame:

@@ -156,3 +156,16 @@ def test_unknown_subset_is_refused():
     cals = subset_calibrations([0.0] * 5)
     with pytest.raises(KeyError):
         cals((1, 9))
+
+
+def test_vector_angle_deg_known_answers():
+    from analysis.method.rotations import vector_angle_deg
+
+    assert vector_angle_deg([1, 0, 0], [0, 2, 0]) == pytest.approx(90.0)
+    assert vector_angle_deg([1, 0, 0], [-3, 0, 0]) == pytest.approx(180.0)
+    assert vector_angle_deg([1, 0, 0], [-3, 0, 0], sign_free=True) == pytest.approx(0.0)
+    assert vector_angle_deg([1, 1, 0], [-1, 0, 0], sign_free=True) == pytest.approx(45.0)
+    tiny = 1e-9
+    assert vector_angle_deg([1, 0, 0], [1, tiny, 0]) == pytest.approx(np.degrees(tiny), rel=1e-6)  # no arccos floor
+    stack = vector_angle_deg(np.eye(3), [1, 0, 0])
+    np.testing.assert_allclose(stack, [0.0, 90.0, 90.0])
