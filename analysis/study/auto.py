@@ -15,6 +15,7 @@ error per segment) beside the labelled-test calibrations of
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 
@@ -132,37 +133,47 @@ def calibrate_study_auto(
         raise InputError(f"sign must be one of {SIGN_SOURCES}, got {sign!r}")
     subject_ids = _chosen(subjects, list(study.subjects["subject_id"]), "subject(s)")
     sensor_ids = _chosen(sensors, list(study.sensor_ids), "sensor(s)")
+    found, keys = _find_study_candidates(study, subject_ids, sensor_ids, transitions=opts.transitions,
+                                         progress=progress)
+    return _judge_study(study, found, keys, opts, sign)
+
+
+def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: list[str], *, transitions: bool,
+                           progress: bool) -> tuple[dict, dict]:
+    """Every recording read once: the candidates of every (subject, sensor), nothing judged yet."""
     found: dict[tuple[str, str], list] = {(s, i): [] for s in subject_ids for i in sensor_ids}
     keys: dict[str, list] = {s: [] for s in subject_ids}
     rows = study.recordings[study.recordings["subject_id"].isin(subject_ids)]
     for number, row in enumerate(rows.itertuples(index=False), start=1):  # one recording at a time
         if progress:
-            import sys
-
             print(f"auto {number}/{len(rows)}: {row.subject_id} {row.file}", file=sys.stderr, flush=True)
         recording = study.load_recording(row.subject_id, row.test, int(row.repetition))
         keys[row.subject_id].append((row.test, int(row.repetition)))
         for sensor_id in sensor_ids:
             found[(row.subject_id, sensor_id)].append(find_candidates(
                 recording.acc[sensor_id], recording.gyr[sensor_id], recording.sampling_rate_hz,
-                recording=str(row.file), transitions=opts.transitions))
+                recording=str(row.file), transitions=transitions))
+    return found, keys
+
+
+def _judge_study(study: Study, found: dict, keys: dict, opts: AutoOptions, sign: str) -> StudyAutoCalibrations:
+    """Judge and calibrate the candidates found by :func:`_find_study_candidates`."""
     meta = study.sensors.set_index("sensor_id")
     results, table = {}, []
-    for subject_id in subject_ids:
-        for sensor_id in sensor_ids:
-            sensor = meta.loc[sensor_id]
-            hint = study.right_axis_vector(sensor_id) if sign == "hint" else None
-            candidates = found[(subject_id, sensor_id)]
-            if candidates:
-                result = calibrate_candidates(candidates, right_axis=hint, segment=sensor["segment"], options=opts)
-            else:
-                result = AutoCalibration("refused", f"no recording of subject {subject_id!r}", None, None, None,
-                                         pd.DataFrame(), segment=sensor["segment"])
-            results[(subject_id, sensor_id)] = result
-            row = result.as_row() if candidates else {"status": "refused", "reason": result.reason}
-            table.append({"subject_id": subject_id, "sensor_id": sensor_id, "set": sensor["set"],
-                          "segment": sensor["segment"], "side": sensor["side"],
-                          "n_recordings": len(candidates), **row})
+    for subject_id, sensor_id in found:
+        sensor = meta.loc[sensor_id]
+        hint = study.right_axis_vector(sensor_id) if sign == "hint" else None
+        candidates = found[(subject_id, sensor_id)]
+        if candidates:
+            result = calibrate_candidates(candidates, right_axis=hint, segment=sensor["segment"], options=opts)
+        else:
+            result = AutoCalibration("refused", f"no recording of subject {subject_id!r}", None, None, None,
+                                     pd.DataFrame(), segment=sensor["segment"])
+        results[(subject_id, sensor_id)] = result
+        row = result.as_row() if candidates else {"status": "refused", "reason": result.reason}
+        table.append({"subject_id": subject_id, "sensor_id": sensor_id, "set": sensor["set"],
+                      "segment": sensor["segment"], "side": sensor["side"],
+                      "n_recordings": len(candidates), **row})
     return StudyAutoCalibrations(study, opts, sign, results, {s: tuple(v) for s, v in keys.items()},
                                  pd.DataFrame(table))
 
@@ -324,9 +335,14 @@ def requirement_rules_table(
     """
     rules = REQUIREMENT_RULES if rules is None else rules
     base = AutoOptions() if options is None else options
+    if sign not in SIGN_SOURCES:
+        raise InputError(f"sign must be one of {SIGN_SOURCES}, got {sign!r}")
+    subject_ids, sensor_ids = list(study.subjects["subject_id"]), list(study.sensor_ids)
+    # the candidates do not depend on the requirements: found once, judged once per rule
+    found, keys = _find_study_candidates(study, subject_ids, sensor_ids, transitions=base.transitions, progress=False)
     tables = []
     for name, requirements in rules.items():  # loop over a handful of rules
-        autos = calibrate_study_auto(study, options=replace(base, requirements=tuple(requirements)), sign=sign)
+        autos = _judge_study(study, found, keys, replace(base, requirements=tuple(requirements)), sign)
         summary, _ = auto_accuracy([autos], truth, labelled=False)
         tables.append(summary.assign(method=name))
     return pd.concat(tables, ignore_index=True)[list(ACCURACY_SUMMARY_COLUMNS)]
