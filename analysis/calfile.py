@@ -17,7 +17,8 @@ the same rules without needing a schema validator at run time::
         {"subject_id": "S1", "sensor_id": "shank_l", "segment": ..., "side": ...,
          "status": "calibrated" | "refused", "reason": null | "...",
          "matrix": [[x0], [y0], [z0]] | null,        # rows: body axes in the sensor frame
-         "uncertainty_deg": {"heading": null, "total": null, "reason": "..."},
+         "uncertainty_deg": {"heading": null, "total": null, "reason": "...",
+                             "model": null, "accuracy_heading": null, "accuracy_total": null},
          "sign_rule": ..., "sign_resolved": ..., "tests_used": [...],
          "repetitions_used": [{"test": "T5", "repetition": 1}, ...],
          "quality": {...}, "requirements": {...}, "notes": [...]}
@@ -161,16 +162,24 @@ def software_record() -> dict:
     return {"name": "analysis", "version": __version__, "git_commit": commit}
 
 
+#: The optional accuracy figures of ``uncertainty_deg`` (:mod:`analysis.method.uncertainty`: the model
+#: term and the precision and model term in quadrature), degrees or ``null``.
+_ACCURACY_KEYS = ("model", "accuracy_heading", "accuracy_total")
+
+
 def _uncertainty(uncertainty) -> dict:
     if uncertainty is None:
         return {"heading": None, "total": None, "reason": UNCERTAINTY_NOT_COMPUTED}
     if hasattr(uncertainty, "heading_deg"):  # an analysis.method.uncertainty.CalibrationUncertainty
         uncertainty = {"heading": uncertainty.heading_deg, "total": uncertainty.total_deg,
                        "reason": uncertainty.reason or None, "n_units": uncertainty.n_units,
-                       "units_to_halve": uncertainty.units_to_halve}
+                       "units_to_halve": uncertainty.units_to_halve, "model": uncertainty.model_deg,
+                       "accuracy_heading": uncertainty.accuracy_heading_deg,
+                       "accuracy_total": uncertainty.accuracy_total_deg}
     return {"heading": _json_value(uncertainty.get("heading")), "total": _json_value(uncertainty.get("total")),
             "reason": uncertainty.get("reason"), "n_units": uncertainty.get("n_units"),
-            "units_to_halve": uncertainty.get("units_to_halve")}
+            "units_to_halve": uncertainty.get("units_to_halve"),
+            **{key: _json_value(uncertainty.get(key)) for key in _ACCURACY_KEYS}}
 
 
 def _repetitions(repetitions: Sequence[tuple[str, int]]) -> list[dict]:
@@ -470,7 +479,7 @@ def _validate_entry(item, where: str, location: str) -> None:
     _check_type(item["reason"], (str,), where, f"{location}.reason", nullable=True)
     uncertainty = item["uncertainty_deg"]
     _require(uncertainty, ("heading", "total"), where, f"{location}.uncertainty_deg")
-    for key in ("heading", "total"):
+    for key in ("heading", "total", *(k for k in _ACCURACY_KEYS if k in uncertainty)):
         value = uncertainty[key]
         _check_type(value, (float,), where, f"{location}.uncertainty_deg.{key}", nullable=True)
         if value is not None and not value >= 0:

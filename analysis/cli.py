@@ -445,9 +445,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
     print(f"study {doc['study']['name']} ({doc['study']['path']}), created {doc['created']} by "
           f"{software['name']} {software['version']} (commit {software['git_commit'] or 'unknown'})")
     print(f"static test {options['static_test']}, motion test(s) {', '.join(options['motion_tests'])}")
-    header = ("subject", "sensor", "status", "heading_deg", "total_deg", "sign_rule", "reason")
+    header = ("subject", "sensor", "status", "heading_deg", "total_deg", "accuracy_deg", "sign_rule", "reason")
     rows = [(item["subject_id"], item["sensor_id"], item["status"], _text(item["uncertainty_deg"]["heading"]),
-             _text(item["uncertainty_deg"]["total"]), _text(item["sign_rule"]), _text(item["reason"]))
+             _text(item["uncertainty_deg"]["total"]), _text(item["uncertainty_deg"].get("accuracy_total")),
+             _text(item["sign_rule"]), _text(item["reason"]))
             for item in cal.calibrations]
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
     for line in (header, tuple("-" * w for w in widths), *rows):

@@ -150,6 +150,9 @@ def _mutations():
     def negative_uncertainty(doc):
         doc["calibrations"][0]["uncertainty_deg"]["heading"] = -1.0
 
+    def negative_accuracy(doc):
+        doc["calibrations"][0]["uncertainty_deg"]["accuracy_total"] = -0.5
+
     def bad_sha(doc):
         doc["inputs"][0]["sha256"] = "xyz"
 
@@ -170,6 +173,7 @@ def _mutations():
         ("refused_without_reason", at(1, "reason", ""), "must say why", True),
         ("calibrated_without_matrix", at(0, "matrix", None), "matrix", True),
         ("negative_uncertainty", negative_uncertainty, "uncertainty_deg.heading", True),
+        ("negative_accuracy", negative_accuracy, "uncertainty_deg.accuracy_total", True),
         ("empty_id", at(0, "sensor_id", ""), "sensor_id", True),
         ("duplicate", duplicate, "duplicate", False),
     ]

@@ -119,6 +119,9 @@ def test_calibration_file_lists_inputs_with_hashes_and_refusals_with_reasons(cal
             assert spread["n_units"] == len(entry["repetitions_used"]) == 2
             assert spread["heading"] is not None and 0 <= spread["heading"] <= spread["total"] + 1e-9
             assert spread["units_to_halve"] == 4 * spread["n_units"]
+            # the accuracy bound: the precision and the planes' disagreement in quadrature
+            assert spread["model"] == pytest.approx(entry["quality"]["plane_agreement_deg"])
+            assert spread["accuracy_total"] == pytest.approx(np.hypot(spread["total"], spread["model"]))
         else:
             assert spread["heading"] is None and spread["reason"]
         if entry["status"] == "refused":

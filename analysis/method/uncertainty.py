@@ -31,7 +31,8 @@ Assumptions and limits
 * The bound measures the **repetition-to-repetition spread** only.  An error common to all
   units -- soft-tissue motion that repeats every time, the subject's toe-out, a motion that
   is never quite sagittal, an error of the quiet-stance vertical shared by all units --
-  is invisible to it: it bounds the *precision* of the calibration, not its *accuracy*.
+  is invisible to it: the bootstrap bounds the *precision* of the calibration, not its
+  *accuracy* (the accuracy bounds below add what the data show of such errors).
 * One unit: there is no spread to resample.  The bounds are ``None`` with the reason
   (never 0).  Two to four units give a bound, but a rough one (the factor is 9.2 for 2
   units, 2.7 for 3).
@@ -42,6 +43,26 @@ Assumptions and limits
 * The sign of each resample's medial-lateral axis is the one nearest the full
   calibration's (what its right-axis hint or sign rule chose): the bootstrap measures the
   direction of the axis, not the sign decision.
+
+Accuracy: the errors common to all units
+----------------------------------------
+The paper's model is a rigid segment rotating about its medial-lateral axis: the specific
+force then stays in the sagittal plane (eq. 3's normal) and the angular velocity along its
+normal, so the two planes of :func:`~analysis.method.calibration.calibrate_from_moments`
+(accelerometer plane normal and principal rotation axis) agree exactly.  Soft tissue, an
+oblique joint axis, toe-out and out-of-plane motion bend them apart, and repeat in every unit.
+Their disagreement on the pooled moments, :attr:`Calibration.plane_agreement_deg`, is the
+*model term* (:attr:`CalibrationUncertainty.model_deg`): the data's own evidence of a model
+violation that no resampling can see.  The **accuracy bounds** add it in quadrature to the
+precision (``accuracy_total_deg = hypot(total_deg, model_deg)``, likewise for the heading;
+the GUM's combination of independent components); more units shrink the precision, never the
+model term.  Measured on the default simulated study against the truth
+(``python -m tests.method.test_uncertainty_study data/kong2016-sim``): the accuracy bound
+covers the true error of 86 % of the requirement-meeting labelled calibrations (precision
+alone 71 %), 93 % outside thighs calibrated from sit-to-stand; what it misses is an error
+that bends both planes alike (the simulated seated thigh deformation).  It is a stated
+heuristic, not a theorem.  Without gyroscope moments the model term is unknown (``None``)
+and so are the accuracy bounds.
 
 Stop rule: the bound falls like ``1 / sqrt(n)`` (the mean of ``n`` exchangeable
 deviations), so about ``4 n`` units halve it (:attr:`CalibrationUncertainty.units_to_halve`)
@@ -132,6 +153,13 @@ class CalibrationUncertainty:
         The factor applied to the bootstrap quantiles (1 when switched off).
     n_failed_resamples
         Resamples whose plane the calibration would refuse (counted as infinite angles).
+    model_deg
+        The model term: the angle between the accelerometer plane normal and the principal
+        rotation axis of the pooled moments (module notes), deg; ``None`` without gyroscope
+        moments.
+    accuracy_heading_deg, accuracy_total_deg
+        ``hypot`` of the precision bound and ``model_deg``: bounds of the distance to the
+        true calibration (module notes); ``None`` when either part is ``None``.
     reason
         Why a bound is ``None`` or infinite; ``""`` otherwise.
     """
@@ -146,6 +174,9 @@ class CalibrationUncertainty:
     small_sample_factor: float
     n_failed_resamples: int = 0
     reason: str = ""
+    model_deg: float | None = None
+    accuracy_heading_deg: float | None = None
+    accuracy_total_deg: float | None = None
 
     def units_for(self, target_deg: float) -> int | None:
         """Estimated number of units (in all) that would bring ``total_deg`` to ``target_deg``.
@@ -171,7 +202,9 @@ class CalibrationUncertainty:
         return {"n_units": self.n_units, "confidence": self.confidence, "n_resamples": self.n_resamples,
                 "heading_deg": self.heading_deg, "total_deg": self.total_deg,
                 "units_to_halve": self.units_to_halve, "small_sample_factor": self.small_sample_factor,
-                "n_failed_resamples": self.n_failed_resamples, "reason": self.reason}
+                "n_failed_resamples": self.n_failed_resamples, "reason": self.reason,
+                "model_deg": self.model_deg, "accuracy_heading_deg": self.accuracy_heading_deg,
+                "accuracy_total_deg": self.accuracy_total_deg}
 
 
 def small_sample_factor(n_units: int, confidence: float = DEFAULT_CONFIDENCE) -> float:
@@ -333,8 +366,10 @@ def calibration_uncertainty(
     full_vertical = _unit_rows(verticals.sum(axis=0))
     opts = CalibrationOptions() if options is None else options
     full = calibrate_from_moments(full_vertical, units, right_axis=right_axis, options=opts)
+    model = full.plane_agreement_deg
     if n == 1:
-        return CalibrationUncertainty(full, 1, confidence, 0, None, None, None, float("nan"), 0, ONE_UNIT_REASON)
+        return CalibrationUncertainty(full, 1, confidence, 0, None, None, None, float("nan"), 0, ONE_UNIT_REASON,
+                                      model_deg=model)
     rng = np.random.default_rng(seed)
     counts = rng.multinomial(n, np.full(n, 1.0 / n), size=n_resamples).astype(float)
     normals, refused = _resampled_normals(units, counts, opts.plane_source)
@@ -357,7 +392,14 @@ def calibration_uncertainty(
         reason = (f"{n_failed} of {n_resamples} resamples could not be calibrated (more than "
                   f"{1.0 - confidence:.0%}): the bound is unbounded")
     return CalibrationUncertainty(full, n, confidence, n_resamples, heading_bound, total_bound, 4 * n,
-                                  factor, n_failed, reason)
+                                  factor, n_failed, reason, model_deg=model,
+                                  accuracy_heading_deg=_with_model(heading_bound, model),
+                                  accuracy_total_deg=_with_model(total_bound, model))
+
+
+def _with_model(precision_deg: float, model_deg: float | None) -> float | None:
+    """The accuracy bound: precision and model term in quadrature (``None`` without a model term)."""
+    return None if model_deg is None else float(np.hypot(precision_deg, model_deg))
 
 
 def _wilson(covered: int, n: int, confidence: float) -> tuple[float, float]:

@@ -174,3 +174,35 @@ def test_coverage_table_known_values():
     assert low < 0.5 < high
     with pytest.raises(InputError, match="one length"):
         uncertainty_coverage([1.0], [1.0, 2.0])
+
+
+def _gyro_unit(acc_tilt_deg: float, gyr_tilt_deg: float, noise: float, rng) -> object:
+    """The hinge with its gyroscope: acc plane turned by ``acc_tilt_deg`` and rotation axis by ``gyr_tilt_deg``
+    about the vertical (equal: the paper's model, a rigid hinge; different: a model violation)."""
+    n = HINGE.shape[0]
+    rate = np.radians(40.0) * 2.0 * np.pi * np.cos(np.linspace(0.0, 2.0 * np.pi, n, endpoint=False))
+    gyr = np.stack([np.zeros(n), rate, np.zeros(n)], axis=1)
+    turn = lambda deg: Rotation.from_rotvec(np.radians(deg) * DOWN).as_matrix()  # noqa: E731
+    acc = HINGE @ turn(acc_tilt_deg).T + noise * rng.standard_normal(HINGE.shape)
+    return reduce_repetition(acc, gyr @ turn(gyr_tilt_deg).T, sampling_rate_hz=float(n))
+
+
+def test_model_term_is_zero_for_a_rigid_hinge_and_the_planes_angle_otherwise():
+    rng = np.random.default_rng(3)
+    tilts = rng.normal(0.0, 1.0, 8)
+    hinge = calibration_uncertainty(DOWN, [_gyro_unit(t, t, 0.0, rng) for t in tilts], right_axis=RIGHT)
+    assert hinge.model_deg == pytest.approx(0.0, abs=1e-3)  # rate varies between units: planes still agree
+    assert hinge.accuracy_total_deg == pytest.approx(hinge.total_deg, abs=1e-6)
+    # a rotation axis 6 deg off the accelerometer plane's normal in every unit: an error common to all units
+    oblique = calibration_uncertainty(DOWN, [_gyro_unit(t, t + 6.0, 0.0, rng) for t in tilts], right_axis=RIGHT)
+    assert oblique.model_deg == pytest.approx(6.0, abs=0.2)
+    assert oblique.total_deg == pytest.approx(hinge.total_deg, rel=1e-6)  # invisible to the bootstrap
+    assert oblique.accuracy_total_deg == pytest.approx(np.hypot(oblique.total_deg, 6.0), abs=0.2)
+    assert oblique.accuracy_heading_deg == pytest.approx(np.hypot(oblique.heading_deg, oblique.model_deg))
+
+
+def test_accuracy_bounds_need_gyroscope_moments():
+    result = calibration_uncertainty(DOWN, [_unit(1.0), _unit(-1.0), _unit(0.5)], right_axis=RIGHT)
+    assert result.model_deg is None and result.accuracy_total_deg is None and result.accuracy_heading_deg is None
+    one = calibration_uncertainty(DOWN, [_gyro_unit(0.0, 4.0, 0.0, np.random.default_rng(0))], right_axis=RIGHT)
+    assert one.model_deg == pytest.approx(4.0, abs=0.2) and one.accuracy_total_deg is None  # precision unknown

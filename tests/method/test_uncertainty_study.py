@@ -12,9 +12,13 @@ Two checks, on one simulated subject with 6 repetitions of every test:
   quadrature sum covers the difference of two independent such errors at least as often).
   With K calibrations the share may fall 3 binomial SE below: ``0.95 - 3 sqrt(0.0475 / K)``
   (0.86 for K = 54).  The plain bootstrap (no small-sample factor) covers about 65 % here.
-* truth (reported, not asserted against the target): the calibration from all repetitions
-  against the simulator's true ``0_iR``.  The bootstrap cannot see errors common to all
-  repetitions, so this coverage is below nominal wherever such a bias dominates.
+* truth, precision (reported): the calibration from all repetitions against the simulator's
+  true ``0_iR``.  The bootstrap cannot see errors common to all repetitions, so this
+  coverage is below nominal wherever such a bias dominates.
+* truth, accuracy (asserted outside thighs): the accuracy bound (precision and the model
+  term in quadrature, :mod:`analysis.method.uncertainty`) of the requirement-meeting
+  calibrations covers the true error at least at the target 90 %, less 3 binomial SE, and
+  more often than the precision bound alone.
 
 ``python -m tests.method.test_uncertainty_study <study>`` prints both coverage tables
 per segment for any simulated study (the numbers of the report).
@@ -78,7 +82,10 @@ def truth_rows(calibrations, truth) -> pd.DataFrame:
                                          right_axis=subsets.right_axis)
         rows.append({"subject_id": key[0], "sensor_id": key[1], "tex": key[2], "segment": segments[key[1]],
                      "error_deg": float(angle_between(full.matrix, truth[key[:2]])),
-                     "bound_deg": result.total_deg, "heading_deg": result.heading_deg, "n_units": result.n_units})
+                     "bound_deg": result.total_deg, "heading_deg": result.heading_deg, "n_units": result.n_units,
+                     "accuracy_bound_deg": result.accuracy_total_deg, "model_deg": result.model_deg,
+                     "meets_requirements": bool(full.meets_sagittal and full.meets_range_of_motion
+                                                and full.meets_pitch is not False)})
     return pd.DataFrame(rows)
 
 
@@ -111,6 +118,27 @@ def test_truth_rows_agree_with_the_accuracy_table(simulated):
     assert table.loc["all", "n"] == len(rows) and set(rows.segment) <= set(table.index)
 
 
+def _accuracy_coverage(simulated, thighs: bool, column: str = "accuracy_bound_deg") -> tuple[float, int]:
+    _, calibrations, truth = simulated
+    rows = truth_rows(calibrations, truth)
+    rows = rows[rows.meets_requirements & ((rows.segment == "thigh") == thighs)]
+    table = uncertainty_coverage(rows.error_deg, rows[column])
+    return float(table.loc["all", "coverage"]), int(table.loc["all", "n"])
+
+
+@pytest.mark.slow
+def test_accuracy_bound_covers_the_true_error_outside_thighs(simulated):
+    # the issue's target: the 95 % bound at least the true error in 90-98 % of calibrations,
+    # with the binomial tolerance of the split-half test (3 SE of a share of 0.9)
+    coverage, k = _accuracy_coverage(simulated, thighs=False)
+    assert k >= 30
+    assert coverage >= 0.90 - 3.0 * np.sqrt(0.9 * 0.1 / k)
+    precision, _ = _accuracy_coverage(simulated, thighs=False, column="bound_deg")
+    assert precision < coverage  # the model term is what brings the coverage up
+    # thighs: the simulated soft tissue (seated deformation, sliding with the knee angle) bends both planes
+    # alike, which the model term cannot see: 57 % coverage on the default study (README), not asserted here
+
+
 def main(argv: list[str]) -> None:
     """Print the split-half and truth coverage per segment of a simulated study."""
     study = load_study(argv[0])
@@ -121,9 +149,15 @@ def main(argv: list[str]) -> None:
     print("split half (repetition-to-repetition spread only):")
     print(uncertainty_coverage(halves.difference_deg, halves.bound_deg, halves.segment).round(3))
     rows = truth_rows(calibrations, read_true_calibrations(study.root))
-    print("\nagainst the truth (all repetitions):")
+    print("\nagainst the truth (all repetitions), precision bound:")
     print(uncertainty_coverage(rows.error_deg, rows.bound_deg, rows.segment).round(3))
     print(uncertainty_coverage(rows.error_deg, rows.bound_deg, rows.tex).round(3))
+    meeting = rows[rows.meets_requirements]
+    print("\nagainst the truth, accuracy bound (precision + model term), requirement-meeting calibrations:")
+    print(uncertainty_coverage(meeting.error_deg, meeting.accuracy_bound_deg, meeting.segment).round(3))
+    print(uncertainty_coverage(meeting.error_deg, meeting.accuracy_bound_deg, meeting.tex).round(3))
+    print("precision bound, same calibrations:",
+          uncertainty_coverage(meeting.error_deg, meeting.bound_deg).loc["all", "coverage"].round(3))
 
 
 if __name__ == "__main__":
