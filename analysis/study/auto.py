@@ -26,6 +26,7 @@ from analysis.errors import InputError
 from analysis.layout import Study
 from analysis.method.auto import AutoCalibration, AutoOptions, calibrate_candidates, find_candidates
 from analysis.method.rotations import angle_between
+from analysis.study.synchronous import borrow_quiet_stance, synchronous_candidates
 
 __all__ = [
     "SIGN_SOURCES",
@@ -99,6 +100,7 @@ def calibrate_study_auto(
     subjects: Iterable[str] | None = None,
     sensors: Iterable[str] | None = None,
     progress: bool = False,
+    synchronous: bool = False,
 ) -> StudyAutoCalibrations:
     """Calibrate every sensor of every subject from all its recordings, as unlabelled.
 
@@ -115,6 +117,14 @@ def calibrate_study_auto(
         Only these (default all).
     progress
         Report each recording on stderr.
+    synchronous
+        Share what the synchronous sensors of a set show (straight strides cut on a shank and
+        judged on the pelvis, a quiet stance lent to a sensor never still alone:
+        :mod:`analysis.study.synchronous`).  Off by default: on the default simulated study
+        it leaves 7 of 20 feet without a standing posture (the mean foot orientation over
+        whole strides is 25.2 deg from standing, just over
+        :data:`analysis.method.auto.STANCE_MAX_ANGLE_FROM_WALKING_DEG`); on the OpenSense
+        example it calibrates 4 of 8 sensors instead of 1.
 
     Returns
     -------
@@ -134,14 +144,19 @@ def calibrate_study_auto(
     subject_ids = _chosen(subjects, list(study.subjects["subject_id"]), "subject(s)")
     sensor_ids = _chosen(sensors, list(study.sensor_ids), "sensor(s)")
     found, keys = _find_study_candidates(study, subject_ids, sensor_ids, transitions=opts.transitions,
-                                         progress=progress)
+                                         progress=progress, synchronous=synchronous)
     return _judge_study(study, found, keys, opts, sign)
 
 
 def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: list[str], *, transitions: bool,
-                           progress: bool) -> tuple[dict, dict]:
+                           progress: bool, synchronous: bool = False) -> tuple[dict, dict]:
     """Every recording read once: the candidates of every (subject, sensor), nothing judged yet."""
+    meta = study.sensors.set_index("sensor_id")
+    segments = meta["segment"].to_dict()
+    groups = [[s for s in sensor_ids if meta.loc[s, "set"] == name]
+              for name in dict.fromkeys(meta.loc[sensor_ids, "set"])]
     found: dict[tuple[str, str], list] = {(s, i): [] for s in subject_ids for i in sensor_ids}
+    lent: dict[tuple[str, str], list] = {(s, i): [] for s in subject_ids for i in sensor_ids}
     keys: dict[str, list] = {s: [] for s in subject_ids}
     rows = study.recordings[study.recordings["subject_id"].isin(subject_ids)]
     for number, row in enumerate(rows.itertuples(index=False), start=1):  # one recording at a time
@@ -149,10 +164,23 @@ def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: lis
             print(f"auto {number}/{len(rows)}: {row.subject_id} {row.file}", file=sys.stderr, flush=True)
         recording = study.load_recording(row.subject_id, row.test, int(row.repetition))
         keys[row.subject_id].append((row.test, int(row.repetition)))
-        for sensor_id in sensor_ids:
-            found[(row.subject_id, sensor_id)].append(find_candidates(
+        if synchronous:  # one clock per set of sensors (sensors.csv "set")
+            candidates = {}
+            for members in groups:
+                found_here, given, _ = synchronous_candidates(
+                    recording.acc, recording.gyr, recording.sampling_rate_hz, {s: segments[s] for s in members},
+                    recording=str(row.file), transitions=transitions)
+                candidates.update(found_here)
+                for sensor_id in members:
+                    lent[(row.subject_id, sensor_id)].append(given.get(sensor_id, ()))
+        else:
+            candidates = {sensor_id: find_candidates(
                 recording.acc[sensor_id], recording.gyr[sensor_id], recording.sampling_rate_hz,
-                recording=str(row.file), transitions=transitions))
+                recording=str(row.file), transitions=transitions) for sensor_id in sensor_ids}
+        for sensor_id in sensor_ids:
+            found[(row.subject_id, sensor_id)].append(candidates[sensor_id])
+    if synchronous:  # rule 1's last resort: a sensor never still borrows the quiet stance
+        found = {key: borrow_quiet_stance(value, lent[key]) for key, value in found.items()}
     return found, keys
 
 
