@@ -53,22 +53,34 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
 6. **Walking direction** (a flagged alternative, :func:`walking_direction`).  The pelvis and
    the trunk barely pitch in gait (a few degrees): their strides fail the paper's
    requirements.  For a trunk sensor (:data:`LEAN_SEGMENTS`) for which no unit is accepted
-   (rule 3) but strides exist, the forward axis is the principal horizontal direction of the
-   specific force over whole strides: over a stride the mean horizontal specific force is
-   about zero, but its variance is largest fore-aft (the trunk brakes at each heel strike
-   and is pushed at each push-off, twice a stride) and smaller medio-laterally (one sway a
-   stride).  ``i_x0`` is that axis, ``i_z0`` the vertical, ``i_y0 = i_z0 x i_x0``; its
-   uncertainty is the bootstrap over the strides (the same confidence, small-sample factor
-   and :data:`MAX_UNCERTAINTY_DEG` refusal limit as rule 5); ``method`` says
-   ``"walking direction"``.  The axis of a variance has no sign: only a ``right_axis``
-   hint fixes it (no rule of the repository applies to it), else ``sign_resolved=False``.
-   **Off by default** (:attr:`AutoOptions.walking_direction`), because the premise does not
-   hold for every trunk sensor: on the simulated cohort (``SimulationOptions()``, T6) the
-   principal axis is within 7.3 deg of the true forward axis on the pelvis but 92 deg off
-   (the medial-lateral axis, with a 5 deg bootstrap bound) on the chest, and on the
-   OpenSense example both the pelvis and the torso give the medial-lateral axis (within
-   3-8 deg of the documented right axis; bounds 31 and 43 deg, refused).  Measured in
-   ``notebooks/10_real_data_validation.ipynb``.
+   (rule 3) but strides exist, the forward axis is the horizontal direction of most even
+   minus odd harmonic power of the specific force over the strides
+   (:func:`analysis.method.travel.trunk_forward`: fore-aft acceleration repeats every step,
+   medio-lateral every stride).  ``i_x0`` is that axis, ``i_z0`` the vertical,
+   ``i_y0 = i_z0 x i_x0``; its uncertainty is the bootstrap over the strides (the same
+   confidence, small-sample factor and :data:`MAX_UNCERTAINTY_DEG` refusal limit as rule 5);
+   ``method`` is :data:`METHOD_WALKING_DIRECTION`.  The axis has no sign: only a
+   ``right_axis`` hint fixes it, else ``sign_resolved=False``.  **Off by default**
+   (:attr:`AutoOptions.walking_direction`): see "Measured" below.
+7. **Foot travel** (a flagged alternative, :attr:`AutoOptions.foot_travel`).  For a foot
+   sensor (:data:`FOOT_SEGMENTS`) the forward axis is the direction of the strides' travel,
+   integrated between zero-velocity instants (:func:`analysis.method.travel.foot_forward`),
+   instead of the plane fit; every stride with two still instants is used, whether or not
+   it meets the paper's requirements (they judge a plane, not a travel).  **The sign is
+   resolved by the physics** (the foot travels forward; a hint is only checked).  Strides
+   without a still stance are left out with the reason; with none the paper's rules 3-5
+   apply.  ``method`` is :data:`METHOD_FOOT_TRAVEL`.  **Off by default**: see "Measured".
+
+Measured
+--------
+(``SimulationOptions(n_subjects=3, repetitions=2, tests=("T0", "T6"))``, error of ``i_x0``
+about the vertical against the truth; OpenSense and gaitmap: ``analysis.real.analyses``.)
+Rule 6, stride harmonics: |error| pelvis 2-16 deg, chest 1-12, head 6-27 (the old
+principal-variance axis was 7-11 / 61-88 / 81-87 deg off); the bootstrap bound does not
+cover the error on most chest and head sensors, so the rule stays off.  Rule 7, foot
+travel: the walking direction within 0.1-1.5 deg of the truth on the right feet; the
+simulated left foot turns at >= 0.73 rad/s at its stillest (no still stance), so it keeps
+the plane fit.  The numbers for the real data are in the lead's report.
 
 Synchronous sensors
 -------------------
@@ -98,7 +110,6 @@ from analysis.method.bouts import (
     split_strides,
 )
 from analysis.method.calibration import (
-    MAX_HINT_ANGLE_DEG,
     Calibration,
     CalibrationOptions,
     MotionMoments,
@@ -108,12 +119,22 @@ from analysis.method.calibration import (
     reduce_repetition,
 )
 from analysis.method.rotations import vector_angle_deg
+from analysis.method.travel import (
+    METHOD_FOOT_TRAVEL,
+    METHOD_STRIDE_HARMONICS,
+    StrideHarmonics,
+    StrideTravel,
+    TravelDirection,
+    foot_forward,
+    stride_harmonics,
+    stride_travel_of_unit,
+    trunk_forward,
+)
 from analysis.method.uncertainty import (
     DEFAULT_CONFIDENCE,
     DEFAULT_RESAMPLES,
     CalibrationUncertainty,
     calibration_uncertainty,
-    small_sample_factor,
 )
 
 __all__ = [
@@ -129,10 +150,11 @@ __all__ = [
     "find_candidates",
     "calibrate_candidates",
     "calibrate_recording",
-    "WalkingDirection",
+    "FOOT_SEGMENTS",
     "walking_direction",
     "METHOD_SAGITTAL",
     "METHOD_WALKING_DIRECTION",
+    "METHOD_FOOT_TRAVEL",
 ]
 
 #: Largest accepted bootstrap bound (``total_deg``, 95 %) of the combined calibration, deg.
@@ -167,8 +189,10 @@ UNIT_COLUMNS: tuple[str, ...] = (
 QUIET_VERTICAL_ESTIMATOR: str = "geometric_median"
 #: :attr:`AutoCalibration.method` of the paper's calibration (rules 3-5).
 METHOD_SAGITTAL: str = "sagittal plane"
-#: :attr:`AutoCalibration.method` of rule 6.
-METHOD_WALKING_DIRECTION: str = "walking direction"
+#: :attr:`AutoCalibration.method` of rule 6 (the trunk's fore-aft axis from the stride harmonics).
+METHOD_WALKING_DIRECTION: str = METHOD_STRIDE_HARMONICS
+#: Segments whose forward axis rule 7 takes from the foot's travel (strapdown, zero-velocity updates).
+FOOT_SEGMENTS: tuple[str, ...] = ("foot",)
 _FIGURES = ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio")
 _NOT_MOTION = ("quiet_stance", "turn", "walking")
 
@@ -196,6 +220,9 @@ class AutoOptions:
     walking_direction : bool
         Rule 6 for trunk sensors whose units all fail (:func:`walking_direction`); off by
         default (the module notes say why).
+    foot_travel : bool
+        Rule 7 for foot sensors (:data:`FOOT_SEGMENTS`): the forward axis from the strides'
+        travel instead of the plane fit; off by default (the module notes say why).
     """
 
     calibration: CalibrationOptions = field(default_factory=CalibrationOptions)
@@ -207,6 +234,7 @@ class AutoOptions:
     confidence: float = DEFAULT_CONFIDENCE
     seed: int = 0
     walking_direction: bool = False
+    foot_travel: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.calibration, CalibrationOptions):
@@ -226,6 +254,8 @@ class _Unit:
     kind: str
     bout: Bout
     moments: MotionMoments
+    harmonics: StrideHarmonics | None = None
+    travel: StrideTravel | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,10 +317,11 @@ class AutoCalibration:
     notes
         Remarks (e.g. the standing posture not verified).
     method
-        :data:`METHOD_SAGITTAL` (the paper's plane fit) or :data:`METHOD_WALKING_DIRECTION`
-        (rule 6: then ``calibration`` is ``None`` and ``walking`` holds the result).
+        :data:`METHOD_SAGITTAL` (the paper's plane fit), :data:`METHOD_WALKING_DIRECTION`
+        (rule 6) or :data:`METHOD_FOOT_TRAVEL` (rule 7); for rules 6 and 7 ``calibration``
+        is ``None`` and ``walking`` holds the result.
     walking
-        The :class:`WalkingDirection` of rule 6, or ``None``.
+        The :class:`~analysis.method.travel.TravelDirection` of rule 6 or 7, or ``None``.
     """
 
     status: str
@@ -303,7 +334,7 @@ class AutoCalibration:
     segment: str | None = None
     notes: tuple[str, ...] = ()
     method: str = METHOD_SAGITTAL
-    walking: WalkingDirection | None = None
+    walking: TravelDirection | None = None
 
     @property
     def calibrated(self) -> bool:
@@ -315,15 +346,14 @@ class AutoCalibration:
         """``0_i R`` of a calibrated sensor, else ``None``."""
         if not self.calibrated:
             return None
-        return self.walking.matrix if self.method == METHOD_WALKING_DIRECTION else self.calibration.matrix
+        return self.calibration.matrix if self.walking is None else self.walking.matrix
 
     @property
     def sign_resolved(self) -> bool | None:
         """Whether the sign of ``i_x0`` / ``i_y0`` is fixed (``None`` when refused)."""
         if not self.calibrated:
             return None
-        return self.walking.sign_resolved if self.method == METHOD_WALKING_DIRECTION else \
-            self.calibration.sign_resolved
+        return self.calibration.sign_resolved if self.walking is None else self.walking.sign_resolved
 
     @property
     def used(self) -> pd.DataFrame:
@@ -341,7 +371,7 @@ class AutoCalibration:
         calibration = self.calibration if self.calibrated else None
         spread = self.uncertainty
         counts = self.units.groupby("kind")["accepted"].apply(lambda s: int((s == True).sum()))  # noqa: E712
-        walking = self.walking if self.calibrated and self.method == METHOD_WALKING_DIRECTION else None
+        walking = self.walking if self.calibrated else None
         return {
             "status": self.status, "reason": self.reason, "segment": self.segment, "method": self.method,
             "n_units": self.n_units, "n_candidates": int((self.units["role"] == "motion").sum()),
@@ -350,9 +380,10 @@ class AutoCalibration:
             "heading_deg": (None if spread is None else spread.heading_deg) if walking is None else walking.bound_deg,
             "total_deg": (None if spread is None else spread.total_deg) if walking is None else walking.bound_deg,
             "sign_rule": (None if calibration is None else calibration.sign_rule) if walking is None
-            else ("right_axis" if walking.sign_resolved else "none"),
+            else ("travel" if self.method == METHOD_FOOT_TRAVEL else
+                  "right_axis" if walking.sign_resolved else "none"),
             "sign_resolved": self.sign_resolved,
-            "horizontal_variance_ratio": None if walking is None else walking.variance_ratio,
+            "travel_contrast": None if walking is None else walking.contrast,
             "sign_note": self.sign_note,
             "sagittal_fraction": None if calibration is None else calibration.sagittal_fraction,
             "pitch_fraction": None if calibration is None else calibration.pitch_fraction,
@@ -360,136 +391,31 @@ class AutoCalibration:
         }
 
 
-@dataclass(frozen=True, eq=False)
-class WalkingDirection:
-    """The forward axis of a trunk sensor from the direction of travel (rule 6).
-
-    Attributes
-    ----------
-    matrix
-        ``0_i R`` (rows ``i_x0, i_y0, i_z0``): ``i_x0`` the fore-aft axis, ``i_z0`` the vertical.
-    forward
-        ``i_x0``, sensor frame (unit, horizontal).
-    variance_ratio
-        Largest over smallest eigenvalue of the horizontal within-stride covariance of the
-        specific force (1: no preferred direction; the axis is then undetermined).
-    n_units
-        Strides used.
-    bound_deg
-        Bootstrap bound (``confidence``) of the angle of ``i_x0`` about the vertical, deg
-        (the vertical is fixed, so it is also the whole rotation angle); ``None`` with one
-        stride.
-    confidence
-        Of the bound.
-    sign_resolved
-        ``True`` when a ``right_axis`` hint fixed the sign.
-    sign_note
-        How the sign was fixed, or why not.
-    """
-
-    matrix: np.ndarray
-    forward: np.ndarray
-    variance_ratio: float
-    n_units: int
-    bound_deg: float | None
-    confidence: float
-    sign_resolved: bool
-    sign_note: str
-
-
-def _horizontal_scatter(vertical: np.ndarray, moments: Sequence[MotionMoments]) -> np.ndarray:
-    """(K, 3, 3): each unit's within-unit scatter of the specific force, projected horizontally."""
-    projector = np.eye(3) - np.outer(vertical, vertical)
-    scatter = np.stack([m.acc_second_moment - np.outer(m.acc_sum, m.acc_sum) / m.n_samples for m in moments])
-    return projector @ scatter @ projector
-
-
-def _principal(scatter: np.ndarray, vertical: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Principal horizontal axes of (R, 3, 3) scatters and the ratios of their two horizontal eigenvalues.
-
-    The eigenvector most along the vertical (eigenvalue ~0 after the projection) is left out;
-    of the other two, the one of the larger eigenvalue is the axis.
-    """
-    values, vectors = np.linalg.eigh(scatter)  # (R, 3) ascending, (R, 3, 3) columns
-    rows = np.arange(len(values))
-    along = np.abs(np.einsum("rik,i->rk", vectors, vertical))
-    vertical_k = np.argmax(along, axis=1)
-    masked = values.copy()
-    masked[rows, vertical_k] = -np.inf
-    high = np.argmax(masked, axis=1)
-    low = 3 - high - vertical_k
-    with np.errstate(divide="ignore"):
-        ratio = np.where(values[rows, low] > 0, values[rows, high] / values[rows, low], np.inf)
-    return vectors[rows, :, high], ratio
-
-
-def walking_direction(vertical, strides: Sequence[MotionMoments], *, right_axis=None,
+def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axis=None,
                       n_resamples: int = DEFAULT_RESAMPLES, confidence: float = DEFAULT_CONFIDENCE,
-                      seed: int = 0) -> WalkingDirection:
-    """The forward axis of a trunk sensor from the specific force over whole strides (rule 6).
+                      seed: int = 0) -> TravelDirection:
+    """The fore-aft axis of a trunk sensor from the stride harmonics (rule 6).
+
+    :func:`analysis.method.travel.trunk_forward`, the one estimator; kept under the rule's name.
 
     Parameters
     ----------
     vertical
         ``i_z0`` (down, sensor frame).
     strides
-        One :class:`~analysis.method.calibration.MotionMoments` per stride of straight walking
-        (with ``acc_sum``).
+        :func:`analysis.method.travel.stride_harmonics` of each stride of straight walking.
     right_axis
-        Optional 3-vector pointing roughly right: fixes the sign (``i_y0`` on its side);
-        it must lie within :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG` of
-        ``i_y0`` or ``-i_y0``, else the sign is left unresolved.
+        Optional 3-vector pointing roughly right: fixes the sign.
     n_resamples, confidence, seed
-        Of the bootstrap over the strides (:func:`analysis.method.uncertainty.small_sample_factor`
-        applied, as in :func:`analysis.method.uncertainty.calibration_uncertainty`).
+        Of the bootstrap over the strides.
 
     Returns
     -------
-    WalkingDirection
-        The axis, its variance ratio and bootstrap bound.
-
-    Raises
-    ------
-    InputError
-        No stride, a stride without ``acc_sum``, or a bad vertical / hint.
+    TravelDirection
+        The axis, its contrast and bootstrap bound.
     """
-    down = checks.vectors(np.atleast_2d(np.asarray(vertical, dtype=float)), "vertical", min_samples=1)
-    if down.shape != (1, 3) or not np.linalg.norm(down) > 0:
-        raise InputError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
-    down = down[0] / np.linalg.norm(down[0])
-    strides = list(strides)
-    if not strides or any(m.acc_sum is None for m in strides):
-        raise InputError("strides: give at least one MotionMoments with acc_sum (reduce_repetition of a stride)")
-    scatter = _horizontal_scatter(down, strides)
-    forward, ratio = _principal(scatter.sum(axis=0)[None], down)
-    forward, ratio = forward[0] - (forward[0] @ down) * down, float(ratio[0])
-    forward /= np.linalg.norm(forward)
-    note = "unresolved: the walking direction is an axis (no right_axis hint)"
-    resolved = False
-    if right_axis is not None:
-        hint = np.asarray(right_axis, dtype=float)
-        if hint.shape != (3,) or not np.all(np.isfinite(hint)) or not np.linalg.norm(hint) > 0:
-            raise InputError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
-        right = np.cross(down, forward)
-        angle = vector_angle_deg(right, hint)
-        if min(angle, 180.0 - angle) <= MAX_HINT_ANGLE_DEG:
-            resolved, note = True, "right_axis hint"
-            forward = forward if angle <= 90.0 else -forward
-        else:
-            note = (f"unresolved: right_axis {hint.tolist()} is {min(angle, 180.0 - angle):.1f} deg from the "
-                    f"medial-lateral axis (at most {MAX_HINT_ANGLE_DEG:g})")
-    matrix = np.vstack([forward, np.cross(down, forward), down])
-    n = len(strides)
-    bound = None
-    if n >= 2:
-        rng = np.random.default_rng(seed)
-        draws = rng.integers(0, n, size=(int(checks.positive(n_resamples, "n_resamples")), n))
-        sums = scatter[draws].sum(axis=1)  # (R, 3, 3)
-        axes = _principal(sums, down)[0]
-        angles = vector_angle_deg(axes, forward, sign_free=True)
-        bound = float(np.quantile(angles, confidence) * small_sample_factor(n, confidence))
-    return WalkingDirection(matrix, forward, ratio, n, bound, confidence, resolved, note)
-
+    return trunk_forward(vertical, strides, right_axis=right_axis, n_resamples=n_resamples,
+                         confidence=confidence, seed=seed)
 
 
 # --------------------------------------------------------------------------- candidates
@@ -545,8 +471,8 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     walking_sum, walking_n = np.zeros(3), 0
     for start, stop in windows:  # loop over the given strides
         stride_bout = Bout("walking", start, stop, start / rate, stop / rate, {}, "stride cut on a reference sensor")
-        units.append(_Unit(recording, "stride", stride_bout,
-                           reduce_repetition(acc[start:stop], gyr[start:stop], sampling_rate_hz=rate)))
+        units.append(_stride_unit(recording, stride_bout, acc, gyr, rate,
+                                  reduce_repetition(acc[start:stop], gyr[start:stop], sampling_rate_hz=rate)))
         walking_sum = walking_sum + acc[start:stop].sum(axis=0)
         walking_n += stop - start
     for bout in bouts:  # loop over bouts
@@ -570,11 +496,22 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
             for stride in strides:  # loop over strides
                 stride_bout = Bout("walking", stride.start, stride.stop, stride.start_s, stride.stop_s,
                                    {"walking_bout_start_s": bout.start_s}, "stride of " + bout.rule)
-                units.append(_Unit(recording, "stride", stride_bout, stride.moments))
+                units.append(_stride_unit(recording, stride_bout, acc, gyr, rate, stride.moments))
         else:
             moments = reduce_repetition(acc[bout.slice], gyr[bout.slice], sampling_rate_hz=rate)
             units.append(_Unit(recording, bout.kind, bout, moments))
     return Candidates(recording, rate, tuple(quiet), tuple(units), tuple(excluded), walking_sum, walking_n)
+
+
+def _stride_unit(recording: str, bout: Bout, acc: np.ndarray, gyr: np.ndarray, rate: float,
+                 moments: MotionMoments) -> _Unit:
+    """A stride unit with what rules 6 and 7 need from its samples (harmonics, foot travel)."""
+    try:
+        harmonics = stride_harmonics(acc[bout.slice])
+    except InputError:  # too short for the harmonics
+        harmonics = None
+    return _Unit(recording, "stride", bout, moments, harmonics,
+                 stride_travel_of_unit(acc, gyr, rate, bout.start, bout.stop))
 
 
 # --------------------------------------------------------------------------- judging
@@ -742,13 +679,16 @@ def calibrate_candidates(
     if not units:
         return result("refused", "no candidate motion found (no straight walking, no sit-to-stand or other "
                       "transition)", motion_rows=unit_rows)
+    travels = [u for u in units if u.kind == "stride" and u.travel is not None]
+    if opts.foot_travel and segment in FOOT_SEGMENTS and travels:
+        return _travel_result(result, "", travels, unit_rows, down, right_axis, opts, METHOD_FOOT_TRAVEL)
     if not accepted:
         why = (f"none of the {len(units)} candidate unit(s) meets the paper's requirements "
                f"({', '.join(opts.requirements)}); see the units table")
-        strides = [u for u in units if u.kind == "stride"]
+        strides = [u for u in units if u.kind == "stride" and u.harmonics is not None]
         if not (opts.walking_direction and segment in LEAN_SEGMENTS and strides):
             return result("refused", why, motion_rows=unit_rows)
-        return _walking_result(result, why, strides, unit_rows, down, right_axis, opts)
+        return _travel_result(result, why, strides, unit_rows, down, right_axis, opts, METHOD_WALKING_DIRECTION)
     hint, rule, confidence, sign_note = _sign_hint(accepted, down, segment, right_axis, opts)
     unsigned = replace(opts.calibration, sign_rule=None, require_requirements=False)
     moments = [u.moments for u, _ in accepted]
@@ -775,21 +715,29 @@ def calibrate_candidates(
     return result("calibrated", "", calibration, spread, sign_note, unit_rows)
 
 
-def _walking_result(result, why: str, strides: list, unit_rows: list, down, right_axis, opts: AutoOptions):
-    """Rule 6: the trunk's forward axis from the walking direction over all its strides."""
-    found = walking_direction(down, [u.moments for u in strides], right_axis=right_axis,
-                              n_resamples=opts.n_resamples, confidence=opts.confidence, seed=opts.seed)
+def _travel_result(result, why: str, strides: list, unit_rows: list, down, right_axis, opts: AutoOptions,
+                   method: str):
+    """Rules 6 and 7: the forward axis from the direction of travel over the strides that have it."""
+    strides = sorted(strides, key=lambda u: (u.recording, u.bout.start))  # the units table's order
+    kwargs = {"right_axis": right_axis, "n_resamples": opts.n_resamples, "confidence": opts.confidence,
+              "seed": opts.seed}
+    if method == METHOD_FOOT_TRAVEL:
+        found, rule = foot_forward(down, [u.travel for u in strides], **kwargs), "foot travel (rule 7)"
+        figure = f"mean resultant length {found.contrast:.3f}"
+    else:
+        found, rule = walking_direction(down, [u.harmonics for u in strides], **kwargs), "walking direction (rule 6)"
+        figure = f"harmonic contrast {found.contrast:.2f}"
     ids = {(u.recording, u.bout.start, u.bout.stop) for u in strides}
-    rows = [{**row, "accepted": True, "reason": f"walking direction (rule 6); {row['reason']}"}
-            if row["kind"] == "stride" and (row["recording"], row["start"], row["stop"]) in ids else row
-            for row in unit_rows]
-    note = f"{why}; walking direction (rule 6) over {found.n_units} stride(s), horizontal variance ratio " \
-           f"{found.variance_ratio:.2f}"
+    rows = [{**row, "accepted": (row["recording"], row["start"], row["stop"]) in ids,
+             "reason": f"{rule}; {row['reason']}" if (row["recording"], row["start"], row["stop"]) in ids
+             else f"{rule}: no zero-velocity instant or too short; {row['reason']}"}
+            if row["kind"] == "stride" else row for row in unit_rows]
+    note = f"{why + '; ' if why else ''}{rule} over {found.n_units} stride(s), {figure}"
     if found.bound_deg is not None and not found.bound_deg <= opts.max_uncertainty_deg:
         return result("refused", f"{note}: uncertainty {found.bound_deg:.1f} deg (95 % bootstrap over "
                       f"{found.n_units} strides) exceeds {opts.max_uncertainty_deg:g} deg", sign_note=found.sign_note,
-                      motion_rows=rows, method=METHOD_WALKING_DIRECTION, walking=found)
-    return result("calibrated", "", sign_note=found.sign_note, motion_rows=rows, method=METHOD_WALKING_DIRECTION,
+                      motion_rows=rows, method=method, walking=found)
+    return result("calibrated", "", sign_note=found.sign_note, motion_rows=rows, method=method,
                   walking=found, extra_notes=(note,))
 
 

@@ -40,7 +40,8 @@ from scipy.spatial.transform import Rotation
 from analysis.frames import parse_axis
 from analysis.method import bouts as bt
 from analysis.method.auto import (
-    METHOD_WALKING_DIRECTION,
+    METHOD_FOOT_TRAVEL,
+    METHOD_SAGITTAL,
     AutoCalibration,
     AutoOptions,
     calibrate_recording,
@@ -65,6 +66,7 @@ from analysis.real.recording import RealRecording
 from analysis.study.stats import summarise
 
 __all__ = [
+    "GAITMAP_METHODS",
     "GAITMAP_QUIET_WINDOW_S",
     "SLOW_STEP_FREQUENCY_HZ",
     "SPLIT_HALF_BOUND_FACTOR",
@@ -204,7 +206,7 @@ def split_half_coverage(result: AutoCalibration, moments: Sequence) -> dict | No
         ``covered`` (angle within it; ``None`` when the bound is unknown); ``None`` when
         not calibrated by the plane fit or with fewer than 2 units.
     """
-    if not result.calibrated or result.method == METHOD_WALKING_DIRECTION or len(moments) < 2:
+    if not result.calibrated or result.method != METHOD_SAGITTAL or len(moments) < 2:
         return None
     halves = split_half(result.vertical, list(moments), right_axis=result.matrix[1])
     total = None if result.uncertainty is None else result.uncertainty.total_deg
@@ -313,7 +315,7 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
             halves.append({"sensor_id": sid, **row})
     equi = []
     for sid, result in results.items():
-        if result.calibrated and result.method != METHOD_WALKING_DIRECTION:
+        if result.calibrated and result.method == METHOD_SAGITTAL:
             acc, _ = _arrays(recording, sid)
             equi.append(equivariance(_quiet_samples(acc, result), moments[sid], right_axis=result.matrix[1],
                                      n_rotations=20, rng=rng).assign(sensor_id=sid))
@@ -388,19 +390,26 @@ def _signed_heading_deg(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.degrees(np.arctan2(b[0] * a[1] - b[1] * a[0], a[:2] @ b[:2])))
 
 
+#: The two forward axes of the gaitmap feet: the paper's plane fit and the foot's travel (rule 7).
+GAITMAP_METHODS: dict[str, AutoOptions] = {
+    METHOD_SAGITTAL: AutoOptions(), METHOD_FOOT_TRAVEL: AutoOptions(foot_travel=True)}
+
+
 def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFrame, strides: pd.DataFrame) -> dict:
     """Feet: the automatic calibration from walking, its forward axis against the mocap walking direction.
 
     Each foot is its own reference: :func:`analysis.method.bouts.find_bouts` on the foot,
     with quiet windows of :data:`GAITMAP_QUIET_WINDOW_S` (the only quiet stance, 1.8 s, is
     at the end); the units are the strides of its straight walking; the documented right
-    axis is the hint.  The forward axis ``x0`` is taken into the marker foot frame by the
-    fixed rotation fitted between the gyroscope and the marker frame's angular velocity
-    (:func:`fixed_rotation`), then into the mocap frame through the marker frame at each
-    mocap sample of a unit, and its horizontal heading is compared with the heel's
-    displacement over the same unit (the walking direction).  The toe-out (heel-to-toe
-    axis against the same displacement) and gaitmap's own foot ``x`` axis are reported
-    beside it.
+    axis is the hint.  Each foot is calibrated twice (:data:`GAITMAP_METHODS`): by the
+    paper's plane fit and by the foot's travel (rule 7 of :mod:`analysis.method.auto`:
+    strapdown integration between zero-velocity instants).  The forward axis ``x0`` is
+    taken into the marker foot frame by the fixed rotation fitted between the gyroscope and
+    the marker frame's angular velocity (:func:`fixed_rotation`), then into the mocap frame
+    through the marker frame at each mocap sample of a unit, and its horizontal heading is
+    compared with the heel's displacement over the same unit (the walking direction).  The
+    toe-out (heel-to-toe axis against the same displacement) and gaitmap's own foot ``x``
+    axis are reported beside it.
 
     Parameters
     ----------
@@ -414,61 +423,96 @@ def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFr
     Returns
     -------
     dict
-        ``results`` (sensor id -> AutoCalibration), ``feet`` (one row per foot), ``per_stride``
-        (one row per accepted unit), ``split_half``, ``toe_out`` (per gaitmap stride).
+        ``results`` (sensor id -> AutoCalibration of the plane fit), ``travel_results`` (of
+        the foot travel), ``feet`` (one row per foot and method), ``per_stride`` (one row per
+        used unit and method), ``split_half`` (per foot and method), ``toe_out`` (per gaitmap
+        stride).
     """
     fs = raw.sampling_rate_hz
     mocap_rate = 1.0 / float(np.median(np.diff(np.unique(mocap["time_s"]))))
-    results, feet, per_stride, halves = {}, [], [], []
+    results, travel_results, feet, per_stride, halves = {}, {}, [], [], []
     for sensor_id in raw.sensors["sensor_id"]:
         info = _info(raw, sensor_id)
         acc, gyr = _arrays(raw, sensor_id)
         found = [b for b in bt.find_bouts(acc, gyr, fs) if b.kind != "quiet_stance"]
         quiet = bt.quiet_stance_windows(acc, gyr, fs, window_s=GAITMAP_QUIET_WINDOW_S, order="time")
         hint = parse_axis(info["right_axis"])
-        result = calibrate_recording(acc, gyr, fs, right_axis=hint, segment="foot", recording=raw.name,
-                                     bouts=sorted(quiet + found, key=lambda b: b.start))
-        results[sensor_id] = result
-        row = _row(result, sensor_id=sensor_id, side=info["side"])
-        moments = _used_moments(acc, gyr, fs, result)
-        halves_row = split_half_coverage(result, moments)
-        if halves_row is not None:
-            halves.append({"sensor_id": sensor_id, "side": info["side"], **halves_row})
-        if result.calibrated:
-            frames, heel = _foot_frames(mocap, info["side"])
-            q, residual = _sensor_to_marker_frame(gyr, fs, frames, mocap_rate)
-            gaitmap_x = fixed_rotation(acc, np.array(rotated.acc[sensor_id])).T @ np.array([1.0, 0.0, 0.0])
-            stride_rows = _foot_per_unit(result, moments, q, frames, heel, fs, mocap_rate, gaitmap_x)
-            for r in stride_rows:
-                r.update(sensor_id=sensor_id, side=info["side"])
-            per_stride.extend(stride_rows)
-            angles = pd.DataFrame(stride_rows)
-            row.update({"gyr_fit_residual_deg_s": residual,
-                        "x0_vs_walking_direction_deg": float(angles["x0_vs_walking_direction_deg"].mean())
-                        if len(angles) else None,
-                        "x0_vs_walking_direction_sd_deg": float(angles["x0_vs_walking_direction_deg"].std())
-                        if len(angles) > 1 else None})
-        feet.append(row)
-    return {"results": results, "feet": pd.DataFrame(feet), "per_stride": pd.DataFrame(per_stride),
-            "split_half": pd.DataFrame(halves), "toe_out": pd.DataFrame(_toe_out(mocap, strides, fs))}
+        frames, heel = _foot_frames(mocap, info["side"])
+        q, residual = _sensor_to_marker_frame(gyr, fs, frames, mocap_rate)
+        gaitmap_x = fixed_rotation(acc, np.array(rotated.acc[sensor_id])).T @ np.array([1.0, 0.0, 0.0])
+        for method, options in GAITMAP_METHODS.items():  # loop over the two forward axes
+            result = calibrate_recording(acc, gyr, fs, right_axis=hint, segment="foot", recording=raw.name,
+                                         bouts=sorted(quiet + found, key=lambda b: b.start), options=options)
+            (results if method == METHOD_SAGITTAL else travel_results)[sensor_id] = result
+            row = _row(result, sensor_id=sensor_id, side=info["side"])
+            moments = _used_moments(acc, gyr, fs, result) if method == METHOD_SAGITTAL else []
+            halves_row = split_half_coverage(result, moments) if method == METHOD_SAGITTAL else \
+                _travel_split_half(result)
+            if halves_row is not None:
+                halves.append({"sensor_id": sensor_id, "side": info["side"], "method": method, **halves_row})
+            if result.calibrated:
+                stride_rows = _foot_per_unit(result, moments, q, frames, heel, fs, mocap_rate, gaitmap_x)
+                for r in stride_rows:
+                    r.update(sensor_id=sensor_id, side=info["side"], method=method)
+                per_stride.extend(stride_rows)
+                angles = pd.DataFrame(stride_rows)
+                row.update({"gyr_fit_residual_deg_s": residual,
+                            "x0_vs_walking_direction_deg": float(angles["x0_vs_walking_direction_deg"].mean())
+                            if len(angles) else None,
+                            "x0_vs_walking_direction_sd_deg": float(angles["x0_vs_walking_direction_deg"].std())
+                            if len(angles) > 1 else None})
+            feet.append(row)
+    return {"results": results, "travel_results": travel_results, "feet": pd.DataFrame(feet),
+            "per_stride": pd.DataFrame(per_stride), "split_half": pd.DataFrame(halves),
+            "toe_out": pd.DataFrame(_toe_out(mocap, strides, fs))}
+
+
+def _travel_split_half(result: AutoCalibration) -> dict | None:
+    """Split-half of a foot-travel calibration: the strides' directions in time order, halves pooled apart."""
+    if not result.calibrated or result.method != METHOD_FOOT_TRAVEL or result.walking.n_units < 2:
+        return None
+    found = result.walking
+    used = result.used.reset_index(drop=True)
+    order = np.argsort(used["start"].to_numpy(), kind="stable")
+    angles = np.radians(found.unit_angles_deg[order])  # unit_angles_deg follow the used units' order
+    half = len(angles) // 2
+    means = [np.arctan2(np.sin(part).mean(), np.cos(part).mean()) for part in (angles[:half], angles[half:])]
+    angle = float(abs(np.degrees((means[1] - means[0] + np.pi) % (2 * np.pi) - np.pi)))
+    bound = None if found.bound_deg is None else SPLIT_HALF_BOUND_FACTOR * found.bound_deg
+    return {"units_first": half, "units_second": len(angles) - half, "angle_deg": angle,
+            "total_deg": found.bound_deg, "predicted_bound_deg": bound,
+            "covered": None if bound is None else bool(angle <= bound)}
 
 
 def _foot_per_unit(result: AutoCalibration, moments: list, q: np.ndarray, frames: Rotation, heel: np.ndarray,
                    fs: float, mocap_rate: float, gaitmap_x: np.ndarray) -> list[dict]:
-    """Per accepted unit: x0 (all units, and the unit alone) and gaitmap's x against the heel's displacement."""
+    """Per used unit: x0 (all units, and the unit alone) and gaitmap's x against the heel's displacement.
+
+    The unit alone: the plane fit of its moments (``moments``, in time order), or, for the
+    foot travel, the stride's own travel direction.
+    """
     x0 = result.matrix[0]
     rows = []
-    used = result.used.sort_values("start")
-    for unit, single_moments in zip(used.itertuples(), moments):  # loop over units
+    used = result.used.reset_index(drop=True)
+    if result.method == METHOD_FOOT_TRAVEL:
+        found = result.walking
+        turn = np.radians(found.unit_angles_deg)
+        alone_axes = np.cos(turn)[:, None] * found.matrix[0] + np.sin(turn)[:, None] * found.matrix[1]
+    order = np.argsort(used["start"].to_numpy(), kind="stable")
+    for k, index in enumerate(order):  # loop over units, in time order
+        unit = used.iloc[index]
         a, b = int(round(unit.start / fs * mocap_rate)), int(round(unit.stop / fs * mocap_rate))
         if b >= len(heel):
             continue
         progression = heel[b] - heel[a]
         through = frames[a:b].apply(np.tile(q @ x0, (b - a, 1))).mean(axis=0)
-        try:
-            alone = calibrate_from_moments(result.vertical, single_moments, right_axis=result.matrix[1]).matrix[0]
-        except CalibrationError:
-            alone = None
+        if result.method == METHOD_FOOT_TRAVEL:
+            alone = alone_axes[index]
+        else:
+            try:
+                alone = calibrate_from_moments(result.vertical, moments[k], right_axis=result.matrix[1]).matrix[0]
+            except CalibrationError:
+                alone = None
         row = {"start_s": float(unit.start_s), "stop_s": float(unit.stop_s),
                "x0_vs_walking_direction_deg": _signed_heading_deg(through, progression),
                "gaitmap_x_vs_walking_direction_deg": _signed_heading_deg(
