@@ -73,14 +73,28 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
 
 Measured
 --------
-(``SimulationOptions(n_subjects=3, repetitions=2, tests=("T0", "T6"))``, error of ``i_x0``
-about the vertical against the truth; OpenSense and gaitmap: ``analysis.real.analyses``.)
-Rule 6, stride harmonics: |error| pelvis 2-16 deg, chest 1-12, head 6-27 (the old
-principal-variance axis was 7-11 / 61-88 / 81-87 deg off); the bootstrap bound does not
-cover the error on most chest and head sensors, so the rule stays off.  Rule 7, foot
-travel: the walking direction within 0.1-1.5 deg of the truth on the right feet; the
-simulated left foot turns at >= 0.73 rad/s at its stillest (no still stance), so it keeps
-the plane fit.  The numbers for the real data are in the lead's report.
+On the simulated cohort (``SimulationOptions(n_subjects=3, repetitions=2, tests=("T0", "T6"))``,
+vertical from rule 1, |angle| of ``i_x0`` about the vertical from the truth, 12 sensors per
+segment) and on the shared real data (``analysis.real.analyses``):
+
+* Rule 6, stride harmonics: pelvis median 7.9 deg (max 20.3; back-mounted 0.2-3.9, side-mounted
+  11.9-20.3), chest 6.2 (max 15.8), head 9.2 (max 26.7); the bootstrap bound covers the
+  error in only 9 of 36.  The previous principal-variance axis was 87.7 / 81.1 deg (chest)
+  and 81-87 deg (head) off on the first subject: the medial-lateral axis.  OpenSense:
+  pelvis -8.7 deg and torso -15.0 deg from the calibrated limbs' mean heading through the
+  Xsens orientation (the limbs themselves spread by +-15 deg; previously -99 and -112 deg).
+  Better founded and no longer sideways, but not right within its bound on the
+  simulation: **off by default**.  No physical sign rule is measured: the sign stays
+  unresolved without a hint.
+* Rule 7, foot travel: right feet median 2.1 deg (0.1-7.5) from the truth, which the
+  travel cannot see (the truth is the standing foot frame; the simulated walker changes
+  toe-out by N(0, 3.4 deg) from stance to gait); the simulated left foot turns at >= 0.73
+  rad/s at its stillest in 9 of 12 walks (no still stance: those keep the plane fit).
+  gaitmap: left +3.5 +- 1.6 deg, right -0.3 +- 2.2 deg from the mocap walking direction
+  per stride (plane fit: -5.4 +- 1.6 and +7.5 +- 2.1).  On the simulation the paper's plane
+  fit is closer to the (standing-frame) truth (feet median 1.5 deg), so rule 7 is **off by
+  default** and used where the walking direction is the target
+  (:func:`analysis.real.analyses.analyse_gaitmap`).
 
 Synchronous sensors
 -------------------

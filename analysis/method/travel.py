@@ -331,21 +331,20 @@ def stride_travel_of_unit(acc, gyr, sampling_rate_hz: float, start: int, stop: i
     Returns
     -------
     StrideTravel or None
-        ``None`` when either instant is not still (:data:`ZUPT_MAX_GYR_RAD_S`) or the next
-        stance lies beyond the recording.
+        ``None`` when either instant is not still (:data:`ZUPT_MAX_GYR_RAD_S`) or the
+        recording ends before the next stance.
     """
     acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     length = int(stop) - int(start)
     first = zero_velocity_instant(gyr, rate, start, stop)
-    if first is None or length < 2 or first + length > len(gyr):
+    if first is None or length < 2:
         return None
     lo = max(0, first - int(round(ZUPT_WINDOW_S * rate)))
     swing = first + int(np.argmax(_smoothed_gyr_norm(gyr[lo:first + length], rate)[first - lo:]))
-    if swing + length > len(gyr):
-        return None
     second = zero_velocity_instant(gyr, rate, swing, swing + length)
-    if second is None or second >= len(acc) - 1:
+    # the recording may end inside the search window: its last sample is no stance instant
+    if second is None or second >= len(acc) - 1 or second <= swing:
         return None
     return stride_travel(acc, gyr, sampling_rate_hz, first, second)
 

@@ -332,7 +332,11 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
 
 def _walking_vs_limbs(results: dict, orientation_at_rest: dict, headings: pd.DataFrame,
                       names: pd.DataFrame) -> pd.DataFrame:
-    """Rule 6 on the trunk sensors: the axis found, against the calibrated limbs' headings (Xsens)."""
+    """Rule 6 on the trunk sensors: the stride-harmonic axis, against the calibrated limbs' headings (Xsens).
+
+    The axis is signed by the documented right-axis hint, so ``vs_limbs_deg`` is the signed
+    heading difference (-180..180).
+    """
     if len(headings):
         angles = np.radians(headings["heading_deg"].to_numpy())
         limb_mean = float(np.degrees(np.arctan2(np.sin(angles).mean(), np.cos(angles).mean())))
@@ -345,7 +349,7 @@ def _walking_vs_limbs(results: dict, orientation_at_rest: dict, headings: pd.Dat
             continue
         heading = heading_deg(orientation_at_rest[sid] @ found.forward)
         rows.append({"sensor_id": sid, "status": result.status, "reason": result.reason,
-                     "n_strides": found.n_units, "horizontal_variance_ratio": found.variance_ratio,
+                     "n_strides": found.n_units, "harmonic_contrast": found.contrast,
                      "bound_deg": found.bound_deg, "sign": found.sign_note, "heading_deg": heading,
                      "limb_mean_heading_deg": limb_mean,
                      "vs_limbs_deg": (heading - limb_mean + 180.0) % 360.0 - 180.0})
@@ -546,7 +550,7 @@ def _toe_out(mocap: pd.DataFrame, strides: pd.DataFrame, imu_rate_hz: float) -> 
 
 
 def gaitmap_per_stride_table(gaitmap_result: dict) -> pd.DataFrame:
-    """The gaitmap feet per unit as mean ± SD per side: x0 and gaitmap's x vs the walking direction, toe-out.
+    """The gaitmap feet per unit as mean ± SD per side and method: x0, gaitmap's x vs the walking direction, toe-out.
 
     Parameters
     ----------
@@ -559,10 +563,13 @@ def gaitmap_per_stride_table(gaitmap_result: dict) -> pd.DataFrame:
         Columns ``quantity``, ``side``, ``formatted`` (mean ± SD, 2 decimals) and ``n``.
     """
     per_stride, toe_out = gaitmap_result["per_stride"], gaitmap_result["toe_out"].rename(columns={"foot": "side"})
-    parts = [
-        (per_stride, "x0_vs_walking_direction_deg", "x0 (all units) vs mocap walking direction (deg)"),
-        (per_stride, "unit_x0_vs_walking_direction_deg", "x0 of the unit alone vs mocap walking direction (deg)"),
-        (per_stride, "gaitmap_x_vs_walking_direction_deg", "gaitmap foot x vs mocap walking direction (deg)"),
+    methods = [(per_stride, "")] if "method" not in per_stride.columns else \
+        [(group, f" [{method}]") for method, group in per_stride.groupby("method", sort=False)]
+    parts = [part for frame, tag in methods for part in (
+        (frame, "x0_vs_walking_direction_deg", f"x0 (all units) vs mocap walking direction (deg){tag}"),
+        (frame, "unit_x0_vs_walking_direction_deg", f"x0 of the unit alone vs mocap walking direction (deg){tag}"))]
+    parts += [
+        (methods[0][0], "gaitmap_x_vs_walking_direction_deg", "gaitmap foot x vs mocap walking direction (deg)"),
         (toe_out, "foot_axis_vs_progression_deg", "mocap toe-out: heel-toe axis vs walking direction (deg)"),
     ]
     frames = [summarise(frame, ["side"], column, 2).assign(quantity=label) for frame, column, label in parts
@@ -676,7 +683,7 @@ def _opensense_rows(result: dict) -> list[dict]:
     for r in walking.itertuples():
         rows.append({"data set": name, "check": f"{r.segment}: walking direction (rule 6) vs limbs' heading",
                      "result": f"{r.vs_limbs_deg:+.1f} deg from the limbs' mean heading ({r.n_strides} strides, "
-                               f"variance ratio {r.horizontal_variance_ratio:.2f}, bound {_bound(r.bound_deg)}); "
+                               f"harmonic contrast {r.harmonic_contrast:.2f}, bound {_bound(r.bound_deg)}); "
                                f"{r.status}{': ' + _short(r.reason.split(': ')[-1]) if r.reason else ''}"})
     equi = result["equivariance"]
     if len(equi):
@@ -695,11 +702,12 @@ def _gaitmap_rows(result: dict) -> list[dict]:
     rows = []
     per = result["per_stride"]
     for foot in result["feet"].itertuples():
+        label = f"{foot.side} foot ({foot.method})"
         if foot.status != "calibrated":
-            rows.append({"data set": name, "check": f"{foot.side} foot", "result": f"refused: {foot.reason}"})
+            rows.append({"data set": name, "check": label, "result": f"refused: {foot.reason}"})
             continue
-        units = per[per.side == foot.side]
-        rows.append({"data set": name, "check": f"{foot.side} foot: x0 vs mocap walking direction",
+        units = per[(per.side == foot.side) & (per.method == foot.method)]
+        rows.append({"data set": name, "check": f"{label}: x0 vs mocap walking direction",
                      "result": f"{foot.x0_vs_walking_direction_deg:+.1f} ± {foot.x0_vs_walking_direction_sd_deg:.1f} "
                                f"deg over {len(units)} strides (x0 from {foot.n_units} units, "
                                f"{_bound(foot.total_deg)}; "
@@ -713,7 +721,7 @@ def _gaitmap_rows(result: dict) -> list[dict]:
                                          f"{g.foot_axis_vs_progression_deg.std():.1f} deg"
                                          for side, g in toe.groupby("foot"))})
     rows.append({"data set": name, "check": "split-half (first vs second half of the units) vs 2 x stated bound",
-                 "result": _coverage_text(result["split_half"], lambda r: f"{r.side} foot")})
+                 "result": _coverage_text(result["split_half"], lambda r: f"{r.side} foot ({r.method})")})
     return rows
 
 

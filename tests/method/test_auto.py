@@ -171,8 +171,8 @@ def _trunk_strides(mounting: np.ndarray, n_strides: int = 6, fore_aft: float = 1
                             -9.81 + 1.0 * np.cos(2 * phase)])
     acc = body @ mounting  # rows of mounting: body axes in the sensor frame (d_body = R d_sensor)
     cut = np.linspace(0, len(t), n_strides + 1).astype(int)
-    from analysis.method.calibration import reduce_repetition
-    return [reduce_repetition(acc[a:b]) for a, b in zip(cut[:-1], cut[1:])]
+    from analysis.method.travel import stride_harmonics
+    return [stride_harmonics(acc[a:b]) for a, b in zip(cut[:-1], cut[1:])]
 
 
 def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint():
@@ -183,8 +183,8 @@ def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint(
     assert found.sign_resolved and found.sign_note == "right_axis hint"
     np.testing.assert_allclose(found.forward, mounting[0], atol=1e-9)
     np.testing.assert_allclose(found.matrix, mounting, atol=1e-9)
-    # the variance ratio is that of the amplitudes: (1.5 / 0.6)^2
-    assert found.variance_ratio == pytest.approx((1.5 / 0.6) ** 2, rel=1e-6)
+    # fore-aft power all even, lateral all odd: the contrast is 1
+    assert found.contrast == pytest.approx(1.0, abs=1e-9)
     # identical strides: no spread
     assert found.bound_deg == pytest.approx(0.0, abs=1e-4)  # arccos near 1: sqrt(eps) resolution
     # the opposite hint gives the opposite forward and right axes; no hint leaves the sign open
@@ -195,25 +195,25 @@ def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint(
     assert abs(open_sign.forward @ mounting[0]) == pytest.approx(1.0, abs=1e-9)
 
 
-def test_walking_direction_is_undetermined_when_lateral_dominates():
-    """The premise (fore-aft variance largest) fails: the axis found is the lateral one."""
+def test_walking_direction_holds_when_lateral_sway_dominates():
+    """A larger lateral sway (the old principal-variance premise failing) still gives the fore-aft axis."""
     mounting = np.eye(3)
     found = A.walking_direction(mounting[2], _trunk_strides(mounting, fore_aft=0.5, lateral=1.5))
-    assert abs(found.forward @ mounting[1]) == pytest.approx(1.0, abs=1e-9)
-    assert found.variance_ratio == pytest.approx(9.0, rel=1e-6)
+    assert abs(found.forward @ mounting[0]) == pytest.approx(1.0, abs=1e-9)
+    assert found.contrast == pytest.approx(1.0, abs=1e-9)
 
 
 def test_walking_direction_with_noise_has_a_bound_that_covers_its_error():
     mounting = np.eye(3)
     rng = np.random.default_rng(4)
     strides = []
-    from analysis.method.calibration import reduce_repetition
+    from analysis.method.travel import stride_harmonics
     for _ in range(12):  # 12 strides, each with its own lateral leak into fore-aft
         t = np.arange(110) / FS
         leak = rng.normal(0, 0.15)
         ap = 1.5 * np.sin(4 * np.pi * t / 1.1)
         ml = 0.6 * np.sin(2 * np.pi * t / 1.1) + leak * ap
-        strides.append(reduce_repetition(np.column_stack([ap, ml, -9.81 + 0 * t])))
+        strides.append(stride_harmonics(np.column_stack([ap, ml, -9.81 + 0 * t])))
     found = A.walking_direction(mounting[2], strides, right_axis=mounting[1])
     error = np.degrees(np.arccos(found.forward @ mounting[0]))
     assert 0 < error <= found.bound_deg < 15
@@ -231,7 +231,7 @@ def test_rule_6_is_off_by_default_and_flagged_when_on():
     # the sagittal cohort's trunk moves in its sagittal plane only: the axis is exact
     assert angle_between(on.matrix, truth("sagittal", "lat_waist")) < TOLERANCE_DEG
     assert (on.used["kind"] == "stride").all() and on.n_units == on.walking.n_units >= 3
-    with pytest.raises(InputError, match="strides"):
+    with pytest.raises(InputError, match="harmonics"):
         A.walking_direction([0, 0, 1], [])
 
 

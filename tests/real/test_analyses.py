@@ -105,14 +105,17 @@ def test_gaitmap_feet_against_the_mocap_walking_direction(gaitmap_device, gaitma
 
     result = analyses.analyse_gaitmap(gaitmap_device, gaitmap_foot, read_gaitmap_mocap(), read_gaitmap_stride_events())
     feet = result["feet"]
-    assert len(feet) == 2 and (feet["status"] == "calibrated").all()
+    assert len(feet) == 4 and (feet["status"] == "calibrated").all()  # two feet, two methods
+    assert set(feet["method"]) == set(analyses.GAITMAP_METHODS)
     assert (feet["n_units"] >= 10).all() and (feet["total_deg"] < 15).all()
     per = result["per_stride"]
     assert len(per) == feet["n_units"].sum() and (per["stride_length_m"] > 0.5).all()
     # the angles are physical: forward, not reversed, within a few tens of degrees of travel
     assert per["x0_vs_walking_direction_deg"].abs().max() < 45
+    # the foot travel is signed by the physics: forward without the hint
+    assert all(r.sign_resolved for r in result["travel_results"].values())
     halves = result["split_half"]
-    assert len(halves) == 2 and halves["covered"].notna().all()
+    assert len(halves) == 4 and halves["covered"].notna().all()
 
 
 @pytest.mark.real_data
