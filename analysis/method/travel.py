@@ -84,6 +84,7 @@ __all__ = [
     "stride_travel",
     "stride_travel_of_unit",
     "stride_harmonics",
+    "pendulum_sign_score",
     "foot_forward",
     "trunk_forward",
 ]
@@ -139,11 +140,16 @@ class StrideHarmonics:
         (3, 3) ``sum_k (c_k c_k^T + s_k s_k^T)`` over the even / odd harmonics, (m/s^2)^2.
     n_harmonics
         ``K``.
+    lead
+        (3, 3) ``sum_{k even} k (c_k s_k^T - s_k c_k^T) / 2``: ``u^T lead w`` is the mean over
+        the stride of ``(u . f) d(w . f)/d(phase)`` at the step harmonics (the phase relation
+        of two directions; :func:`pendulum_sign_score`).
     """
 
     even: np.ndarray
     odd: np.ndarray
     n_harmonics: int
+    lead: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -302,7 +308,8 @@ def stride_travel(acc, gyr, sampling_rate_hz: float, start: int, stop: int) -> S
     rates = 0.5 * (gyr[start:stop] + gyr[start + 1:stop + 1])  # (n, 3): trapezoidal rate per step
     orientation = initial * prefix_product(Rotation.from_rotvec(rates * dt))  # after each step
     orientation = Rotation.concatenate([initial, orientation])  # n + 1 orientations, start..stop
-    world = orientation.apply(acc[start:stop + 1]) + np.array([0.0, 0.0, gravity])
+    # a copy: scipy's apply refuses read-only buffers (a Recording's arrays are read-only)
+    world = orientation.apply(np.array(acc[start:stop + 1])) + np.array([0.0, 0.0, gravity])
     velocity = np.concatenate([np.zeros((1, 3)), np.cumsum(0.5 * (world[1:] + world[:-1]) * dt, axis=0)])
     drift = velocity[-1].copy()
     velocity -= np.linspace(0.0, 1.0, len(velocity))[:, None] * drift
@@ -384,7 +391,36 @@ def stride_harmonics(acc, n_harmonics: int = N_HARMONICS) -> StrideHarmonics:
     coefficients = np.linalg.lstsq(design, acc, rcond=None)[0]  # (2 + 2K, 3)
     cos, sin = coefficients[2:2 + k_max], coefficients[2 + k_max:]
     power = np.einsum("ki,kj->kij", cos, cos) + np.einsum("ki,kj->kij", sin, sin)  # (K, 3, 3)
-    return StrideHarmonics(power[1::2].sum(axis=0), power[0::2].sum(axis=0), k_max)
+    cross = np.einsum("k,ki,kj->kij", k / 2.0, cos, sin)
+    lead = (cross - np.transpose(cross, (0, 2, 1)))[1::2].sum(axis=0)
+    return StrideHarmonics(power[1::2].sum(axis=0), power[0::2].sum(axis=0), k_max, lead)
+
+
+def pendulum_sign_score(forward, vertical, harmonics: Sequence[StrideHarmonics]) -> np.ndarray:
+    """Per stride, the mean of fore-aft specific force times the rate of the upward one (step harmonics).
+
+    In the inverted-pendulum exchange of walking (Cavagna et al. 1977) the body is highest and
+    slowest at mid-stance: the fore-aft acceleration is in phase with the time derivative of
+    the upward acceleration, so the score is positive when ``forward`` points forward.  A
+    candidate sign rule, measured in :mod:`analysis.method.auto` (not used by default).
+
+    Parameters
+    ----------
+    forward
+        The candidate ``i_x0`` (sensor frame).
+    vertical
+        ``i_z0`` (down, sensor frame).
+    harmonics
+        :func:`stride_harmonics` of each stride.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) ``forward^T lead (-vertical)`` per stride, (m/s^2)^2 per radian of phase.
+    """
+    down = _down(vertical)
+    axis = np.asarray(forward, dtype=float)
+    return np.array([axis @ h.lead @ (-down) for h in harmonics])
 
 
 # --------------------------------------------------------------------------- pooling

@@ -87,6 +87,7 @@ def test_prefix_product_equals_sequential_composition():
 @pytest.mark.parametrize("heading_deg", [0.0, 37.0, -120.0])
 def test_stride_travel_recovers_a_known_stride(heading_deg):
     acc, gyr, instants = walking_foot(heading_deg)
+    acc.flags.writeable = gyr.flags.writeable = False  # as a loaded Recording's arrays
     travel = T.stride_travel(acc, gyr, FS, instants[0], instants[1])
     body = MOUNTING @ travel.displacement_m  # in the foot (body) frame: straight forward, 1.4 m
     np.testing.assert_allclose(body, [1.4, 0.0, 0.0], atol=2e-3)
