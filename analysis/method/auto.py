@@ -59,9 +59,12 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
    medio-lateral every stride).  ``i_x0`` is that axis, ``i_z0`` the vertical,
    ``i_y0 = i_z0 x i_x0``; its uncertainty is the bootstrap over the strides (the same
    confidence, small-sample factor and :data:`MAX_UNCERTAINTY_DEG` refusal limit as rule 5);
-   ``method`` is :data:`METHOD_WALKING_DIRECTION`.  The axis has no sign: only a
-   ``right_axis`` hint fixes it, else ``sign_resolved=False``.  **Off by default**
-   (:attr:`AutoOptions.walking_direction`): see "Measured" below.
+   ``method`` is :data:`METHOD_WALKING_DIRECTION`.  The power gives an axis; its sign comes
+   from a ``right_axis`` hint, else from the inverted pendulum (the fore-aft acceleration in
+   phase with the rate of the upward one, :func:`analysis.method.travel.pendulum_sign_score`,
+   when the correlation reaches :data:`analysis.method.travel.PENDULUM_MIN_CONFIDENCE`),
+   else ``sign_resolved=False``.  **Off by default** (:attr:`AutoOptions.walking_direction`):
+   see "Measured" below.
 7. **Foot travel** (a flagged alternative, :attr:`AutoOptions.foot_travel`).  For a foot
    sensor (:data:`FOOT_SEGMENTS`) the forward axis is the direction of the strides' travel,
    integrated between zero-velocity instants (:func:`analysis.method.travel.foot_forward`),
@@ -394,8 +397,7 @@ class AutoCalibration:
             "heading_deg": (None if spread is None else spread.heading_deg) if walking is None else walking.bound_deg,
             "total_deg": (None if spread is None else spread.total_deg) if walking is None else walking.bound_deg,
             "sign_rule": (None if calibration is None else calibration.sign_rule) if walking is None
-            else ("travel" if self.method == METHOD_FOOT_TRAVEL else
-                  "right_axis" if walking.sign_resolved else "none"),
+            else walking.sign_rule,
             "sign_resolved": self.sign_resolved,
             "travel_contrast": None if walking is None else walking.contrast,
             "sign_note": self.sign_note,
@@ -405,7 +407,7 @@ class AutoCalibration:
         }
 
 
-def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axis=None,
+def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axis=None, pendulum: bool = True,
                       n_resamples: int = DEFAULT_RESAMPLES, confidence: float = DEFAULT_CONFIDENCE,
                       seed: int = 0) -> TravelDirection:
     """The fore-aft axis of a trunk sensor from the stride harmonics (rule 6).
@@ -420,6 +422,9 @@ def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axi
         :func:`analysis.method.travel.stride_harmonics` of each stride of straight walking.
     right_axis
         Optional 3-vector pointing roughly right: fixes the sign.
+    pendulum
+        Without a hint, the inverted-pendulum sign rule
+        (:func:`analysis.method.travel.pendulum_sign_score`).
     n_resamples, confidence, seed
         Of the bootstrap over the strides.
 
@@ -428,7 +433,7 @@ def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axi
     TravelDirection
         The axis, its contrast and bootstrap bound.
     """
-    return trunk_forward(vertical, strides, right_axis=right_axis, n_resamples=n_resamples,
+    return trunk_forward(vertical, strides, right_axis=right_axis, pendulum=pendulum, n_resamples=n_resamples,
                          confidence=confidence, seed=seed)
 
 

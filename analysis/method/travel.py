@@ -47,8 +47,15 @@ strides.  The fore-aft axis is the horizontal direction that maximises ``u^T (E 
 the eigenvector of the largest eigenvalue of the 2x2 horizontal block
 (:func:`trunk_forward`).  The contrast ``(l1 - l2) / trace_h(E + O)`` is 1 for pure even
 fore-aft and pure odd lateral power, 0 when no horizontal direction is preferred.  The
-axis has **no sign** from this: a ``right_axis`` hint fixes it, else ``sign_resolved`` is
-``False``.
+power gives an axis, not its sign.  The sign: a ``right_axis`` hint, else the inverted
+pendulum (:func:`pendulum_sign_score`; Cavagna, Heglund & Taylor 1977): the body is
+highest and slowest at mid-stance, so the fore-aft acceleration is in phase with the rate
+of the upward acceleration at the step harmonics; the axis is signed so that their mean
+product is positive, when their correlation is clear (:data:`PENDULUM_MIN_CONFIDENCE`),
+else ``sign_resolved`` is ``False``.  Measured with the true forward axes of the simulated
+cohort (3 subjects x 2 walks): positive on every stride of all 12 pelvis and 12 chest
+sensors, but negative on 2 of 12 head sensors (the head is not a trunk segment of rule 6);
+on the OpenSense pelvis and torso positive on all 3 strides of the hint-signed axis.
 
 Both pooled axes carry a bootstrap bound over the strides: the ``confidence`` quantile of
 the angle between resampled and full axes about the vertical, times
@@ -74,6 +81,7 @@ __all__ = [
     "N_HARMONICS",
     "ZUPT_WINDOW_S",
     "ZUPT_MAX_GYR_RAD_S",
+    "PENDULUM_MIN_CONFIDENCE",
     "METHOD_FOOT_TRAVEL",
     "METHOD_STRIDE_HARMONICS",
     "StrideTravel",
@@ -99,6 +107,9 @@ ZUPT_WINDOW_S: float = 0.1
 #: Largest smoothed angular-rate norm at a zero-velocity instant, rad/s (about 40 deg/s:
 #: at mid-stance the foot turns at 5-20 deg/s; in swing at 200-600 deg/s).
 ZUPT_MAX_GYR_RAD_S: float = 0.7
+#: Smallest ``|correlation|`` of :func:`pendulum_sign_score` that signs the trunk's axis without
+#: a hint.
+PENDULUM_MIN_CONFIDENCE: float = 0.3
 #: :attr:`TravelDirection.method` of the feet (strapdown integration, zero-velocity updates);
 #: also :attr:`analysis.method.auto.AutoCalibration.method` of rule 7.
 METHOD_FOOT_TRAVEL: str = "foot travel"
@@ -144,12 +155,16 @@ class StrideHarmonics:
         (3, 3) ``sum_{k even} k (c_k s_k^T - s_k c_k^T) / 2``: ``u^T lead w`` is the mean over
         the stride of ``(u . f) d(w . f)/d(phase)`` at the step harmonics (the phase relation
         of two directions; :func:`pendulum_sign_score`).
+    even_rate
+        (3, 3) ``sum_{k even} k^2 (c_k c_k^T + s_k s_k^T)``: ``w^T even_rate w / 2`` is the
+        mean square of ``d(w . f)/d(phase)`` at the step harmonics.
     """
 
     even: np.ndarray
     odd: np.ndarray
     n_harmonics: int
     lead: np.ndarray
+    even_rate: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,6 +196,11 @@ class TravelDirection:
     unit_angles_deg
         (n_units,) each stride's own axis about the vertical from ``forward``, deg, signed
         (positive toward ``i_y0``; for the trunk within +-90).
+    sign_rule
+        ``"travel"`` (feet), ``"right_axis"``, ``"pendulum"`` or ``"none"`` (unresolved).
+    pendulum_score
+        Trunk: :func:`pendulum_sign_score` of the final ``forward`` (positive: the inverted
+        pendulum agrees); ``None`` for the feet.
     """
 
     matrix: np.ndarray
@@ -193,6 +213,8 @@ class TravelDirection:
     sign_resolved: bool
     sign_note: str
     unit_angles_deg: np.ndarray
+    sign_rule: str = "none"
+    pendulum_score: float | None = None
 
 
 # --------------------------------------------------------------------------- strapdown
@@ -393,16 +415,18 @@ def stride_harmonics(acc, n_harmonics: int = N_HARMONICS) -> StrideHarmonics:
     power = np.einsum("ki,kj->kij", cos, cos) + np.einsum("ki,kj->kij", sin, sin)  # (K, 3, 3)
     cross = np.einsum("k,ki,kj->kij", k / 2.0, cos, sin)
     lead = (cross - np.transpose(cross, (0, 2, 1)))[1::2].sum(axis=0)
-    return StrideHarmonics(power[1::2].sum(axis=0), power[0::2].sum(axis=0), k_max, lead)
+    rate = np.einsum("k,kij->kij", k.astype(float) ** 2, power)[1::2].sum(axis=0)
+    return StrideHarmonics(power[1::2].sum(axis=0), power[0::2].sum(axis=0), k_max, lead, rate)
 
 
-def pendulum_sign_score(forward, vertical, harmonics: Sequence[StrideHarmonics]) -> np.ndarray:
-    """Per stride, the mean of fore-aft specific force times the rate of the upward one (step harmonics).
+def pendulum_sign_score(forward, vertical, harmonics: Sequence[StrideHarmonics]) -> float:
+    """Correlation of the fore-aft specific force with the rate of the upward one (step harmonics, pooled).
 
     In the inverted-pendulum exchange of walking (Cavagna et al. 1977) the body is highest and
     slowest at mid-stance: the fore-aft acceleration is in phase with the time derivative of
-    the upward acceleration, so the score is positive when ``forward`` points forward.  A
-    candidate sign rule, measured in :mod:`analysis.method.auto` (not used by default).
+    the upward acceleration, so the score is positive when ``forward`` points forward.  The
+    score is ``sum u^T lead w / sqrt(sum u^T even u * sum w^T even_rate w / 4)`` over the
+    strides (``u`` forward, ``w`` up): a correlation coefficient in [-1, 1].
 
     Parameters
     ----------
@@ -415,12 +439,16 @@ def pendulum_sign_score(forward, vertical, harmonics: Sequence[StrideHarmonics])
 
     Returns
     -------
-    numpy.ndarray
-        (n,) ``forward^T lead (-vertical)`` per stride, (m/s^2)^2 per radian of phase.
+    float
+        The correlation (0 when either signal has no step-harmonic power).
     """
     down = _down(vertical)
     axis = np.asarray(forward, dtype=float)
-    return np.array([axis @ h.lead @ (-down) for h in harmonics])
+    axis = axis / np.linalg.norm(axis)
+    items = list(harmonics)
+    product = sum(axis @ h.lead @ (-down) for h in items)
+    scale = np.sqrt(sum(axis @ h.even @ axis for h in items) * sum(down @ h.even_rate @ down for h in items)) / 2.0
+    return float(product / scale) if scale > 0 else 0.0
 
 
 # --------------------------------------------------------------------------- pooling
@@ -516,7 +544,7 @@ def foot_forward(vertical, travels: Sequence[StrideTravel] | np.ndarray, *, righ
     resampled = units[_draws(n, n_resamples, seed)].mean(axis=1) @ basis  # (R, 3)
     bound = _bound(vector_angle_deg(resampled, forward), n, confidence)
     return TravelDirection(np.vstack([forward, right, down]), forward, METHOD_FOOT_TRAVEL, resultant, n, bound,
-                           confidence, True, note, angles)
+                           confidence, True, note, angles, "travel")
 
 
 def _harmonic_axes(difference: np.ndarray, basis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -526,7 +554,7 @@ def _harmonic_axes(difference: np.ndarray, basis: np.ndarray) -> tuple[np.ndarra
     return vectors[..., :, 1] @ basis, values
 
 
-def trunk_forward(vertical, harmonics: Sequence[StrideHarmonics], *, right_axis=None,
+def trunk_forward(vertical, harmonics: Sequence[StrideHarmonics], *, right_axis=None, pendulum: bool = True,
                   n_resamples: int = DEFAULT_RESAMPLES, confidence: float = DEFAULT_CONFIDENCE,
                   seed: int = 0) -> TravelDirection:
     """The fore-aft axis of a trunk sensor: most even minus odd harmonic power (module notes).
@@ -539,15 +567,17 @@ def trunk_forward(vertical, harmonics: Sequence[StrideHarmonics], *, right_axis=
         :func:`stride_harmonics` of each stride.
     right_axis
         Optional 3-vector pointing roughly right: fixes the sign when within
-        :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG` of ``+-i_y0``; else the sign
-        stays unresolved.
+        :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG` of ``+-i_y0``.
+    pendulum
+        Without a usable hint, sign the axis by :func:`pendulum_sign_score` (module notes)
+        when its confidence reaches :data:`PENDULUM_MIN_CONFIDENCE`; ``False``: unresolved.
     n_resamples, confidence, seed
         Of the bootstrap over the strides (module notes).
 
     Returns
     -------
     TravelDirection
-        ``sign_resolved`` only with a usable hint.
+        ``sign_resolved`` with a usable hint or a confident pendulum score.
 
     Raises
     ------
@@ -576,6 +606,16 @@ def trunk_forward(vertical, harmonics: Sequence[StrideHarmonics], *, right_axis=
         else:
             note = (f"unresolved: right_axis {hint.tolist()} is {min(angle, 180.0 - angle):.1f} deg from the "
                     f"medial-lateral axis (at most {MAX_HINT_ANGLE_DEG:g})")
+    score = pendulum_sign_score(forward, down, items)
+    rule = "right_axis" if resolved else "none"
+    if resolved:
+        note += f" (the pendulum score {'agrees' if score > 0 else 'disagrees'}: {score:+.2f})"
+    elif pendulum and abs(score) >= PENDULUM_MIN_CONFIDENCE:
+        resolved, rule = True, "pendulum"
+        note = f"pendulum sign rule (correlation {abs(score):.2f}, {len(items)} strides)"
+        forward, score = (forward, score) if score > 0 else (-forward, -score)
+    elif pendulum:
+        note += f"; pendulum sign rule ambiguous (|correlation| {abs(score):.2f} < {PENDULUM_MIN_CONFIDENCE:g})"
     right = np.cross(down, forward)
     n = len(items)
     own = _harmonic_axes(difference, basis)[0]
@@ -584,4 +624,4 @@ def trunk_forward(vertical, harmonics: Sequence[StrideHarmonics], *, right_axis=
     resampled = _harmonic_axes(difference[_draws(n, n_resamples, seed)].sum(axis=1), basis)[0]
     bound = _bound(vector_angle_deg(resampled, forward, sign_free=True), n, confidence)
     return TravelDirection(np.vstack([forward, right, down]), forward, METHOD_STRIDE_HARMONICS, contrast, n, bound,
-                           confidence, resolved, note, angles)
+                           confidence, resolved, note, angles, rule, score)

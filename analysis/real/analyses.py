@@ -350,7 +350,8 @@ def _walking_vs_limbs(results: dict, orientation_at_rest: dict, headings: pd.Dat
         heading = heading_deg(orientation_at_rest[sid] @ found.forward)
         rows.append({"sensor_id": sid, "status": result.status, "reason": result.reason,
                      "n_strides": found.n_units, "harmonic_contrast": found.contrast,
-                     "bound_deg": found.bound_deg, "sign": found.sign_note, "heading_deg": heading,
+                     "bound_deg": found.bound_deg, "sign": found.sign_note,
+                     "pendulum_score": found.pendulum_score, "heading_deg": heading,
                      "limb_mean_heading_deg": limb_mean,
                      "vs_limbs_deg": (heading - limb_mean + 180.0) % 360.0 - 180.0})
     return pd.DataFrame(rows).merge(names, on="sensor_id") if rows else pd.DataFrame()
@@ -683,7 +684,8 @@ def _opensense_rows(result: dict) -> list[dict]:
     for r in walking.itertuples():
         rows.append({"data set": name, "check": f"{r.segment}: walking direction (rule 6) vs limbs' heading",
                      "result": f"{r.vs_limbs_deg:+.1f} deg from the limbs' mean heading ({r.n_strides} strides, "
-                               f"harmonic contrast {r.harmonic_contrast:.2f}, bound {_bound(r.bound_deg)}); "
+                               f"harmonic contrast {r.harmonic_contrast:.2f}, bound {_bound(r.bound_deg)}, "
+                               f"pendulum score of the hint-signed axis {r.pendulum_score:+.2f}); "
                                f"{r.status}{': ' + _short(r.reason.split(': ')[-1]) if r.reason else ''}"})
     equi = result["equivariance"]
     if len(equi):

@@ -180,7 +180,7 @@ def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint(
     mounting = Rotation.from_euler("zyx", [130.0, 20.0, -35.0], degrees=True).as_matrix()
     strides = _trunk_strides(mounting)
     found = A.walking_direction(mounting[2], strides, right_axis=mounting[1] + 0.3 * mounting[2])
-    assert found.sign_resolved and found.sign_note == "right_axis hint"
+    assert found.sign_resolved and found.sign_note.startswith("right_axis hint")
     np.testing.assert_allclose(found.forward, mounting[0], atol=1e-9)
     np.testing.assert_allclose(found.matrix, mounting, atol=1e-9)
     # fore-aft power all even, lateral all odd: the contrast is 1
@@ -190,7 +190,7 @@ def test_walking_direction_recovers_a_known_mounting_and_its_sign_from_the_hint(
     # the opposite hint gives the opposite forward and right axes; no hint leaves the sign open
     flipped = A.walking_direction(mounting[2], strides, right_axis=-mounting[1])
     np.testing.assert_allclose(flipped.forward, -mounting[0], atol=1e-9)
-    open_sign = A.walking_direction(mounting[2], strides)
+    open_sign = A.walking_direction(mounting[2], strides, pendulum=False)
     assert not open_sign.sign_resolved and open_sign.sign_note.startswith("unresolved")
     assert abs(open_sign.forward @ mounting[0]) == pytest.approx(1.0, abs=1e-9)
 

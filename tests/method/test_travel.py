@@ -145,7 +145,13 @@ def test_zero_velocity_instant_needs_a_still_sample():
 
 
 def trunk_stride(mounting, *, n: int = 110, fore_aft: float = 1.5, lateral: float = 0.6, phase: float = 0.3):
-    """One stride of a trunk: fore-aft at 2 and 4 times the stride frequency, medio-lateral at 1 and 3."""
+    """One stride of a trunk: fore-aft at 2 and 4 times the stride frequency, medio-lateral at 1 and 3.
+
+    An inverted pendulum walking forward (``fore_aft > 0``): the height ``A cos 2t`` is
+    highest at mid-stance (``t = 0``), where the forward speed ``v0 - B cos 2t`` is lowest, so
+    the forward acceleration is ``+sin 2t`` and the downward specific force ``-g + cos 2t``
+    (z down: ``f_z = -a_up - g``).
+    """
     t = 2 * np.pi * np.arange(n) / n
     body = np.column_stack([fore_aft * (np.sin(2 * t) + 0.3 * np.cos(4 * t)),
                             lateral * (np.sin(t + phase) + 0.2 * np.sin(3 * t)),
@@ -158,14 +164,37 @@ def test_trunk_forward_gives_the_fore_aft_axis_for_any_mounting(seed):
     mounting = Rotation.random(random_state=seed).as_matrix()
     # even lateral amplitudes would not matter: the fore-aft axis wins even with a larger lateral sway
     harmonics = [T.stride_harmonics(trunk_stride(mounting, lateral=2.5)) for _ in range(4)]
+    open_sign = T.trunk_forward(mounting[2], harmonics, pendulum=False)
+    assert vector_angle_deg(open_sign.forward, mounting[0], sign_free=True) < 1e-6
+    assert not open_sign.sign_resolved and open_sign.sign_note.startswith("unresolved")
+    assert open_sign.contrast == pytest.approx(1.0, abs=1e-9) and open_sign.bound_deg < 1e-4
+    # the inverted pendulum signs it: forward, x0 x y0 = z0 down
     found = T.trunk_forward(mounting[2], harmonics)
-    assert vector_angle_deg(found.forward, mounting[0], sign_free=True) < 1e-6
-    assert not found.sign_resolved and found.sign_note.startswith("unresolved")
-    assert found.contrast == pytest.approx(1.0, abs=1e-9) and found.bound_deg < 1e-4
+    assert found.sign_resolved and found.sign_note.startswith("pendulum sign rule (correlation 0.96")
+    assert angle_between(found.matrix, mounting) < 1e-6
+    # walking backward (the fore-aft acceleration reversed): the rule follows
+    backward = [T.stride_harmonics(trunk_stride(mounting, fore_aft=-1.5, lateral=2.5)) for _ in range(4)]
+    np.testing.assert_allclose(T.trunk_forward(mounting[2], backward).forward, -mounting[0], atol=1e-9)
     signed = T.trunk_forward(mounting[2], harmonics, right_axis=mounting[1] + 0.3 * mounting[2])
     assert signed.sign_resolved and angle_between(signed.matrix, mounting) < 1e-6
+    assert signed.sign_note == "right_axis hint (the pendulum score agrees: +0.96)"
     flipped = T.trunk_forward(mounting[2], harmonics, right_axis=-mounting[1])
     np.testing.assert_allclose(flipped.forward, -mounting[0], atol=1e-9)
+
+
+def test_pendulum_score_sign_and_ambiguity():
+    mounting = np.eye(3)
+    h = T.stride_harmonics(trunk_stride(mounting, lateral=2.5))
+    # the step harmonic of the fore-aft force, 1.5 sin 2t, against the upward rate 2 sin 2t: the
+    # correlation is 1.5 / sqrt(mean(fore-aft^2) * 2), the 4th harmonic only adding power
+    expected = 1.5 / np.sqrt(0.5 * (1.5 ** 2 + 0.45 ** 2) * 2.0)
+    assert T.pendulum_sign_score([1.0, 0, 0], [0, 0, 1.0], [h]) == pytest.approx(expected, rel=1e-9)
+    assert T.pendulum_sign_score([-1.0, 0, 0], [0, 0, 1.0], [h, h]) == pytest.approx(-expected, rel=1e-9)
+    # fore-aft in phase with the vertical bounce (not with its rate): no sign information
+    t = 2 * np.pi * np.arange(110) / 110
+    flat = T.stride_harmonics(np.column_stack([np.cos(2 * t), 0.3 * np.sin(t), -G + np.cos(2 * t)]))
+    found = T.trunk_forward([0, 0, 1.0], [flat, flat])
+    assert not found.sign_resolved and "ambiguous" in found.sign_note
 
 
 def test_stride_harmonics_sort_even_and_odd_power():
@@ -227,9 +256,16 @@ def test_rule_7_foot_travel_is_flagged_signed_and_off_by_default():
     assert angle_between(on.matrix, truth) < 1.0
 
 
-def test_rule_6_uses_the_stride_harmonics():
-    acc, gyr, truth = _sagittal(("T0", "T6"), "lat_chest")
-    on = A.calibrate_recording(acc, gyr, 100.0, segment="chest", right_axis=truth[1],
-                               options=A.AutoOptions(walking_direction=True))
-    assert on.method == A.METHOD_WALKING_DIRECTION and on.walking.method == T.METHOD_STRIDE_HARMONICS
-    assert on.walking.n_units >= 3 and "harmonic contrast" in " ".join(on.notes + (on.reason,))
+@pytest.mark.parametrize("sensor_id, segment", [("lat_chest", "chest"), ("fb_waist", "waist")])
+def test_rule_6_uses_the_stride_harmonics_and_the_pendulum_sign(sensor_id, segment):
+    acc, gyr, truth = _sagittal(("T0", "T6"), sensor_id)
+    default = A.calibrate_recording(acc, gyr, 100.0, segment=segment)
+    assert default.status == "refused" and default.walking is None  # rule 6 is off by default
+    on = A.calibrate_recording(acc, gyr, 100.0, segment=segment, options=A.AutoOptions(walking_direction=True))
+    assert on.calibrated and on.method == A.METHOD_WALKING_DIRECTION
+    assert on.walking.method == T.METHOD_STRIDE_HARMONICS and on.walking.n_units >= 3
+    assert "harmonic contrast" in " ".join(on.notes)
+    # no hint: the sagittal cohort's trunk moves in its sagittal plane only, so the axis is exact,
+    # and the inverted pendulum gives its sign
+    assert on.sign_resolved and on.as_row()["sign_rule"] == "pendulum" and on.walking.pendulum_score > 0
+    assert angle_between(on.matrix, truth) < 0.1
