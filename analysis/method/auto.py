@@ -76,28 +76,31 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
 
 Measured
 --------
-On the simulated cohort (``SimulationOptions(n_subjects=3, repetitions=2, tests=("T0", "T6"))``,
-vertical from rule 1, |angle| of ``i_x0`` about the vertical from the truth, 12 sensors per
-segment) and on the shared real data (``analysis.real.analyses``):
+On the simulated cohort (``SimulationOptions(n_subjects=5, repetitions=3, tests=("T0", "T6"))``,
+15 walks; vertical from rule 1; angle of ``i_x0`` from the truth) and on the shared real data
+(:mod:`analysis.real.analyses`):
 
-* Rule 6, stride harmonics: pelvis median 7.9 deg (max 20.3; back-mounted 0.2-3.9, side-mounted
-  11.9-20.3), chest 6.2 (max 15.8), head 9.2 (max 26.7); the bootstrap bound covers the
-  error in only 9 of 36.  The previous principal-variance axis was 87.7 / 81.1 deg (chest)
-  and 81-87 deg (head) off on the first subject: the medial-lateral axis.  OpenSense:
-  pelvis -8.7 deg and torso -15.0 deg from the calibrated limbs' mean heading through the
-  Xsens orientation (the limbs themselves spread by +-15 deg; previously -99 and -112 deg).
-  Better founded and no longer sideways, but not right within its bound on the
-  simulation: **off by default**.  No physical sign rule is measured: the sign stays
-  unresolved without a hint.
-* Rule 7, foot travel: right feet median 2.1 deg (0.1-7.5) from the truth, which the
-  travel cannot see (the truth is the standing foot frame; the simulated walker changes
-  toe-out by N(0, 3.4 deg) from stance to gait); the simulated left foot turns at >= 0.73
-  rad/s at its stillest in 9 of 12 walks (no still stance: those keep the plane fit).
-  gaitmap: left +3.5 +- 1.6 deg, right -0.3 +- 2.2 deg from the mocap walking direction
-  per stride (plane fit: -5.4 +- 1.6 and +7.5 +- 2.1).  On the simulation the paper's plane
-  fit is closer to the (standing-frame) truth (feet median 1.5 deg), so rule 7 is **off by
-  default** and used where the walking direction is the target
-  (:func:`analysis.real.analyses.analyse_gaitmap`).
+* Rule 6, stride harmonics, axis: pelvis back-mounted median 1.6 deg (max 3.9), side-mounted
+  14.9 (max 23.1), chest 7.0 (max 23.2), head 8.1 (max 26.7); the bootstrap bound covers the
+  error in 7 of 30 pelvis and 12 of 30 chest sensors (soft tissue and the trunk's rotations
+  shift every stride alike, which a bootstrap over strides cannot see).  The previous
+  principal-variance axis gave the medial-lateral axis on the chest and head (61-88 deg off).
+  OpenSense: pelvis -8.7 deg and torso -15.0 deg from the calibrated limbs' mean heading
+  through the Xsens orientation (the limbs themselves spread by +-15 deg; previously -99 and
+  -112 deg).  Better founded and no longer sideways, but not right within its bound on the
+  simulation: **off by default**.
+* Rule 6, pendulum sign: resolved on 52 of 60 simulated trunk sensors (pelvis, chest) and
+  right on all 52; on the OpenSense pelvis and torso it agrees with the documented right
+  axis (correlations +0.44, +0.70).  On the head (not a rule-6 segment) it is wrong on 2 of
+  10 resolved.
+* Rule 7, foot travel: 38 of 60 simulated foot sensors have still stances (most left feet of
+  the simulator turn at >= 0.73 rad/s at their stillest: they keep the plane fit); their
+  error to the truth is median 4.3 deg (max 14.5) against 3.5 for the plane fit of all 60 feet
+  (the truth is the standing foot frame; the simulated walker changes toe-out by N(0, 3.4 deg)
+  from stance to gait, which the travel does not follow).  gaitmap: left +3.5 +- 1.6 deg,
+  right -0.3 +- 2.2 deg from the mocap walking direction per stride (plane fit: -5.4 +- 1.6
+  and +7.5 +- 2.1).  So rule 7 is **off by default** and used where the walking direction is
+  the target (:func:`analysis.real.analyses.analyse_gaitmap`).
 
 Synchronous sensors
 -------------------

@@ -670,7 +670,8 @@ def _opensense_rows(result: dict) -> list[dict]:
     ok = table[table.status == "calibrated"]
     refused = table[table.status != "calibrated"]
     short = lambda r: f"{r.segment}_{r.side[0]}"  # noqa: E731
-    calibrated = ", ".join(f"{short(r)} ({r.n_units} units, {_bound(r.total_deg)})" for r in ok.itertuples())
+    flag = lambda r: "" if r.method == METHOD_SAGITTAL else f", {r.method}"  # noqa: E731
+    calibrated = ", ".join(f"{short(r)} ({r.n_units} units, {_bound(r.total_deg)}{flag(r)})" for r in ok.itertuples())
     refusals = "; ".join(f"{short(r)}: {_short(r.reason)}" for r in refused.itertuples())
     rows.append({"data set": name, "check": "automatic calibration from straight strides (calibrate_recording)",
                  "result": f"{len(ok)} of {len(table)} calibrated: {calibrated}; refused: {refusals} "
