@@ -285,7 +285,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
     out = _calibration_out(args.out, study)
     sign = "rules" if args.sign_rule else "hint"
     result = calibrate_study_auto(study, options=options, sign=sign, subjects=args.subject, sensors=args.sensor,
-                                  progress=not args.quiet, synchronous=args.synchronous)
+                                  progress=not args.quiet, synchronous=not args.per_sensor)
     table = study.recordings
     by_file = {str(row.file): (row.test, int(row.repetition)) for row in table.itertuples(index=False)}
     chosen = table[table["subject_id"].isin(list(result.recordings))]
@@ -323,7 +323,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         "auto": {"requirements": list(options.requirements), "max_uncertainty_deg": MAX_UNCERTAINTY_DEG,
                  "stance_max_angle_from_walking_deg": STANCE_MAX_ANGLE_FROM_WALKING_DEG,
                  "transitions": options.transitions, "n_resamples": options.n_resamples,
-                 "synchronous": bool(args.synchronous),
+                 "synchronous": not args.per_sensor,
                  "confidence": options.confidence, "seed": options.seed,
                  "rules": "analysis.method.auto (module docstring)"},
     }
@@ -566,10 +566,10 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     cal.add_argument("--auto", action="store_true",
                      help="treat every recording as unlabelled: find quiet stance, strides and sit-to-stand "
                           "transitions, keep the units meeting the paper's requirements (analysis.method.auto)")
-    cal.add_argument("--synchronous", action="store_true",
-                     help="with --auto: share what the synchronous sensors of a set show (strides cut on a shank, "
-                          "kept where the pelvis walks straight; a quiet stance lent to a sensor never still "
-                          "alone: analysis.study.synchronous); for small-lab walking with turns")
+    cal.add_argument("--per-sensor", action="store_true",
+                     help="with --auto: treat every sensor alone, instead of sharing what the synchronous sensors "
+                          "of a set show (strides cut on a shank, kept where the pelvis walks straight; a quiet "
+                          "stance lent to a sensor never still alone: analysis.study.synchronous)")
     cal.set_defaults(handler=_cmd_calibrate)
 
     app = command("apply", "Write the study rotated into the body frame (d_body = R d_sensor) in the same layout.")

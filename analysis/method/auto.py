@@ -16,7 +16,8 @@ Rules (each threshold is a module constant or one of :mod:`analysis.method.bouts
    (:func:`analysis.method.bouts.quiet_stance_windows` thresholds).  Sitting is also still, so
    when there is straight walking the standing posture is checked against it: a quiet bout
    whose vertical is more than :data:`STANCE_MAX_ANGLE_FROM_WALKING_DEG` from the mean
-   down direction during walking is left out (sitting, lying).  Among the remaining bouts
+   down direction during walking is left out (sitting, lying); not on a foot
+   (:data:`POSTURE_UNCHECKED_SEGMENTS`: flat on the floor either way).  Among the remaining bouts
    the longest is the anchor and those within :data:`analysis.method.bouts.QUIET_MAX_TILT_DEG`
    of it are pooled; the vertical is :func:`analysis.method.calibration.estimate_vertical` of
    their samples (the estimator of the options).  Without walking the posture is not
@@ -160,6 +161,7 @@ from analysis.method.uncertainty import (
 __all__ = [
     "MAX_UNCERTAINTY_DEG",
     "STANCE_MAX_ANGLE_FROM_WALKING_DEG",
+    "POSTURE_UNCHECKED_SEGMENTS",
     "SWING_SEGMENTS",
     "LEAN_SEGMENTS",
     "TRANSITION_KINDS",
@@ -191,6 +193,12 @@ MAX_UNCERTAINTY_DEG: float = 15.0
 #: 90 deg and the pelvis and trunk by 10-30 deg (the last is not always told apart: the
 #: trunk's vertical changes little anyway).
 STANCE_MAX_ANGLE_FROM_WALKING_DEG: float = 25.0
+#: Segments whose quiet bouts are not checked against the walking posture: a foot stays
+#: about flat on the floor whether the subject stands or sits, so the check cannot tell the
+#: two apart, and over whole strides the mean foot orientation is up to 26 deg from standing
+#: (the swing pitches the foot by up to 60 deg; default simulated study, the geometric median
+#: of the stride directions no closer), so it would refuse standing feet.
+POSTURE_UNCHECKED_SEGMENTS: tuple[str, ...] = ("foot",)
 #: Segments whose sign follows ``forward_swing`` on strides (the fastest pitch rotations
 #: in gait are the forward swings of the leg).
 SWING_SEGMENTS: tuple[str, ...] = ("shank", "thigh")
@@ -550,10 +558,10 @@ def _row(recording: str, kind: str, bout: Bout, role: str, accepted, reason: str
     return row
 
 
-def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions):
+def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions, segment: str | None = None):
     """Rule 1: (vertical or None, rows of the quiet bouts, notes, reason if none)."""
     quiet = [(c.recording, bout, samples) for c in candidates for bout, samples in c.quiet]
-    walking_n = sum(c.walking_n for c in candidates)
+    walking_n = 0 if segment in POSTURE_UNCHECKED_SEGMENTS else sum(c.walking_n for c in candidates)
     notes, rows = [], []
     if not quiet:
         return None, rows, notes, "no quiet stance found (no still window of the quiet-stance thresholds)"
@@ -564,6 +572,9 @@ def _choose_vertical(candidates: Sequence[Candidates], opts: AutoOptions):
         tilt_from_walking = {id(bout): vector_angle_deg(np.asarray(bout.figures["vertical"]), walking_down)
                              for _, bout, _ in quiet}
         standing = [q for q in quiet if tilt_from_walking[id(q[1])] <= opts.stance_max_angle_from_walking_deg]
+    elif segment in POSTURE_UNCHECKED_SEGMENTS:
+        notes.append(f"standing posture not checked on a {segment} (flat on the floor standing or sitting): "
+                     "the longest still posture is taken as quiet stance")
     else:
         notes.append("standing posture not verified (no straight walking to compare the quiet bouts with): "
                      "the longest still posture is taken as quiet stance")
@@ -677,7 +688,7 @@ def calibrate_candidates(
         rows = [_row(c.recording, "quiet_stance", b, "vertical", False, "vertical given by the caller")
                 for c in items for b, _ in c.quiet]
     else:
-        down, rows, notes, why = _choose_vertical(items, opts)
+        down, rows, notes, why = _choose_vertical(items, opts, segment)
     rows += [_row(c.recording, b.kind, b, "none", False, b.reason) for c in items for b in c.excluded]
     units = [u for c in items for u in c.units]
 

@@ -100,7 +100,7 @@ def calibrate_study_auto(
     subjects: Iterable[str] | None = None,
     sensors: Iterable[str] | None = None,
     progress: bool = False,
-    synchronous: bool = False,
+    synchronous: bool = True,
 ) -> StudyAutoCalibrations:
     """Calibrate every sensor of every subject from all its recordings, as unlabelled.
 
@@ -120,11 +120,10 @@ def calibrate_study_auto(
     synchronous
         Share what the synchronous sensors of a set show (straight strides cut on a shank and
         judged on the pelvis, a quiet stance lent to a sensor never still alone:
-        :mod:`analysis.study.synchronous`).  Off by default: on the default simulated study
-        it leaves 7 of 20 feet without a standing posture (the mean foot orientation over
-        whole strides is 25.2 deg from standing, just over
-        :data:`analysis.method.auto.STANCE_MAX_ANGLE_FROM_WALKING_DEG`); on the OpenSense
-        example it calibrates 4 of 8 sensors instead of 1.
+        :mod:`analysis.study.synchronous`; default).  ``False`` treats every sensor alone.
+        Measured: on the OpenSense example 4 of 8 sensors calibrated instead of 1; on the
+        default simulated study the same sensors calibrated and median errors within
+        0.35 deg of the sensors alone (feet 1.35 vs 1.50, thighs 8.10 vs 7.76 deg).
 
     Returns
     -------
@@ -149,7 +148,7 @@ def calibrate_study_auto(
 
 
 def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: list[str], *, transitions: bool,
-                           progress: bool, synchronous: bool = False) -> tuple[dict, dict]:
+                           progress: bool, synchronous: bool = True) -> tuple[dict, dict]:
     """Every recording read once: the candidates of every (subject, sensor), nothing judged yet."""
     meta = study.sensors.set_index("sensor_id")
     segments = meta["segment"].to_dict()
