@@ -133,6 +133,8 @@ __all__ = [
     "walking_direction",
     "METHOD_SAGITTAL",
     "METHOD_WALKING_DIRECTION",
+    "METHOD_KNEE_HINGE",
+    "METHOD_ANKLE_HINGE",
 ]
 
 #: Largest accepted bootstrap bound (``total_deg``, 95 %) of the combined calibration, deg.
@@ -169,6 +171,12 @@ QUIET_VERTICAL_ESTIMATOR: str = "geometric_median"
 METHOD_SAGITTAL: str = "sagittal plane"
 #: :attr:`AutoCalibration.method` of rule 6.
 METHOD_WALKING_DIRECTION: str = "walking direction"
+#: :attr:`AutoCalibration.method` of a thigh or shank calibrated from the knee's hinge axis
+#: (:mod:`analysis.method.hinge`).
+METHOD_KNEE_HINGE: str = "knee hinge"
+#: :attr:`AutoCalibration.method` of a shank or foot calibrated from the ankle's hinge axis
+#: (:mod:`analysis.method.hinge`).
+METHOD_ANKLE_HINGE: str = "ankle hinge"
 _FIGURES = ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio")
 _NOT_MOTION = ("quiet_stance", "turn", "walking")
 
