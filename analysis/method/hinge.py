@@ -53,18 +53,23 @@ The calibration (:func:`hinge_calibration`)
 ``i_z0`` is the quiet-stance vertical the single-sensor pipeline found
 (:func:`analysis.method.auto.calibrate_candidates`, rule 1); ``i_y0`` is the hinge axis made
 orthogonal to it and ``i_x0 = i_y0 x i_z0`` (:func:`analysis.method.calibration.body_axes`,
-eqs. 4, 5 and 1 with the hinge axis as the normal).  The sign of each sensor's axis comes from that sensor alone, in this order: its ``right_axis``
-hint (within :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG`); else the repository's
-``forward_swing`` rule (thighs and shanks: the skewness of the angular velocity about the
-right axis is positive, :data:`analysis.method.calibration.MIN_SIGN_CONFIDENCE`) on the pair's
-units; else unresolved (``i_x0`` and ``i_y0`` may both be reversed); never a guess.  The
-relative sign of the correlation is *not* carried from one sensor to the other: on the
+eqs. 4, 5 and 1 with the hinge axis as the normal).
+
+The sign of each sensor's axis comes from that sensor alone, in this order: its
+``right_axis`` hint (within :data:`analysis.method.calibration.MAX_HINT_ANGLE_DEG`); else the
+repository's ``forward_swing`` rule (thighs and shanks: the skewness of the angular velocity
+about the right axis is positive, :data:`analysis.method.calibration.MIN_SIGN_CONFIDENCE`) on
+the pair's units; else unresolved (``i_x0`` and ``i_y0`` may both be reversed); never a guess.
+The relative sign of the correlation is *not* carried from one sensor to the other: on the
 OpenSense example the correlation is 0.07-0.22 at the knee and the bootstrap "resolves" it
 with the wrong relative sign on the right knee (against both documented hints); it is only
-reported (the notes say whether the two signs agree with it).  A sensor is refused when the axis is not identifiable,
-when the axis lies within :data:`analysis.method.calibration.MIN_NORMAL_VERTICAL_ANGLE_DEG`
-of the vertical, or when the heading bound (the bootstrap axes made horizontal, angle about
-the vertical) exceeds :data:`analysis.method.auto.MAX_UNCERTAINTY_DEG`.
+reported (the notes say whether the two signs agree with it).
+
+A sensor is refused when the axis is not identifiable, when the joint is not a hinge
+(``residual_ratio`` above :data:`MAX_RESIDUAL_RATIO`), when the axis lies within
+:data:`analysis.method.calibration.MIN_NORMAL_VERTICAL_ANGLE_DEG` of the vertical, or when the
+heading bound (the bootstrap axes made horizontal, angle about the vertical) exceeds
+:data:`analysis.method.auto.MAX_UNCERTAINTY_DEG`.
 """
 
 from __future__ import annotations
@@ -108,6 +113,8 @@ from analysis.method.uncertainty import (
 
 __all__ = [
     "MIN_EXCITATION",
+    "MAX_RESIDUAL_RATIO",
+    "JOINTS",
     "N_RANDOM_STARTS",
     "HINGE_METHODS",
     "JointAxis",
@@ -126,6 +133,14 @@ __all__ = [
 #: the number of samples; the exactly degenerate motions of the module notes give 0 to
 #: rounding, a hinge in gait 0.1-0.5 (measured in ``tests/method/test_hinge.py``).
 MIN_EXCITATION: float = 0.01
+#: Above this ``residual_ratio`` the joint is not a hinge: the residual's RMS is more than half
+#: the RMS of the rotation perpendicular to the axis, i.e. the hinge leaves over a quarter of
+#: that rotation's energy unexplained (a ball joint, a knee rotating about its long axis in
+#: turns).  The bootstrap cannot see such a model error (every stride shares it), so the
+#: calibration is refused.  Measured (``tests/method/test_hinge.py`` and the issue-9 report): an
+#: exact hinge with 0.05 rad/s gyroscope noise 0.19, the simulated knee in walking 0.08-0.34, a
+#: ball joint 0.6-0.9, the OpenSense knees (turning back and forth) 0.56-0.59.
+MAX_RESIDUAL_RATIO: float = 0.5
 #: Random starts besides the principal-axis one (the cost has local minima, Seel et al. 2014).
 N_RANDOM_STARTS: int = 8
 #: Levenberg-Marquardt iterations (full fit) and from the full solution (bootstrap resamples).
@@ -233,6 +248,8 @@ class JointAxis:
         ``sqrt(lambda_min / lambda_max)`` of ``J^T J`` at the solution (module notes).
     identifiable
         ``excitation >= MIN_EXCITATION``; ``reason`` says why not.
+    hinge_like
+        ``residual_ratio <= MAX_RESIDUAL_RATIO``; ``reason`` says why not.
     correlation
         Pearson correlation of ``g_a . axis_a`` and ``g_b . axis_b`` (>= 0 by the sign choice).
     relative_sign_resolved
@@ -244,7 +261,7 @@ class JointAxis:
     confidence, n_resamples
         Of the bootstrap.
     reason
-        Why the axis is not identifiable or has no bound; ``""`` otherwise.
+        Why the axis is not identifiable, not a hinge, or has no bound; ``""`` otherwise.
     """
 
     axis_a: np.ndarray
@@ -255,6 +272,7 @@ class JointAxis:
     n_units: int
     excitation: float
     identifiable: bool
+    hinge_like: bool
     correlation: float
     relative_sign_resolved: bool
     bound_a_deg: float | None
@@ -269,7 +287,7 @@ class JointAxis:
         """The figures as a flat dict (one table row)."""
         return {"residual_rms_rad_s": self.residual_rms_rad_s, "residual_ratio": self.residual_ratio,
                 "n_samples": self.n_samples, "n_units": self.n_units, "excitation": self.excitation,
-                "identifiable": self.identifiable, "correlation": self.correlation,
+                "identifiable": self.identifiable, "hinge_like": self.hinge_like, "correlation": self.correlation,
                 "relative_sign_resolved": self.relative_sign_resolved, "bound_a_deg": self.bound_a_deg,
                 "bound_b_deg": self.bound_b_deg, "reason": self.reason}
 
@@ -350,9 +368,13 @@ def joint_axis(gyr_a, gyr_b, *, n_resamples: int = DEFAULT_RESAMPLES, confidence
     if correlation < 0:
         jb, xb, correlation = -jb, -xb, -correlation
     identifiable = excitation >= MIN_EXCITATION
+    hinge_like = rms <= MAX_RESIDUAL_RATIO * signal
     reason = "" if identifiable else (
         f"not identifiable: excitation {excitation:.2g} < {MIN_EXCITATION:g} (the data fix fewer than the 4 angles: "
         "segments rigidly joined, one not rotating, or both rotating about one axis only)")
+    if identifiable and not hinge_like:
+        reason = (f"not a hinge: residual ratio {rms / signal:.2f} > {MAX_RESIDUAL_RATIO:g} (the joint also rotates "
+                  "about other axes)")
     bound_a = bound_b = None
     resampled_a = resampled_b = np.zeros((0, 3))
     resolved = False
@@ -377,7 +399,7 @@ def joint_axis(gyr_a, gyr_b, *, n_resamples: int = DEFAULT_RESAMPLES, confidence
         bound_a = float(np.quantile(vector_angle_deg(resampled_a, ja[0]), confidence) * factor)
         bound_b = float(np.quantile(vector_angle_deg(resampled_b, jb[0]), confidence) * factor)
     return JointAxis(ja[0], jb[0], rms, rms / signal if signal > 0 else float("inf"), int(len(ga)), k, excitation,
-                     identifiable, correlation, resolved, bound_a, bound_b, resampled_a, resampled_b,
+                     identifiable, hinge_like, correlation, resolved, bound_a, bound_b, resampled_a, resampled_b,
                      float(confidence), int(n_resamples if k >= 2 else 0), reason)
 
 
@@ -652,7 +674,7 @@ def calibrate_pair(units: Sequence[PairUnits], result_a: AutoCalibration, result
         why = "no synchronous unit (stride) of the pair"
         return refused(0, why), refused(1, why)
     found = joint_axis(gyr_a, gyr_b, n_resamples=n_resamples, confidence=confidence, seed=seed)
-    if not found.identifiable:
+    if not (found.identifiable and found.hinge_like):
         return refused(0, found.reason, found), refused(1, found.reason, found)
     axes, resampled = (found.axis_a, found.axis_b), (found.resampled_a, found.resampled_b)
     own = [_own_sign(axes[k], results[k].vertical if results[k].vertical is not None else axes[k], results[k].segment,

@@ -8,6 +8,25 @@ any of them, every accepted unit summed).  What *is* used from the metadata is w
 study knows of a sensor: its segment (the sign rule) and, by default, its ``right_axis``
 hint from ``sensors.csv``.
 
+Knee hinge (``hinge=``, :data:`HINGE_MODES`).  The thigh and shank sensors of one side and one
+set (``sensors.csv`` ``segment``, ``side``, ``set``) share the knee's axis
+(:mod:`analysis.method.hinge`): over the shank's strides (the windows of its stride units,
+taken from both synchronous sensors), the axis is identified from the two gyroscopes and
+used as the medial-lateral axis of both, with each sensor's own vertical (rule 1 of
+:mod:`analysis.method.auto`) and sign (its hint, else ``forward_swing``).  ``"refused"``: only
+for a thigh or shank the single-sensor rule refused; ``"always"``: both, whenever the hinge
+calibrates (else the single-sensor result stays); ``"thigh"``: the thigh always, the shank
+where refused; ``"off"`` (default) leaves the paper's method alone.  Measured on the default
+simulated study (5 subjects x 5 repetitions of T0-T6, all unlabelled, right-axis hints;
+median / max error to the truth over 20 sensors): thighs 7.76 / 16.2 deg with the plane fit,
+1.08 / 5.7 deg from the knee hinge; shanks 2.07 / 3.3 deg with the plane fit (which also
+pools the seated shank lifts), 3.08 / 5.0 deg from the hinge; so ``"thigh"`` is the most
+accurate.  Without hints (``sign="rules"``) the hinge resolves 20 of 20 thigh signs instead
+of 10, none wrong.  Hinge calibrations have ``method`` :data:`analysis.method.auto.METHOD_KNEE_HINGE`.
+The ankle (shank-foot) is not offered here: on the default simulated study its hinge axis is
+23 deg (median) from the foot's true medial-lateral axis (the simulated ankle has a subtalar
+joint too), against 2.3 deg for the paper's plane fit.
+
 :func:`auto_accuracy` compares the result with a simulated study's truth (coverage and
 error per segment) beside the labelled-test calibrations of
 :func:`analysis.study.objectives.calibrate_study` on the same study.
@@ -25,14 +44,17 @@ import pandas as pd
 from analysis.errors import InputError
 from analysis.layout import Study
 from analysis.method.auto import AutoCalibration, AutoOptions, calibrate_candidates, find_candidates
+from analysis.method.hinge import JOINTS, calibrate_pair, pair_units
 from analysis.method.rotations import angle_between
 
 __all__ = [
     "SIGN_SOURCES",
+    "HINGE_MODES",
     "AUTO_COLUMNS",
     "ACCURACY_SUMMARY_COLUMNS",
     "StudyAutoCalibrations",
     "calibrate_study_auto",
+    "knee_pairs",
     "auto_accuracy",
     "REQUIREMENT_RULES",
     "requirement_rules_table",
@@ -41,6 +63,10 @@ __all__ = [
 #: Where the sign comes from: ``"hint"`` (``sensors.csv`` ``right_axis``, then nothing else is
 #: needed) or ``"rules"`` (no hint: the segment's sign rule of :mod:`analysis.method.auto`).
 SIGN_SOURCES: tuple[str, ...] = ("hint", "rules")
+#: When the knee hinge calibrates a thigh or shank: never, only where the single-sensor rule
+#: refused, the thigh always and the shank where refused (the most accurate on the default
+#: simulated study, module notes), or both always (where the hinge calibrates).
+HINGE_MODES: tuple[str, ...] = ("off", "refused", "thigh", "always")
 #: Leading columns of :attr:`StudyAutoCalibrations.table`.
 AUTO_COLUMNS: tuple[str, ...] = ("subject_id", "sensor_id", "set", "segment", "side", "n_recordings")
 #: Columns of the summary of :func:`auto_accuracy`.
@@ -99,6 +125,7 @@ def calibrate_study_auto(
     subjects: Iterable[str] | None = None,
     sensors: Iterable[str] | None = None,
     progress: bool = False,
+    hinge: str = "off",
 ) -> StudyAutoCalibrations:
     """Calibrate every sensor of every subject from all its recordings, as unlabelled.
 
@@ -115,6 +142,8 @@ def calibrate_study_auto(
         Only these (default all).
     progress
         Report each recording on stderr.
+    hinge
+        One of :data:`HINGE_MODES` (module notes): thighs and shanks from the knee's hinge axis.
 
     Returns
     -------
@@ -124,24 +153,60 @@ def calibrate_study_auto(
     Raises
     ------
     InputError
-        An unknown subject, sensor or ``sign``.
+        An unknown subject, sensor, ``sign`` or ``hinge``.
     StudyError
         A recording does not load (:meth:`analysis.layout.Study.load_recording`).
     """
     opts = AutoOptions() if options is None else options
     if sign not in SIGN_SOURCES:
         raise InputError(f"sign must be one of {SIGN_SOURCES}, got {sign!r}")
+    if hinge not in HINGE_MODES:
+        raise InputError(f"hinge must be one of {HINGE_MODES}, got {hinge!r}")
     subject_ids = _chosen(subjects, list(study.subjects["subject_id"]), "subject(s)")
     sensor_ids = _chosen(sensors, list(study.sensor_ids), "sensor(s)")
-    found, keys = _find_study_candidates(study, subject_ids, sensor_ids, transitions=opts.transitions,
-                                         progress=progress)
-    return _judge_study(study, found, keys, opts, sign)
+    pairs = knee_pairs(study, sensor_ids) if hinge != "off" else []
+    found, keys, paired = _find_study_candidates(study, subject_ids, sensor_ids, transitions=opts.transitions,
+                                                 progress=progress, pairs=pairs)
+    autos = _judge_study(study, found, keys, opts, sign)
+    return _with_hinge(autos, paired, hinge, sign) if pairs else autos
+
+
+def knee_pairs(study: Study, sensor_ids: Iterable[str] | None = None) -> list[tuple[str, str]]:
+    """``(thigh, shank)`` sensor ids of one side and one set, among ``sensor_ids`` (default all).
+
+    Parameters
+    ----------
+    study
+        The study (its ``sensors.csv``).
+    sensor_ids
+        The sensors to pair (default all).
+
+    Returns
+    -------
+    list of tuple
+        One pair per (set, side) with exactly one thigh and one shank sensor.
+    """
+    proximal, distal = JOINTS["knee"]
+    table = study.sensors
+    if sensor_ids is not None:
+        table = table[table["sensor_id"].isin(list(sensor_ids))]
+    pairs = []
+    for _, group in table.groupby(["set", "side"], sort=True):
+        thigh = group[group["segment"] == proximal]["sensor_id"].tolist()
+        shank = group[group["segment"] == distal]["sensor_id"].tolist()
+        if len(thigh) == 1 and len(shank) == 1:
+            pairs.append((thigh[0], shank[0]))
+    return pairs
 
 
 def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: list[str], *, transitions: bool,
-                           progress: bool) -> tuple[dict, dict]:
-    """Every recording read once: the candidates of every (subject, sensor), nothing judged yet."""
+                           progress: bool, pairs: list[tuple[str, str]] = ()) -> tuple[dict, dict, dict]:
+    """Every recording read once: the candidates of every (subject, sensor), nothing judged yet.
+
+    For each ``(thigh, shank)`` of ``pairs``, also both sensors' samples over the shank's strides.
+    """
     found: dict[tuple[str, str], list] = {(s, i): [] for s in subject_ids for i in sensor_ids}
+    paired: dict[tuple[str, str, str], list] = {(s, a, b): [] for s in subject_ids for a, b in pairs}
     keys: dict[str, list] = {s: [] for s in subject_ids}
     rows = study.recordings[study.recordings["subject_id"].isin(subject_ids)]
     for number, row in enumerate(rows.itertuples(index=False), start=1):  # one recording at a time
@@ -153,7 +218,40 @@ def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: lis
             found[(row.subject_id, sensor_id)].append(find_candidates(
                 recording.acc[sensor_id], recording.gyr[sensor_id], recording.sampling_rate_hz,
                 recording=str(row.file), transitions=transitions))
-    return found, keys
+        for a, b in pairs:  # the shank's strides, on both sensors of the pair
+            windows = [(u.bout.start, u.bout.stop) for u in found[(row.subject_id, b)][-1].units if u.kind == "stride"]
+            if windows:
+                paired[(row.subject_id, a, b)].append(pair_units(
+                    recording.acc[a], recording.gyr[a], recording.acc[b], recording.gyr[b],
+                    recording.sampling_rate_hz, windows, recording=str(row.file)))
+    return found, keys, paired
+
+
+def _with_hinge(autos: StudyAutoCalibrations, paired: dict, mode: str, sign: str) -> StudyAutoCalibrations:
+    """The knee hinge for the pairs of :func:`_find_study_candidates` (module notes)."""
+    results = dict(autos.calibrations)
+    opts, study = autos.options, autos.study
+    for (subject_id, a, b), units in paired.items():
+        single = (results[(subject_id, a)], results[(subject_id, b)])
+        keep = {a: mode in ("refused",), b: mode in ("refused", "thigh")}  # keep a calibrated single-sensor result
+        if all(r.calibrated and keep[sid] for sid, r in zip((a, b), single)):
+            continue
+        hints = [study.right_axis_vector(sid) if sign == "hint" else None for sid in (a, b)]
+        hinged = calibrate_pair(units, *single, joint="knee", right_axis_a=hints[0], right_axis_b=hints[1],
+                                names=(a, b), max_uncertainty_deg=opts.max_uncertainty_deg,
+                                n_resamples=opts.n_resamples, confidence=opts.confidence, seed=opts.seed)
+        for sensor_id, before, after in zip((a, b), single, hinged):
+            if keep[sensor_id] and before.calibrated:
+                continue
+            if after.calibrated:
+                results[(subject_id, sensor_id)] = after
+            elif not before.calibrated:
+                results[(subject_id, sensor_id)] = replace(before, reason=f"{before.reason}; {after.reason}")
+    table = []
+    for row, (key, result) in zip(autos.table.to_dict("records"), results.items()):
+        changed = result is not autos.calibrations[key]
+        table.append({**{name: row[name] for name in AUTO_COLUMNS}, **result.as_row()} if changed else row)
+    return replace(autos, calibrations=results, table=pd.DataFrame(table))
 
 
 def _judge_study(study: Study, found: dict, keys: dict, opts: AutoOptions, sign: str) -> StudyAutoCalibrations:
@@ -339,7 +437,8 @@ def requirement_rules_table(
         raise InputError(f"sign must be one of {SIGN_SOURCES}, got {sign!r}")
     subject_ids, sensor_ids = list(study.subjects["subject_id"]), list(study.sensor_ids)
     # the candidates do not depend on the requirements: found once, judged once per rule
-    found, keys = _find_study_candidates(study, subject_ids, sensor_ids, transitions=base.transitions, progress=False)
+    found, keys, _ = _find_study_candidates(study, subject_ids, sensor_ids, transitions=base.transitions,
+                                            progress=False)
     tables = []
     for name, requirements in rules.items():  # loop over a handful of rules
         autos = _judge_study(study, found, keys, replace(base, requirements=tuple(requirements)), sign)
