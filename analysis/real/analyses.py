@@ -40,6 +40,7 @@ from scipy.spatial.transform import Rotation
 from analysis.frames import parse_axis
 from analysis.method import bouts as bt
 from analysis.method.auto import (
+    METHOD_SAGITTAL,
     METHOD_WALKING_DIRECTION,
     AutoCalibration,
     AutoOptions,
@@ -50,6 +51,7 @@ from analysis.method.calibration import (
     calibrate_from_moments,
     reduce_repetition,
 )
+from analysis.method.hinge import JOINTS, calibrate_pair, pair_units
 from analysis.paths import SHARED_DATASETS
 from analysis.real.checks import (
     equivariance,
@@ -273,7 +275,9 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
         ``quiet`` (the bout), ``turns``, ``strides`` (table), ``results`` (sensor id ->
         :class:`~analysis.method.auto.AutoCalibration`; trunk sensors with rule 6 on), the
         tables ``vertical``, ``calibration``, ``headings`` (limbs), ``walking_direction``
-        (trunk against the limbs), ``split_half``, ``equivariance``, and the reference ids.
+        (trunk against the limbs), ``split_half``, ``equivariance``, ``knee_hinge`` (one row per
+        side: the knee's hinge axis over every stride, turns included, for thighs and shanks the
+        plane fit refused; :mod:`analysis.method.hinge`), and the reference ids.
     """
     sensors = recording.sensors
     fs = recording.sampling_rate_hz
@@ -298,6 +302,14 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
         results[info.sensor_id] = result
         moments[info.sensor_id] = _used_moments(acc, gyr, fs, result)
         rows.append(_row(result, sensor_id=info.sensor_id, side=info.side))
+    every_stride = [(int(r.start), int(r.stop)) for r in stride_table.itertuples()] if len(stride_table) else []
+    hinge_rows = _opensense_knee_hinge(recording, results, every_stride)
+    for row in rows:  # the hinge's calibrations replace the refusals in the table
+        result = results[row["sensor_id"]]
+        if result.method != METHOD_SAGITTAL and result.method != METHOD_WALKING_DIRECTION:
+            row.update(_row(result, sensor_id=row["sensor_id"], side=row["side"]))
+            acc, gyr = _arrays(recording, row["sensor_id"])
+            moments[row["sensor_id"]] = _used_moments(acc, gyr, fs, result)
     orientation_at_rest = {sid: mean_rotation(np.asarray(recording.orientation[sid])[quiet.slice])
                            for sid in sensors["sensor_id"]}
     names = sensors[["sensor_id", "segment", "side"]]
@@ -308,12 +320,14 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
     headings = heading_spread(limbs, orientation_at_rest).merge(names, on="sensor_id")
     halves = []
     for sid, result in results.items():
+        if result.method != METHOD_SAGITTAL:
+            continue
         row = split_half_coverage(result, moments[sid])
         if row is not None:
             halves.append({"sensor_id": sid, **row})
     equi = []
     for sid, result in results.items():
-        if result.calibrated and result.method != METHOD_WALKING_DIRECTION:
+        if result.calibrated and result.method == METHOD_SAGITTAL:
             acc, _ = _arrays(recording, sid)
             equi.append(equivariance(_quiet_samples(acc, result), moments[sid], right_axis=result.matrix[1],
                                      n_rotations=20, rng=rng).assign(sensor_id=sid))
@@ -325,7 +339,36 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
             "split_half": pd.DataFrame(halves).merge(names, on="sensor_id") if halves else pd.DataFrame(),
             "equivariance": (pd.concat(equi).groupby("estimator")["angle_deg"].agg(["mean", "max"]).reset_index()
                              if equi else pd.DataFrame()),
+            "knee_hinge": pd.DataFrame(hinge_rows),
             "turn_reference": turn_reference, "quiet_reference": quiet_reference}
+
+
+def _opensense_knee_hinge(recording: RealRecording, results: dict, windows: list) -> list[dict]:
+    """Thighs and shanks the plane fit refused, from the knee's hinge axis (``results`` updated)."""
+    by_segment = recording.sensors.set_index(["segment", "side"])["sensor_id"]
+    info = recording.sensors.set_index("sensor_id")
+    proximal, distal = JOINTS["knee"]
+    rows = []
+    for side in ("left", "right"):
+        a, b = by_segment.get((proximal, side)), by_segment.get((distal, side))
+        if a is None or b is None or (results[a].calibrated and results[b].calibrated) or not windows:
+            continue
+        units = pair_units(*_arrays(recording, a), *_arrays(recording, b), recording.sampling_rate_hz, windows,
+                           recording=recording.name)
+        hinged = calibrate_pair([units], results[a], results[b], joint="knee",
+                                right_axis_a=parse_axis(info.loc[a, "right_axis"]),
+                                right_axis_b=parse_axis(info.loc[b, "right_axis"]), names=(a, b))
+        joint = hinged[0].joint
+        for sid, after in zip((a, b), hinged):
+            replaced = not results[sid].calibrated and after.calibrated
+            if replaced:
+                results[sid] = after
+            rows.append({"side": side, "sensor_id": sid, "segment": info.loc[sid, "segment"],
+                         "plane_fit": "refused" if replaced or not results[sid].calibrated else "calibrated",
+                         "status": after.status, "reason": after.reason, "used": replaced,
+                         "total_deg": None if after.uncertainty is None else after.uncertainty.total_deg,
+                         **({} if joint is None else {f"joint_{k}": v for k, v in joint.as_row().items()})})
+    return rows
 
 
 def _walking_vs_limbs(results: dict, orientation_at_rest: dict, headings: pd.DataFrame,
@@ -623,6 +666,23 @@ def _opensense_rows(result: dict) -> list[dict]:
     rows.append({"data set": name, "check": "automatic calibration from straight strides (calibrate_recording)",
                  "result": f"{len(ok)} of {len(table)} calibrated: {calibrated}; refused: {refusals} "
                            f"[{int(strides.kept.sum())} of {len(strides)} strides straight]"})
+    hinge = result.get("knee_hinge", pd.DataFrame())
+    if len(hinge):
+        used = hinge[hinge.used == True]  # noqa: E712 (object column)
+        parts = []
+        for side, group in hinge.groupby("side", sort=True):
+            first = group.iloc[0]
+            text = f"{side} knee"
+            if "joint_n_units" in group:
+                text += (f": {int(first.joint_n_units)} strides, residual ratio {first.joint_residual_ratio:.2f}, "
+                         f"excitation {first.joint_excitation:.2f}")
+            text += ": " + ", ".join(f"{short(r)} {r.status}" + (f" ({_bound(r.total_deg)})" if r.status == "calibrated"
+                                                                 else "") for r in group.itertuples())
+            failed = group[group.status != "calibrated"]
+            parts.append(text + (f" [{_short(failed.reason.iloc[0], 90)}]" if len(failed) else ""))
+        rows.append({"data set": name, "check": "knee hinge (thigh-shank axis, every stride incl. turns) for "
+                                                "thighs and shanks the plane fit refused",
+                     "result": f"{len(used)} more sensor(s) calibrated: " + "; ".join(parts)})
     headings = result["headings"]
     if len(headings):
         rows.append({"data set": name, "check": "forward axis x0 in the global frame, spread across limb sensors",
