@@ -15,7 +15,7 @@ import pytest
 from analysis.calfile import read_calibration_file
 from analysis.errors import InputError
 from analysis.layout import load_study
-from analysis.method.rotations import angle_between
+from analysis.method.rotations import angle_between, vector_angle_deg
 from analysis.simulate.cohort import SimulationOptions, generate_study
 from analysis.study.auto import ACCURACY_SUMMARY_COLUMNS, AUTO_COLUMNS, auto_accuracy, calibrate_study_auto
 from analysis.study.truth import read_true_calibrations
@@ -137,3 +137,72 @@ def test_requirement_rules_table_compares_each_rule_on_the_same_calibrations(tmp
     assert table["coverage"].between(0, 1).all()
     calibrated = table[table["n_sign_resolved"] > 0]
     assert len(calibrated) > 0 and (calibrated["median_error_deg"].between(0, 180)).all()
+
+
+# --- the knee hinge option (analysis.method.hinge) -------------------------------------------
+
+KNEE_LEGS = ["fb_thigh_r", "fb_shank_r", "lat_thigh_l", "lat_shank_l"]
+
+
+@pytest.fixture(scope="module")
+def rigid_walk(tmp_path_factory):
+    options = SimulationOptions(n_subjects=1, repetitions=2, tests=("T6",)).rigid()
+    return generate_study(tmp_path_factory.mktemp("hinge") / "rigid", options)
+
+
+def test_knee_hinge_finds_the_knee_axis_of_the_standing_posture(rigid_walk):
+    """Rigid segments, exact hinge knee: the hinge's medial-lateral axis is the knee axis.
+
+    The simulated knee turns about the thigh's and shank's y axis; in the standing posture the
+    legs are rotated about the vertical (the right leg by about 5.7 deg), so the knee axis, made
+    horizontal, is the truth's (body) y axis turned by that posture: the known answer is the
+    segment's y axis at quiet stance (truth/segments.csv), not the body's.
+    """
+    import pandas as pd
+
+    from analysis.method.auto import METHOD_KNEE_HINGE
+
+    study = load_study(rigid_walk, load_recordings=False)
+    result = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="always")
+    truth = read_true_calibrations(rigid_walk)
+    segments = pd.read_csv(rigid_walk / "truth" / "segments.csv").set_index(["subject_id", "segment"])
+    model = study.sensors.set_index("sensor_id")["model_segment"]
+    for sensor_id in KNEE_LEGS:
+        auto = result.calibrations[("S1", sensor_id)]
+        assert auto.calibrated and auto.method == METHOD_KNEE_HINGE, auto.reason
+        assert auto.joint.identifiable and auto.joint.hinge_like and auto.joint.residual_ratio < 1e-3
+        knee_axis = segments.loc[("S1", model[sensor_id]), [f"r{i}2" for i in (1, 2, 3)]].to_numpy(float).copy()
+        knee_axis[2] = 0.0  # made horizontal, as the calibration's y0
+        found = truth[("S1", sensor_id)] @ auto.matrix[1]  # the calibration's y0 in body coordinates
+        assert vector_angle_deg(found, knee_axis) < 0.1
+    row = result.table.set_index("sensor_id").loc["fb_thigh_r"]
+    assert row["method"] == METHOD_KNEE_HINGE and row["status"] == "calibrated"
+
+
+def test_knee_hinge_modes(rigid_walk):
+    study = load_study(rigid_walk, load_recordings=False)
+    off = calibrate_study_auto(study, sensors=KNEE_LEGS)
+    refused = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="refused")
+    thigh = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="thigh")
+    for key, single in off.calibrations.items():
+        if single.calibrated:  # "refused" keeps every calibrated single-sensor result as it was
+            assert refused.calibrations[key] is not None and refused.calibrations[key].method == single.method
+            np.testing.assert_allclose(refused.calibrations[key].matrix, single.matrix)
+        else:  # the hinge is tried, and either calibrates or says both reasons
+            after = refused.calibrations[key]
+            assert after.calibrated or ("knee hinge" in after.reason and single.reason in after.reason)
+    for (_, sensor_id), auto in thigh.calibrations.items():
+        if "thigh" in sensor_id:
+            assert auto.method == "knee hinge"
+    with pytest.raises(InputError, match="hinge"):
+        calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="sometimes")
+
+
+def test_knee_hinge_refuses_planar_walking(sagittal_study):
+    """Sagittal-only walking rotates both segments about y alone: the axis is not identifiable."""
+    study = load_study(sagittal_study, load_recordings=False)
+    single = calibrate_study_auto(study, sensors=KNEE_LEGS)
+    hinged = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="always")
+    for key, auto in hinged.calibrations.items():
+        assert auto.method == "sagittal plane"  # the hinge refused: the plane fit stays
+        np.testing.assert_allclose(auto.matrix, single.calibrations[key].matrix)
