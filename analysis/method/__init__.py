@@ -7,8 +7,10 @@ enumerations of Objectives 3-5), ``segmentation`` (Figure 5 trimming), ``correla
 (eqs. 7-10: time alignment and correlation of calibrated signals), ``bouts`` (quiet stance,
 straight walking, sit-to-stand found in unlabelled recordings, gated on the requirements;
 walking bouts cut into strides), ``uncertainty`` (bootstrap bounds of a calibration over
-its repetitions or strides) and ``auto`` (one sensor calibrated from unlabelled recordings:
-units found, scored, summed, signed, with their uncertainty).
+its repetitions or strides), ``auto`` (one sensor calibrated from unlabelled recordings:
+units found, scored, summed, signed, with their uncertainty) and ``hinge`` (the knee's or
+ankle's hinge axis, identified from two adjacent sensors' gyroscopes, as their medial-lateral
+axis).
 These modules import only the base layer (:mod:`analysis.frames`, :mod:`analysis.errors`,
 :mod:`analysis.checks`, :mod:`analysis.protocol`), never the study, paper or real-data code.
 """
@@ -35,6 +37,8 @@ _PUBLIC = {
                                                    "Stride", "turns", "walking_bouts")},
     **{name: "analysis.method.auto" for name in ("AutoCalibration", "AutoOptions", "Candidates", "calibrate_candidates",
                                                  "calibrate_recording", "find_candidates")},
+    **{name: "analysis.method.hinge" for name in ("HingeCalibration", "JointAxis", "PairUnits", "calibrate_pair",
+                                                  "hinge_calibration", "joint_axis", "pair_units")},
     **{name: "analysis.method.uncertainty" for name in ("CalibrationUncertainty", "calibration_uncertainty",
                                                         "uncertainty_coverage")},
 }

@@ -130,16 +130,19 @@ __all__ = [
 #: identifiable: the least-determined direction is over 100 times less determined than the
 #: best (a 1 deg error there costs as much residual as 0.01 deg in the best one), i.e. the data
 #: constrain 3 or fewer of the 4 angles.  A numerical-rank figure, independent of units and of
-#: the number of samples; the exactly degenerate motions of the module notes give 0 to
-#: rounding, a hinge in gait 0.1-0.5 (measured in ``tests/method/test_hinge.py``).
+#: the number of samples.  Measured: the exactly degenerate motions of the module notes 0 to
+#: rounding; the synthetic gait of ``tests/method/test_hinge.py`` 0.05-0.19; the simulated knee
+#: in walking (default study, T6) 0.36-0.50; the OpenSense knees 0.31-0.36.
 MIN_EXCITATION: float = 0.01
 #: Above this ``residual_ratio`` the joint is not a hinge: the residual's RMS is more than half
 #: the RMS of the rotation perpendicular to the axis, i.e. the hinge leaves over a quarter of
 #: that rotation's energy unexplained (a ball joint, a knee rotating about its long axis in
 #: turns).  The bootstrap cannot see such a model error (every stride shares it), so the
 #: calibration is refused.  Measured (``tests/method/test_hinge.py`` and the issue-9 report): an
-#: exact hinge with 0.05 rad/s gyroscope noise 0.19, the simulated knee in walking 0.08-0.34, a
-#: ball joint 0.6-0.9, the OpenSense knees (turning back and forth) 0.56-0.59.
+#: exact hinge with 0.05 rad/s gyroscope noise 0.19, the simulated knee in walking (soft tissue,
+#: device errors) 0.08-0.34; a ball joint (off-axis rotations of 1-2 rad/s added) 0.52-0.57, the
+#: OpenSense knees (walking back and forth, turning at every end) 0.56-0.59.  The margin is
+#: small: a hinge with more noise or soft tissue than the simulation's would be refused.
 MAX_RESIDUAL_RATIO: float = 0.5
 #: Random starts besides the principal-axis one (the cost has local minima, Seel et al. 2014).
 N_RANDOM_STARTS: int = 8

@@ -178,3 +178,20 @@ def test_sensor_to_marker_rotation_and_signed_heading_on_a_known_case():
     # signed heading about +z (z up): from x to y is +90
     assert analyses._signed_heading_deg(E_Y, E_X) == pytest.approx(90.0)
     assert analyses._signed_heading_deg(E_X + 0.2 * E_Z, E_Y) == pytest.approx(-90.0)
+
+
+@pytest.mark.real_data
+def test_opensense_knee_hinge_is_tried_for_the_refused_thighs_and_shanks(opensense_result):
+    """Every side with a thigh or shank the plane fit refused gets a knee-hinge row with its figures."""
+    hinge = opensense_result["knee_hinge"]
+    results = opensense_result["results"]
+    table = opensense_result["calibration"].set_index("sensor_id")
+    refused_sides = {r.side for r in table.itertuples() if r.segment in ("thigh", "shank") and r.status == "refused"}
+    assert set(hinge["side"]) >= refused_sides and len(hinge) == 2 * len(set(hinge["side"]))
+    for row in hinge.itertuples():
+        assert row.joint_n_units == len(opensense_result["strides"])  # every stride, turns included
+        assert (row.status == "calibrated") != bool(row.reason)
+        assert row.used == (results[row.sensor_id].method == "knee hinge")
+        assert table.loc[row.sensor_id, "status"] == results[row.sensor_id].status
+    text = " ".join(r["result"] for r in analyses._opensense_rows(opensense_result))
+    assert "knee" in text and "residual ratio" in text
