@@ -667,11 +667,11 @@ def calibrate_pair(units: Sequence[PairUnits], result_a: AutoCalibration, result
         table = pd.concat([own, extra], ignore_index=True) if len(own) else extra
         return table.sort_values(["recording", "start", "kind"], kind="stable").reset_index(drop=True)
 
-    def refused(k: int, reason: str, axis=None, calibration=None, spread=None, note="") -> HingeCalibration:
+    def refused(k: int, reason: str, fitted=None, calibration=None, spread=None, note="") -> HingeCalibration:
         base = results[k]
         why = f"{method} with {names[1 - k]}: {reason}"
         return HingeCalibration("refused", why, calibration, spread, base.vertical, rows(False, why, k), note,
-                                base.segment, base.notes, method, None, axis, joint, names[1 - k])
+                                base.segment, base.notes, method, None, fitted, joint, names[1 - k])
 
     if not gyr_a:
         why = "no synchronous unit (stride) of the pair"
@@ -680,16 +680,18 @@ def calibrate_pair(units: Sequence[PairUnits], result_a: AutoCalibration, result
     if not (found.identifiable and found.hinge_like):
         return refused(0, found.reason, found), refused(1, found.reason, found)
     axes, resampled = (found.axis_a, found.axis_b), (found.resampled_a, found.resampled_b)
-    own = [_own_sign(axes[k], results[k].vertical if results[k].vertical is not None else axes[k], results[k].segment,
-                     hints[k], moments[k]) if results[k].vertical is not None else (None, None, None, "no vertical")
-           for k in (0, 1)]
-    relative = "" if found.relative_sign_resolved else "not "
-    if found.relative_sign_resolved and own[0][0] is not None and own[1][0] is not None:
-        relative = "agreeing with the " if own[0][0] == own[1][0] else "NOT agreeing with the "
+    own = [(None, None, None, "no vertical") if results[k].vertical is None else
+           _own_sign(axes[k], results[k].vertical, results[k].segment, hints[k], moments[k]) for k in (0, 1)]
+    check = f"relative sign of the correlation ({found.correlation:.2f}) "
+    if not found.relative_sign_resolved:
+        check += "unresolved"
+    elif own[0][0] is None or own[1][0] is None:
+        check += "resolved; not compared (a sign unresolved)"
+    else:
+        check += "resolved; the two signs " + ("agree with it" if own[0][0] == own[1][0] else "DISAGREE with it")
     summary = (f"{method} with {{partner}}: {found.n_units} unit(s), {found.n_samples} samples, residual "
                f"{found.residual_rms_rad_s:.3f} rad/s (ratio {found.residual_ratio:.2f}), excitation "
-               f"{found.excitation:.3f}; the two signs {relative}resolved relative sign "
-               f"(correlation {found.correlation:.2f}; a check only, not used)")
+               f"{found.excitation:.3f}; {check} (a check only, not used for the sign)")
     out = []
     for k in (0, 1):
         base = results[k]

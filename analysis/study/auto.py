@@ -247,6 +247,8 @@ def _with_hinge(autos: StudyAutoCalibrations, paired: dict, mode: str, sign: str
                 results[(subject_id, sensor_id)] = after
             elif not before.calibrated:
                 results[(subject_id, sensor_id)] = replace(before, reason=f"{before.reason}; {after.reason}")
+            else:  # the hinge refused: the single-sensor calibration stays, and says so
+                results[(subject_id, sensor_id)] = replace(before, notes=before.notes + (f"tried: {after.reason}",))
     table = []
     for row, (key, result) in zip(autos.table.to_dict("records"), results.items()):
         changed = result is not autos.calibrations[key]
