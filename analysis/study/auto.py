@@ -16,13 +16,27 @@ used as the medial-lateral axis of both, with each sensor's own vertical (rule 1
 :mod:`analysis.method.auto`) and sign (its hint, else ``forward_swing``).  ``"refused"``: only
 for a thigh or shank the single-sensor rule refused; ``"always"``: both, whenever the hinge
 calibrates (else the single-sensor result stays); ``"thigh"``: the thigh always, the shank
-where refused; ``"off"`` (default) leaves the paper's method alone.  Measured on the default
-simulated study (5 subjects x 5 repetitions of T0-T6, all unlabelled, right-axis hints;
-median / max error to the truth over 20 sensors): thighs 7.76 / 16.2 deg with the plane fit,
-1.08 / 5.7 deg from the knee hinge; shanks 2.07 / 3.3 deg with the plane fit (which also
-pools the seated shank lifts), 3.08 / 5.0 deg from the hinge; so ``"thigh"`` is the most
-accurate.  Without hints (``sign="rules"``) the hinge resolves 20 of 20 thigh signs instead
-of 10, none wrong.  Hinge calibrations have ``method`` :data:`analysis.method.auto.METHOD_KNEE_HINGE`.
+where refused; ``"off"`` (default) leaves the paper's method alone.  Measured (right-axis
+hints; median / max error to the truth over 20 sensors per segment, deg; plane fit -> knee
+hinge ``"always"``):
+
+* default study (5 subjects x 5 repetitions of T0-T6): thighs 7.76 / 16.2 -> 1.08 / 5.7,
+  shanks 2.07 / 3.3 -> 3.08 / 5.0 (all 40 calibrated either way);
+* walking only (5 subjects x 3 repetitions of T6, ``SimulationOptions(tests=("T6",))``):
+  thighs 3.12 / 5.4 over the 10 of 20 calibrated -> 2.01 / 11.3 over 20 of 20, shanks
+  7.87 / 13.7 -> 2.66 / 5.4.
+
+("hinge": ``"always"``; with ``"refused"`` the walking-only thighs are 1.44 / 5.4 over the
+20.)  So the hinge is the more accurate for thighs in both, and for shanks when only walking
+is recorded; the plane fit is better for shanks when the seated shank lifts (T4) are pooled
+with the strides: ``"thigh"`` is the most accurate on the paper's protocol, ``"always"`` on
+walking alone.  Without hints (``sign="rules"``) the hinge resolves 20 of 20 thigh signs of
+the default study instead of 10, none wrong.  Part of the hinge's error is a difference of
+definition, not of estimation: the hinge finds the knee axis, the truth is the body's
+medial-lateral axis at quiet stance, and the simulated standing posture turns the right leg
+by 5.7 deg and the left by 1.5 deg about the vertical (on rigid segments the hinge's axis is
+the knee axis to 0.1 deg: ``tests/study/test_auto.py``).
+
 The ankle (shank-foot) is not offered here: on the default simulated study its hinge axis is
 23 deg (median) from the foot's true medial-lateral axis (the simulated ankle has a subtalar
 joint too), against 2.3 deg for the paper's plane fit.
