@@ -676,8 +676,7 @@ def _opensense_rows(result: dict) -> list[dict]:
             if "joint_n_units" in group:
                 text += (f": {int(first.joint_n_units)} strides, residual ratio {first.joint_residual_ratio:.2f}, "
                          f"excitation {first.joint_excitation:.2f}")
-            text += ": " + ", ".join(f"{short(r)} {r.status}" + (f" ({_bound(r.total_deg)})" if r.status == "calibrated"
-                                                                 else "") for r in group.itertuples())
+            text += ": " + ", ".join(_hinge_status(r, short) for r in group.itertuples())
             failed = group[group.status != "calibrated"]
             parts.append(text + (f" [{_short(failed.reason.iloc[0], 90)}]" if len(failed) else ""))
         rows.append({"data set": name, "check": "knee hinge (thigh-shank axis, every stride incl. turns) for "
@@ -704,6 +703,14 @@ def _opensense_rows(result: dict) -> list[dict]:
     rows.append({"data set": name, "check": "split-half (first vs second half of the units) vs 2 x stated bound",
                  "result": _coverage_text(result["split_half"], short)})
     return rows
+
+
+def _hinge_status(row, short) -> str:
+    """One sensor's knee-hinge outcome: used, refused, or not needed (the plane fit kept)."""
+    if row.used:
+        return f"{short(row)} calibrated ({_bound(row.total_deg)})"
+    kept = row.plane_fit == "calibrated"
+    return f"{short(row)} {'not used, plane fit kept' if kept else 'refused'}"
 
 
 def _gaitmap_rows(result: dict) -> list[dict]:
