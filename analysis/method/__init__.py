@@ -9,9 +9,10 @@ straight walking, sit-to-stand found in unlabelled recordings, gated on the requ
 walking bouts cut into strides), ``uncertainty`` (bootstrap bounds of a calibration over
 its repetitions or strides, and an accuracy bound with the model term), ``travel`` (the
 forward axis from the direction of travel: feet by strapdown integration with zero-velocity
-updates, the trunk by the even and odd harmonics of the stride) and ``auto`` (one sensor
-calibrated from unlabelled recordings: units found, scored, summed, signed, with their
-uncertainty).
+updates, the trunk by the even and odd harmonics of the stride), ``hinge`` (the knee's or
+ankle's hinge axis, identified from two adjacent sensors' gyroscopes, as their medial-lateral
+axis) and ``auto`` (one sensor calibrated from unlabelled recordings: units found, scored,
+summed, signed, with their uncertainty).
 These modules import only the base layer (:mod:`analysis.frames`, :mod:`analysis.errors`,
 :mod:`analysis.checks`, :mod:`analysis.protocol`), never the study, paper or real-data code.
 """
@@ -40,6 +41,8 @@ _PUBLIC = {
                                                  "calibrate_recording", "find_candidates")},
     **{name: "analysis.method.travel" for name in ("TravelDirection", "foot_forward", "stride_travel",
                                                     "trunk_forward")},
+    **{name: "analysis.method.hinge" for name in ("HingeCalibration", "JointAxis", "PairUnits", "calibrate_pair",
+                                                  "hinge_calibration", "joint_axis", "pair_units")},
     **{name: "analysis.method.uncertainty" for name in ("CalibrationUncertainty", "calibration_uncertainty",
                                                         "uncertainty_coverage")},
 }

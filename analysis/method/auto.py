@@ -177,6 +177,8 @@ __all__ = [
     "METHOD_SAGITTAL",
     "METHOD_WALKING_DIRECTION",
     "METHOD_FOOT_TRAVEL",
+    "METHOD_KNEE_HINGE",
+    "METHOD_ANKLE_HINGE",
 ]
 
 #: Largest accepted bootstrap bound (``total_deg``, 95 %) of the combined calibration, deg.
@@ -221,6 +223,12 @@ METHOD_SAGITTAL: str = "sagittal plane"
 METHOD_WALKING_DIRECTION: str = METHOD_STRIDE_HARMONICS
 #: Segments whose forward axis rule 7 takes from the foot's travel (strapdown, zero-velocity updates).
 FOOT_SEGMENTS: tuple[str, ...] = ("foot",)
+#: :attr:`AutoCalibration.method` of a thigh or shank calibrated from the knee's hinge axis
+#: (:mod:`analysis.method.hinge`).
+METHOD_KNEE_HINGE: str = "knee hinge"
+#: :attr:`AutoCalibration.method` of a shank or foot calibrated from the ankle's hinge axis
+#: (:mod:`analysis.method.hinge`).
+METHOD_ANKLE_HINGE: str = "ankle hinge"
 _FIGURES = ("sagittal_fraction", "pitch_fraction", "range_of_motion_deg", "planarity_ratio")
 _NOT_MOTION = ("quiet_stance", "turn", "walking")
 
