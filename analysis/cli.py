@@ -285,7 +285,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
     out = _calibration_out(args.out, study)
     sign = "rules" if args.sign_rule else "hint"
     result = calibrate_study_auto(study, options=options, sign=sign, subjects=args.subject, sensors=args.sensor,
-                                  progress=not args.quiet, synchronous=not args.per_sensor)
+                                  progress=not args.quiet, synchronous=not args.per_sensor, hinge=args.hinge)
     table = study.recordings
     by_file = {str(row.file): (row.test, int(row.repetition)) for row in table.itertuples(index=False)}
     chosen = table[table["subject_id"].isin(list(result.recordings))]
@@ -323,7 +323,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         "auto": {"requirements": list(options.requirements), "max_uncertainty_deg": MAX_UNCERTAINTY_DEG,
                  "stance_max_angle_from_walking_deg": STANCE_MAX_ANGLE_FROM_WALKING_DEG,
                  "transitions": options.transitions, "n_resamples": options.n_resamples,
-                 "synchronous": not args.per_sensor,
+                 "synchronous": not args.per_sensor, "hinge": args.hinge,
                  "confidence": options.confidence, "seed": options.seed,
                  "rules": "analysis.method.auto (module docstring)"},
     }
@@ -531,6 +531,8 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     argparse.ArgumentParser
         Each subcommand sets ``handler``.
     """
+    from analysis.study.auto import HINGE_MODES  # the one list of modes (the package is imported anyway)
+
     parser = argparse.ArgumentParser(
         prog=prog, description="Anatomical calibration of body-worn IMUs (Kong et al., Sensors 2016).",
         epilog="Exit status: 0 done (refusals are results), 1 bad input or problems found, 2 bad arguments.")
@@ -566,6 +568,9 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     cal.add_argument("--auto", action="store_true",
                      help="treat every recording as unlabelled: find quiet stance, strides and sit-to-stand "
                           "transitions, keep the units meeting the paper's requirements (analysis.method.auto)")
+    cal.add_argument("--hinge", choices=HINGE_MODES, default="thigh",
+                     help="with --auto: which thigh and shank sensors take the knee's hinge axis identified from "
+                          "both gyroscopes (analysis.study.auto module notes; default thigh)")
     cal.add_argument("--per-sensor", action="store_true",
                      help="with --auto: treat every sensor alone, instead of sharing what the synchronous sensors "
                           "of a set show (strides cut on a shank, kept where the pelvis walks straight; a quiet "

@@ -225,7 +225,11 @@ def _solve(ga, gb, ja, jb, weights, iterations: int):
 
 
 def _principal_axis(g: np.ndarray) -> np.ndarray:
-    return np.linalg.eigh(g.T @ g)[1][:, -1]
+    return _principal_axis_of_moment(g.T @ g)
+
+
+def _principal_axis_of_moment(second_moment: np.ndarray) -> np.ndarray:
+    return np.linalg.eigh(second_moment)[1][:, -1]
 
 
 # --------------------------------------------------------------------------- the joint axis
@@ -574,18 +578,25 @@ def hinge_calibration(vertical, axis, *, moments: MotionMoments | None = None, r
                               range_of_motion_deg=rom, range_of_motion_source=source, pitch_fraction=pitch,
                               n_samples=n, n_repetitions=reps, sign_resolved=bool(sign_resolved),
                               plane_source="hinge", sign_rule=sign_rule, sign_confidence=sign_confidence)
+    # the model term (analysis.method.uncertainty): the hinge axis against the sensor's own principal
+    # rotation axis over the same strides, equal when the segment swings about the joint's axis
+    model = None
+    if moments is not None and moments.gyr_second_moment is not None and np.trace(moments.gyr_second_moment) > 0:
+        model = float(vector_angle_deg(axis, _principal_axis_of_moment(moments.gyr_second_moment), sign_free=True))
     resampled = np.zeros((0, 3)) if resampled is None else np.asarray(resampled, dtype=float)
     if len(resampled) == 0:
         spread = CalibrationUncertainty(calibration, int(n_units), float(confidence), 0, None, None, None, 1.0, 0,
-                                        ONE_UNIT_REASON)
+                                        ONE_UNIT_REASON, model_deg=model)
         return calibration, spread
     units = checks.non_negative_int(n_units, "n_units")
     factor = small_sample_factor(units, confidence)
     heading = vector_angle_deg(_horizontal(resampled * np.sign(resampled @ axis)[:, None], down),
                                _horizontal(axis[None], down)[0])
     bound = float(np.quantile(heading, confidence) * factor)
+    accuracy = None if model is None else float(np.hypot(bound, model))
     spread = CalibrationUncertainty(calibration, units, float(confidence), len(resampled), bound, bound, 4 * units,
-                                    factor, 0, "")
+                                    factor, 0, "", model_deg=model, accuracy_heading_deg=accuracy,
+                                    accuracy_total_deg=accuracy)
     return calibration, spread
 
 

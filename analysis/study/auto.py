@@ -141,7 +141,7 @@ def calibrate_study_auto(
     sensors: Iterable[str] | None = None,
     progress: bool = False,
     synchronous: bool = True,
-    hinge: str = "off",
+    hinge: str = "thigh",
 ) -> StudyAutoCalibrations:
     """Calibrate every sensor of every subject from all its recordings, as unlabelled.
 
@@ -167,6 +167,9 @@ def calibrate_study_auto(
         0.35 deg of the sensors alone (feet 1.35 vs 1.50, thighs 8.10 vs 7.76 deg).
     hinge
         One of :data:`HINGE_MODES` (module notes): thighs and shanks from the knee's hinge axis.
+        Default ``"thigh"``: the most accurate on the paper's protocol (free-living thighs
+        median 1.1 deg from the truth instead of 7.8; a thigh the hinge refuses keeps its
+        single-sensor calibration).
 
     Returns
     -------

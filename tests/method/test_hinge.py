@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from analysis.errors import InputError
 from analysis.method.auto import METHOD_KNEE_HINGE, UNIT_COLUMNS, AutoCalibration
+from analysis.method.calibration import reduce_repetition
 from analysis.method.hinge import (
     MAX_RESIDUAL_RATIO,
     MIN_EXCITATION,
@@ -177,3 +178,19 @@ def test_bad_input_names_the_argument():
         calibrate_pair([], thigh, shank, joint="elbow")
     with pytest.raises(InputError, match="not within"):
         pair_units(np.ones((5, 3)), np.ones((5, 3)), np.ones((5, 3)), np.ones((5, 3)), FS, [(0, 9)])
+
+
+def test_model_term_is_the_angle_between_the_hinge_axis_and_the_own_rotation_axis():
+    down = np.array([0.0, 0.0, 1.0])
+    hinge = np.array([0.0, 1.0, 0.0])
+    own = Rotation.from_euler("z", 10.0, degrees=True).apply(hinge)  # the segment swings 10 deg off the knee axis
+    t = np.linspace(0.0, 4.0 * np.pi, 400)
+    gyr = np.outer(np.sin(t), own) + 0.01 * np.outer(np.cos(t), down)
+    acc = 9.81 * np.column_stack([np.sin(0.3 * np.sin(t)), np.zeros_like(t), -np.cos(0.3 * np.sin(t))])
+    moments = reduce_repetition(acc, gyr, sampling_rate_hz=100.0)
+    resampled = Rotation.from_euler("z", np.linspace(-2.0, 2.0, 50)[:, None], degrees=True).apply(hinge)
+    _, spread = hinge_calibration(down, hinge, moments=moments, resampled=resampled, n_units=10)
+    assert spread.model_deg == pytest.approx(10.0, abs=0.05)
+    assert spread.accuracy_total_deg == pytest.approx(np.hypot(spread.total_deg, spread.model_deg))
+    _, alone = hinge_calibration(down, hinge, moments=reduce_repetition(acc), resampled=resampled, n_units=10)
+    assert alone.model_deg is None and alone.accuracy_total_deg is None  # no gyroscope moments: unknown
