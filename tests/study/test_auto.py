@@ -181,7 +181,7 @@ def test_knee_hinge_finds_the_knee_axis_of_the_standing_posture(rigid_walk):
 
 def test_knee_hinge_modes(rigid_walk):
     study = load_study(rigid_walk, load_recordings=False)
-    off = calibrate_study_auto(study, sensors=KNEE_LEGS)
+    off = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="off")
     refused = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="refused")
     thigh = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="thigh")
     for key, single in off.calibrations.items():
@@ -201,7 +201,7 @@ def test_knee_hinge_modes(rigid_walk):
 def test_knee_hinge_refuses_planar_walking(sagittal_study):
     """Sagittal-only walking rotates both segments about y alone: the axis is not identifiable."""
     study = load_study(sagittal_study, load_recordings=False)
-    single = calibrate_study_auto(study, sensors=KNEE_LEGS)
+    single = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="off")
     hinged = calibrate_study_auto(study, sensors=KNEE_LEGS, hinge="always")
     for key, auto in hinged.calibrations.items():
         assert auto.method == "sagittal plane"  # the hinge refused: the plane fit stays
