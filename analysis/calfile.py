@@ -235,6 +235,53 @@ def calibration_entry(subject_id: str, sensor_id: str, calibration, *, repetitio
     }
 
 
+def direction_entry(subject_id: str, sensor_id: str, direction, *, repetitions: Sequence[tuple[str, int]],
+                    sensor: Mapping | None = None, notes: Sequence[str] = ()) -> dict:
+    """The entry of a sensor calibrated from its direction of travel (rules 6 and 7 of :mod:`analysis.method.auto`).
+
+    Its forward axis is not a plane normal: the plane figures and the paper's requirements do
+    not apply (``null``); ``quality.plane_source`` names the method (``"walking direction"``,
+    ``"foot travel"``) and ``uncertainty_deg`` is the strides' bootstrap bound.
+
+    Parameters
+    ----------
+    subject_id, sensor_id : str
+        Which sensor of which subject.
+    direction : analysis.method.travel.TravelDirection
+        The result.
+    repetitions : sequence of (str, int)
+        ``(test, repetition)`` of the recordings whose strides went into it.
+    sensor : mapping, optional
+        The sensor's ``sensors.csv`` row.
+    notes : sequence of str
+        Remarks.
+
+    Returns
+    -------
+    dict
+        The entry, in plain JSON types.
+    """
+    quality = dict.fromkeys(QUALITY_FIELDS)
+    quality.update(n_samples=0, n_repetitions=int(direction.n_units), plane_source=str(direction.method))
+    bound = direction.bound_deg
+    return {
+        **_identity(subject_id, sensor_id, sensor),
+        "status": "calibrated",
+        "reason": None,
+        "matrix": _json_value(np.asarray(direction.matrix, dtype=float)),
+        "uncertainty_deg": {"heading": _json_value(bound), "total": _json_value(bound),
+                            "reason": None if bound is not None else "one stride: no bootstrap",
+                            "n_units": int(direction.n_units), "units_to_halve": 4 * int(direction.n_units)},
+        "sign_rule": str(direction.sign_rule),
+        "sign_resolved": bool(direction.sign_resolved),
+        "tests_used": sorted({str(test) for test, _ in repetitions}),
+        "repetitions_used": _repetitions(repetitions),
+        "quality": quality,
+        "requirements": dict.fromkeys(REQUIREMENT_FIELDS),
+        "notes": [str(n) for n in notes],
+    }
+
+
 def refused_entry(subject_id: str, sensor_id: str, reason: str, *, repetitions: Sequence[tuple[str, int]] = (),
                   sensor: Mapping | None = None, notes: Sequence[str] = ()) -> dict:
     """The ``calibrations`` entry of a sensor that could not be calibrated (``reason`` says why).

@@ -280,7 +280,8 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         raise InputError("calibrate --auto searches every recording as unlabelled: --static, --motion and "
                          "--repetitions do not apply")
     options = AutoOptions(calibration=CalibrationOptions(
-        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule))
+        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule),
+        walking_direction=args.walking_direction, foot_travel=args.foot_travel)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
     sign = "rules" if args.sign_rule else "hint"
@@ -305,7 +306,10 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         notes += [f"{n_rejected} candidate unit(s) not used (failed the requirements; see the units table)",
                   f"sign: {auto.sign_note}" if auto.sign_note else "sign: -", *auto.notes]
         repetitions = sorted({by_file[r] for r in used["recording"]}) if len(used) else []
-        if auto.calibrated:
+        if auto.calibrated and auto.walking is not None:  # rules 6 and 7: the direction of travel
+            entries.append(calfile.direction_entry(subject, sensor_id, auto.walking, repetitions=repetitions,
+                                                   sensor=sensor, notes=notes))
+        elif auto.calibrated:
             entries.append(calfile.calibration_entry(subject, sensor_id, auto.calibration, repetitions=repetitions,
                                                      sensor=sensor, uncertainty=auto.uncertainty, notes=notes))
         else:
@@ -324,6 +328,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                  "stance_max_angle_from_walking_deg": STANCE_MAX_ANGLE_FROM_WALKING_DEG,
                  "transitions": options.transitions, "n_resamples": options.n_resamples,
                  "synchronous": not args.per_sensor, "hinge": args.hinge,
+                 "walking_direction": options.walking_direction, "foot_travel": options.foot_travel,
                  "confidence": options.confidence, "seed": options.seed,
                  "rules": "analysis.method.auto (module docstring)"},
     }
@@ -571,6 +576,14 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     cal.add_argument("--hinge", choices=HINGE_MODES, default="thigh",
                      help="with --auto: which thigh and shank sensors take the knee's hinge axis identified from "
                           "both gyroscopes (analysis.study.auto module notes; default thigh)")
+    cal.add_argument("--walking-direction", action="store_true",
+                     help="with --auto: a trunk sensor whose strides all fail the requirements takes its forward "
+                          "axis from the stride harmonics (rule 6 of analysis.method.auto, flagged 'walking "
+                          "direction'; off by default: not within its bound on every simulated trunk sensor)")
+    cal.add_argument("--foot-travel", action="store_true",
+                     help="with --auto: a foot's forward axis from its travel per stride (strapdown, zero-velocity "
+                          "updates; rule 7, flagged 'foot travel'): the walking direction instead of the foot's "
+                          "motion plane")
     cal.add_argument("--per-sensor", action="store_true",
                      help="with --auto: treat every sensor alone, instead of sharing what the synchronous sensors "
                           "of a set show (strides cut on a shank, kept where the pelvis walks straight; a quiet "

@@ -1,23 +1,17 @@
 """The method on the three example data sets: OpenSense (8 Xsens), gaitmap (feet + mocap), Mobilise-D (lower back).
 
-Every number goes through the automatic pipeline that ``imu-calib calibrate --auto`` uses
-(:func:`analysis.method.auto.calibrate_recording`: candidates found, each unit scored on the
-paper's requirements, accepted units summed, bootstrap uncertainty, refusal with the
-reason).  Every ``analyse_*`` function returns tidy tables (and the units) for the
+Every number goes through the automatic pipeline of ``imu-calib calibrate --auto``: OpenSense
+as a study (:func:`analysis.real.recording.to_study`) through
+:func:`analysis.study.auto.calibrate_study_auto` with its defaults (synchronous sensors,
+:mod:`analysis.study.synchronous`; knee hinge for thighs), the single-sensor recordings of
+gaitmap and Mobilise-D through :func:`analysis.method.auto.calibrate_recording` (what the study
+level does for a sensor with no synchronous partner): candidates found, each unit scored on
+the paper's requirements, accepted units summed, bootstrap uncertainty, refusal with the
+reason.  Every ``analyse_*`` function returns tidy tables (and the units) for the
 real-data notebook; :func:`summary` puts them in one table and :func:`bout_panels` selects
 what the bout figure (:func:`analysis.study.figures.figure_bouts`) draws.  Rules used
 throughout, stated once:
 
-* Sensors of one recording are synchronous.  Where a sensor's own bouts are not enough
-  (OpenSense: no straight part between its 180-degree turns lasts the finder's 3 s),
-  the bouts are found once on a *reference* sensor and given to every sensor
-  (``bouts`` / ``strides`` of :func:`analysis.method.auto.find_candidates`): quiet stance
-  on the right shank; turns on the pelvis (its heading is not corrupted by the coning of
-  swinging limbs, :mod:`analysis.method.bouts`); strides cut on the right shank
-  (:func:`analysis.method.bouts.split_strides`, step frequencies down to
-  :data:`SLOW_STEP_FREQUENCY_HZ`), kept when the pelvis turns by at most
-  :data:`analysis.method.bouts.WALK_MAX_HEADING_CHANGE_DEG` over the stride (the finder's
-  rule for straight walking).
 * The documented ``right_axis`` of each sensor is the sign hint.
 * Split-half: the accepted units in time order, first half against second half, each
   half calibrated with the full calibration's ``i_y0`` as hint (the sign is not what is
@@ -40,9 +34,9 @@ from scipy.spatial.transform import Rotation
 from analysis.frames import parse_axis
 from analysis.method import bouts as bt
 from analysis.method.auto import (
+    LEAN_SEGMENTS,
     METHOD_FOOT_TRAVEL,
     METHOD_SAGITTAL,
-    METHOD_WALKING_DIRECTION,
     AutoCalibration,
     AutoOptions,
     calibrate_recording,
@@ -70,7 +64,6 @@ from analysis.study.stats import summarise
 __all__ = [
     "GAITMAP_METHODS",
     "GAITMAP_QUIET_WINDOW_S",
-    "SLOW_STEP_FREQUENCY_HZ",
     "SPLIT_HALF_BOUND_FACTOR",
     "analyse_gaitmap",
     "analyse_mobgap",
@@ -80,14 +73,10 @@ __all__ = [
     "fixed_rotation",
     "gaitmap_per_stride_table",
     "mean_rotation",
-    "opensense_strides",
     "split_half_coverage",
     "summary",
 ]
 
-#: The OpenSense subject walks slowly (strides of 1.3-1.6 s): the lower end of the step
-#: frequencies searched for its stride period, Hz (the finder's default starts at 1.4).
-SLOW_STEP_FREQUENCY_HZ: tuple[float, float] = (0.8, bt.STEP_FREQUENCY_RANGE_HZ[1])
 #: The gaitmap example's only quiet stance lasts 1.8 s (at the end): quiet windows of 1 s
 #: (the finder's default is 2 s).
 GAITMAP_QUIET_WINDOW_S = 1.0
@@ -221,45 +210,14 @@ def split_half_coverage(result: AutoCalibration, moments: Sequence) -> dict | No
 # --- OpenSense -----------------------------------------------------------------------------
 
 
-def opensense_strides(recording: RealRecording, *, turn_reference: str, stride_reference: str,
-                      start: int) -> tuple[list[tuple[int, int]], pd.DataFrame]:
-    """Strides of straight walking cut on one sensor, judged straight on another (module notes).
-
-    Parameters
-    ----------
-    recording
-        The recording (synchronous sensors).
-    turn_reference, stride_reference
-        Sensor ids: the heading change is measured on the first, the strides cut on the second.
-    start
-        First sample of the walking (the end of the quiet stance).
-
-    Returns
-    -------
-    tuple
-        The kept ``(start, stop)`` windows, and a table of every stride with its
-        ``heading_change_deg`` and ``kept``.
-    """
-    fs = recording.sampling_rate_hz
-    acc, gyr = _arrays(recording, stride_reference)
-    walk = bt.Bout("walking", int(start), acc.shape[0], start / fs, acc.shape[0] / fs, {}, "after quiet stance")
-    strides = bt.split_strides(acc, gyr, fs, walk, step_frequency_hz=SLOW_STEP_FREQUENCY_HZ)
-    t_acc, t_gyr = _arrays(recording, turn_reference)
-    rows = []
-    for stride in strides:  # loop over strides (one heading window each)
-        change = bt.heading_change(t_acc, t_gyr, fs, window_s=(stride.stop - stride.start) / fs,
-                                   smoothing_s=1.0 / fs)[(stride.start + stride.stop) // 2]
-        rows.append({"start": stride.start, "stop": stride.stop, "start_s": stride.start_s, "stop_s": stride.stop_s,
-                     "heading_change_deg": float(change),
-                     "kept": bool(abs(change) <= bt.WALK_MAX_HEADING_CHANGE_DEG)})
-    table = pd.DataFrame(rows)
-    kept = [(int(r.start), int(r.stop)) for r in table.itertuples() if r.kept] if len(table) else []
-    return kept, table
-
-
-def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, turn_reference: str | None = None,
+def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator,
                       quiet_reference: str | None = None) -> dict:
-    """All OpenSense checks through the automatic pipeline (module notes).
+    """All OpenSense checks through the command line's pipeline (module notes).
+
+    The recording is written as a study (:func:`analysis.real.recording.to_study`, a temporary
+    folder) and calibrated by :func:`analysis.study.auto.calibrate_study_auto` with its defaults,
+    as ``imu-calib import opensense`` then ``imu-calib calibrate --auto`` do.  Trunk sensors it
+    refuses are also tried with rule 6 (``AutoOptions(walking_direction=True)``, flagged).
 
     Parameters
     ----------
@@ -267,74 +225,81 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
         From :func:`analysis.real.opensense.read_opensense` (with orientations).
     rng
         For the random rotations of the equivariance check.
-    turn_reference, quiet_reference
-        Sensor ids the turns / the quiet stance and strides are found on (default the pelvis
-        / the right shank).
+    quiet_reference
+        Sensor id whose quiet stance gives the Xsens orientation at rest (the validation
+        reference; default the right shank).
 
     Returns
     -------
     dict
-        ``quiet`` (the bout), ``turns``, ``strides`` (table), ``results`` (sensor id ->
-        :class:`~analysis.method.auto.AutoCalibration`; trunk sensors with rule 6 on), the
-        tables ``vertical``, ``calibration``, ``headings`` (limbs), ``walking_direction``
-        (trunk against the limbs), ``split_half``, ``equivariance``, ``knee_hinge`` (one row per
-        side: the knee's hinge axis over every stride, turns included, for thighs and shanks the
-        plane fit refused; :mod:`analysis.method.hinge`), and the reference ids.
+        ``quiet`` (the reference bout), ``turns`` (on the pipeline's turn reference),
+        ``strides`` (the pipeline's stride table, :func:`analysis.study.synchronous.synchronous_strides`),
+        ``results`` (sensor id -> :class:`~analysis.method.auto.AutoCalibration`), the tables
+        ``vertical``, ``calibration``, ``headings`` (limbs), ``walking_direction`` (trunk against
+        the limbs), ``split_half``, ``equivariance``, ``knee_hinge`` (a diagnostic: the knee's
+        hinge axis over every stride, turns included, :mod:`analysis.method.hinge`), and the
+        reference ids.
     """
+    import tempfile
+
+    from analysis.layout import load_study
+    from analysis.real.recording import to_study
+    from analysis.study.auto import calibrate_study_auto
+    from analysis.study.synchronous import references, synchronous_strides
+
     sensors = recording.sensors
     fs = recording.sampling_rate_hz
+    segments = sensors.set_index("sensor_id")["segment"].to_dict()
+    trunk = [sid for sid, segment in segments.items() if segment in LEAN_SEGMENTS]
+    with tempfile.TemporaryDirectory() as folder:
+        study = load_study(to_study(recording, Path(folder) / "opensense"), load_recordings=False)
+        subject = study.subjects["subject_id"].iloc[0]
+        auto = calibrate_study_auto(study)
+        # every sensor again (the trunk borrows its quiet stance from the limbs), rule 6 on
+        rule6 = calibrate_study_auto(study, options=AutoOptions(walking_direction=True)) if trunk else None
+    results = {sid: auto.calibrations[(subject, sid)] for sid in segments}
+    for sid in trunk:
+        if not results[sid].calibrated or rule6.calibrations[(subject, sid)].walking is not None:
+            results[sid] = rule6.calibrations[(subject, sid)]
+    turn_reference, stride_reference = references(segments)
+    acc = {sid: _arrays(recording, sid)[0] for sid in segments}
+    gyr = {sid: _arrays(recording, sid)[1] for sid in segments}
+    stride_table = synchronous_strides(acc, gyr, fs, turn_reference=turn_reference,
+                                       stride_reference=stride_reference).table
     by_segment = sensors.set_index(["segment", "side"])["sensor_id"]
-    turn_reference = turn_reference or by_segment.get(("waist", "none"))
     quiet_reference = quiet_reference or by_segment.get(("shank", "right"))
-    q_acc, q_gyr = _arrays(recording, quiet_reference)
-    quiet_bouts = [b for b in bt.find_bouts(q_acc, q_gyr, fs, transitions=False) if b.kind == "quiet_stance"]
+    quiet_bouts = [b for b in bt.find_bouts(acc[quiet_reference], gyr[quiet_reference], fs, transitions=False)
+                   if b.kind == "quiet_stance"]
     if not quiet_bouts:
         raise CalibrationError(f"{recording.name}: no quiet stance on {quiet_reference}")
     quiet = max(quiet_bouts, key=lambda b: (b.n_samples, -b.start))
-    t_acc, t_gyr = _arrays(recording, turn_reference)
-    turns = [b for b in bt.find_bouts(t_acc, t_gyr, fs, transitions=False) if b.kind == "turn"]
-    kept, stride_table = opensense_strides(recording, turn_reference=turn_reference,
-                                           stride_reference=quiet_reference, start=quiet.stop)
-    results, moments, rows = {}, {}, []
-    for info in sensors.itertuples(index=False):  # loop over sensors
-        acc, gyr = _arrays(recording, info.sensor_id)
-        options = AutoOptions(walking_direction=info.segment in ("waist", "chest"))
-        result = calibrate_recording(acc, gyr, fs, right_axis=parse_axis(info.right_axis), segment=info.segment,
-                                     options=options, recording=recording.name, bouts=[quiet, *turns], strides=kept)
-        results[info.sensor_id] = result
-        moments[info.sensor_id] = _used_moments(acc, gyr, fs, result)
-        rows.append(_row(result, sensor_id=info.sensor_id, side=info.side))
+    turns = [b for b in bt.find_bouts(acc[turn_reference], gyr[turn_reference], fs, transitions=False)
+             if b.kind == "turn"]
+    moments = {sid: _used_moments(acc[sid], gyr[sid], fs, result) for sid, result in results.items()}
+    info = sensors.set_index("sensor_id")
+    rows = [_row(result, sensor_id=sid, side=info.loc[sid, "side"]) for sid, result in results.items()]
     every_stride = [(int(r.start), int(r.stop)) for r in stride_table.itertuples()] if len(stride_table) else []
     hinge_rows = _opensense_knee_hinge(recording, results, every_stride)
-    for row in rows:  # the hinge's calibrations replace the refusals in the table
-        result = results[row["sensor_id"]]
-        if result.method != METHOD_SAGITTAL and result.method != METHOD_WALKING_DIRECTION:
-            row.update(_row(result, sensor_id=row["sensor_id"], side=row["side"]))
-            acc, gyr = _arrays(recording, row["sensor_id"])
-            moments[row["sensor_id"]] = _used_moments(acc, gyr, fs, result)
     orientation_at_rest = {sid: mean_rotation(np.asarray(recording.orientation[sid])[quiet.slice])
                            for sid in sensors["sensor_id"]}
     names = sensors[["sensor_id", "segment", "side"]]
-    references = {sid: -global_up_in_sensor(np.asarray(recording.orientation[sid])[quiet.slice]).mean(axis=0)
-                  for sid in results}
+    references_up = {sid: -global_up_in_sensor(np.asarray(recording.orientation[sid])[quiet.slice]).mean(axis=0)
+                     for sid in results}
     verticals = {sid: r.vertical for sid, r in results.items() if r.vertical is not None}
     limbs = {sid: r.matrix[0] for sid, r in results.items() if r.calibrated and r.segment in _LIMBS}
     headings = heading_spread(limbs, orientation_at_rest).merge(names, on="sensor_id")
     halves = []
     for sid, result in results.items():
-        if result.method != METHOD_SAGITTAL:
-            continue
         row = split_half_coverage(result, moments[sid])
         if row is not None:
             halves.append({"sensor_id": sid, **row})
     equi = []
     for sid, result in results.items():
         if result.calibrated and result.method == METHOD_SAGITTAL:
-            acc, _ = _arrays(recording, sid)
-            equi.append(equivariance(_quiet_samples(acc, result), moments[sid], right_axis=result.matrix[1],
+            equi.append(equivariance(_quiet_samples(acc[sid], result), moments[sid], right_axis=result.matrix[1],
                                      n_rotations=20, rng=rng).assign(sensor_id=sid))
     return {"quiet": quiet, "turns": turns, "strides": stride_table, "results": results,
-            "vertical": vertical_agreement(verticals, references).merge(names, on="sensor_id"),
+            "vertical": vertical_agreement(verticals, references_up).merge(names, on="sensor_id"),
             "calibration": pd.DataFrame(rows),
             "headings": headings,
             "walking_direction": _walking_vs_limbs(results, orientation_at_rest, headings, names),
@@ -346,7 +311,11 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator, tur
 
 
 def _opensense_knee_hinge(recording: RealRecording, results: dict, windows: list) -> list[dict]:
-    """Thighs and shanks the plane fit refused, from the knee's hinge axis (``results`` updated)."""
+    """A diagnostic: the knee's hinge axis over every stride, turns included.
+
+    For the sides whose thigh or shank the pipeline left refused (the pipeline itself pairs
+    the sensors over the straight strides only); nothing is replaced.
+    """
     by_segment = recording.sensors.set_index(["segment", "side"])["sensor_id"]
     info = recording.sensors.set_index("sensor_id")
     proximal, distal = JOINTS["knee"]
@@ -362,12 +331,8 @@ def _opensense_knee_hinge(recording: RealRecording, results: dict, windows: list
                                 right_axis_b=parse_axis(info.loc[b, "right_axis"]), names=(a, b))
         joint = hinged[0].joint
         for sid, after in zip((a, b), hinged):
-            replaced = not results[sid].calibrated and after.calibrated
-            if replaced:
-                results[sid] = after
             rows.append({"side": side, "sensor_id": sid, "segment": info.loc[sid, "segment"],
-                         "plane_fit": "refused" if replaced or not results[sid].calibrated else "calibrated",
-                         "status": after.status, "reason": after.reason, "used": replaced,
+                         "pipeline": results[sid].status, "status": after.status, "reason": after.reason,
                          "total_deg": None if after.uncertainty is None else after.uncertainty.total_deg,
                          **({} if joint is None else {f"joint_{k}": v for k, v in joint.as_row().items()})})
     return rows
@@ -716,12 +681,12 @@ def _opensense_rows(result: dict) -> list[dict]:
     flag = lambda r: "" if r.method == METHOD_SAGITTAL else f", {r.method}"  # noqa: E731
     calibrated = ", ".join(f"{short(r)} ({r.n_units} units, {_bound(r.total_deg)}{flag(r)})" for r in ok.itertuples())
     refusals = "; ".join(f"{short(r)}: {_short(r.reason)}" for r in refused.itertuples())
-    rows.append({"data set": name, "check": "automatic calibration from straight strides (calibrate_recording)",
+    rows.append({"data set": name, "check": "automatic calibration (imu-calib calibrate --auto: calibrate_study_auto)",
                  "result": f"{len(ok)} of {len(table)} calibrated: {calibrated}; refused: {refusals} "
                            f"[{int(strides.kept.sum())} of {len(strides)} strides straight]"})
     hinge = result.get("knee_hinge", pd.DataFrame())
     if len(hinge):
-        used = hinge[hinge.used == True]  # noqa: E712 (object column)
+        could = hinge[hinge.status == "calibrated"]
         parts = []
         for side, group in hinge.groupby("side", sort=True):
             first = group.iloc[0]
@@ -732,9 +697,9 @@ def _opensense_rows(result: dict) -> list[dict]:
             text += ": " + ", ".join(_hinge_status(r, short) for r in group.itertuples())
             failed = group[group.status != "calibrated"]
             parts.append(text + (f" [{_short(failed.reason.iloc[0], 90)}]" if len(failed) else ""))
-        rows.append({"data set": name, "check": "knee hinge (thigh-shank axis, every stride incl. turns) for "
-                                                "thighs and shanks the plane fit refused",
-                     "result": f"{len(used)} more sensor(s) calibrated: " + "; ".join(parts)})
+        rows.append({"data set": name, "check": "knee hinge over every stride incl. turns (a diagnostic) for the "
+                                                "sides the pipeline left refused",
+                     "result": f"{len(could)} sensor(s) would calibrate: " + "; ".join(parts)})
     headings = result["headings"]
     if len(headings):
         rows.append({"data set": name, "check": "forward axis x0 in the global frame, spread across limb sensors",
@@ -760,11 +725,10 @@ def _opensense_rows(result: dict) -> list[dict]:
 
 
 def _hinge_status(row, short) -> str:
-    """One sensor's knee-hinge outcome: used, refused, or not needed (the plane fit kept)."""
-    if row.used:
-        return f"{short(row)} calibrated ({_bound(row.total_deg)})"
-    kept = row.plane_fit == "calibrated"
-    return f"{short(row)} {'not used, plane fit kept' if kept else 'refused'}"
+    """One sensor's knee-hinge diagnostic: calibrated or refused, beside the pipeline's status."""
+    if row.status == "calibrated":
+        return f"{short(row)} calibrated ({_bound(row.total_deg)}; pipeline: {row.pipeline})"
+    return f"{short(row)} refused (pipeline: {row.pipeline})"
 
 
 def _gaitmap_rows(result: dict) -> list[dict]:

@@ -29,6 +29,7 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from analysis.atomic import staged_folder
+from analysis.errors import InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.layout import write_metadata_table, write_recording
 from analysis.paper.published import table1
@@ -126,6 +127,15 @@ class SimulationOptions:
     soft_tissue_parameters: SoftTissueParameters = field(default_factory=SoftTissueParameters)
     soft_tissue_scale_sd: float = 0.3
     sagittal_only: bool = False
+
+    def __post_init__(self) -> None:
+        tests = tuple(str(t) for t in self.tests)
+        unknown = sorted(set(tests) - set(TEST_BUILDERS) - {STATIC_TEST})
+        if unknown:
+            raise InputError(f"SimulationOptions.tests: unknown test(s) {unknown} (known: "
+                             f"{STATIC_TEST} and {', '.join(TEST_BUILDERS)})")
+        # the quiet stance is always recorded once per subject: naming it too must not repeat it
+        object.__setattr__(self, "tests", tuple(dict.fromkeys(t for t in tests if t != STATIC_TEST)))
 
     def rigid(self) -> SimulationOptions:
         """The same cohort without artefacts, device errors or clock offsets (for tests)."""

@@ -56,6 +56,7 @@ __all__ = [
     "TURN_REFERENCE_SEGMENTS",
     "SynchronousStrides",
     "borrow_quiet_stance",
+    "references",
     "synchronous_candidates",
     "synchronous_strides",
 ]
@@ -87,6 +88,22 @@ class SynchronousStrides:
     table: pd.DataFrame
     turn_reference: str
     stride_reference: str
+
+
+def references(segments: Mapping[str, str]) -> tuple[str | None, str | None]:
+    """The turn and stride references of one set (rules 2 and 3).
+
+    Parameters
+    ----------
+    segments
+        Sensor id -> segment.
+
+    Returns
+    -------
+    tuple
+        ``(turn_reference, stride_reference)`` sensor ids, ``None`` where no sensor qualifies.
+    """
+    return _first(segments, TURN_REFERENCE_SEGMENTS), _first(segments, STRIDE_REFERENCE_SEGMENTS)
 
 
 def _first(segments: Mapping[str, str], wanted: tuple[str, ...]) -> str | None:
@@ -200,7 +217,7 @@ def synchronous_candidates(acc: Mapping, gyr: Mapping, sampling_rate_hz: float, 
     quiet = {s: [b for b in own[s] if b.kind == "quiet_stance"] for s in sensor_ids}
     quiet_time = {s: sum(b.n_samples for b in quiet[s]) for s in sensor_ids}
     lender = max(sensor_ids, key=lambda s: quiet_time[s]) if sensor_ids else None
-    turn_ref, stride_ref = _first(segments, TURN_REFERENCE_SEGMENTS), _first(segments, STRIDE_REFERENCE_SEGMENTS)
+    turn_ref, stride_ref = references(segments)
     shared = None
     if turn_ref is not None and stride_ref is not None:
         shared = synchronous_strides(acc, gyr, fs, turn_reference=turn_ref, stride_reference=stride_ref,

@@ -184,8 +184,8 @@ def test_sensor_to_marker_rotation_and_signed_heading_on_a_known_case():
 
 
 @pytest.mark.real_data
-def test_opensense_knee_hinge_is_tried_for_the_refused_thighs_and_shanks(opensense_result):
-    """Every side with a thigh or shank the plane fit refused gets a knee-hinge row with its figures."""
+def test_opensense_knee_hinge_diagnostic_covers_the_refused_thighs_and_shanks(opensense_result):
+    """Every side with a thigh or shank the pipeline refused gets a knee-hinge row with its figures."""
     hinge = opensense_result["knee_hinge"]
     results = opensense_result["results"]
     table = opensense_result["calibration"].set_index("sensor_id")
@@ -194,7 +194,23 @@ def test_opensense_knee_hinge_is_tried_for_the_refused_thighs_and_shanks(opensen
     for row in hinge.itertuples():
         assert row.joint_n_units == len(opensense_result["strides"])  # every stride, turns included
         assert (row.status == "calibrated") != bool(row.reason)
-        assert row.used == (results[row.sensor_id].method == "knee hinge")
-        assert table.loc[row.sensor_id, "status"] == results[row.sensor_id].status
+        assert row.pipeline == results[row.sensor_id].status == table.loc[row.sensor_id, "status"]  # not replaced
     text = " ".join(r["result"] for r in analyses._opensense_rows(opensense_result))
     assert "knee" in text and "residual ratio" in text
+
+
+@pytest.mark.real_data
+def test_opensense_goes_through_the_command_line_pipeline(opensense, opensense_result, tmp_path):
+    """The notebook's OpenSense calibrations are those of imu-calib import + calibrate --auto."""
+    from analysis.layout import load_study
+    from analysis.real.recording import to_study
+    from analysis.study.auto import calibrate_study_auto
+
+    study = load_study(to_study(opensense, tmp_path / "os"), load_recordings=False)
+    auto = calibrate_study_auto(study)
+    for (_, sensor_id), result in auto.calibrations.items():
+        mine = opensense_result["results"][sensor_id]
+        if mine.walking is None:  # rule 6 is the notebook's flagged extra for refused trunk sensors
+            assert mine.status == result.status, sensor_id
+            if result.calibrated:
+                np.testing.assert_allclose(mine.matrix, result.matrix, atol=1e-12)

@@ -176,3 +176,12 @@ def test_hint_free_sign_rules_and_trunk_refusal_on_the_simulated_cohort(small_st
             calibrate_from_moments(reduced.verticals[("S1", sensor_id)],
                                    list(reduced.repetitions("S1", sensor_id, "T6").values()),
                                    right_axis=study.right_axis_vector(sensor_id), require_requirements=True)
+
+
+def test_naming_the_quiet_stance_in_tests_does_not_repeat_it_and_unknown_tests_are_refused():
+    from analysis.errors import InputError
+    from analysis.simulate.cohort import SimulationOptions
+
+    assert SimulationOptions(tests=("T0", "T6", "T6")).tests == ("T6",)  # T0 is always recorded once
+    with pytest.raises(InputError, match="T9"):
+        SimulationOptions(tests=("T9",))

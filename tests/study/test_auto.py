@@ -6,6 +6,7 @@ free-living mode against the simulated truth beside the labelled tests (issue 9)
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -16,6 +17,7 @@ from analysis.calfile import read_calibration_file
 from analysis.errors import InputError
 from analysis.layout import load_study
 from analysis.method.rotations import angle_between, vector_angle_deg
+from analysis.paths import ROOT
 from analysis.simulate.cohort import SimulationOptions, generate_study
 from analysis.study.auto import ACCURACY_SUMMARY_COLUMNS, AUTO_COLUMNS, auto_accuracy, calibrate_study_auto
 from analysis.study.truth import read_true_calibrations
@@ -82,6 +84,34 @@ def test_cli_auto_writes_the_calibration_file_with_the_units_used(sagittal_study
     foot = cal.entry("S1", "fb_foot_r")
     assert foot["status"] in ("calibrated", "refused") and (foot["status"] == "calibrated" or foot["reason"])
     assert "wrote" in result.stderr
+
+
+@pytest.fixture(scope="module")
+def walking_study(tmp_path_factory):
+    options = SimulationOptions(n_subjects=1, repetitions=2, tests=("T0", "T6"))
+    return generate_study(tmp_path_factory.mktemp("walk") / "sim", options)
+
+
+def test_cli_auto_walking_direction_writes_a_flagged_direction_entry(walking_study, tmp_path):
+    """The pelvis barely pitches in gait: without --walking-direction it is refused, with it a flagged entry."""
+    plain, flagged = tmp_path / "plain.json", tmp_path / "flagged.json"
+    sensors = ("--sensor", "fb_waist", "fb_shank_r", "--quiet")
+    assert run("calibrate", walking_study, "--auto", "--out", plain, *sensors).returncode == 0
+    result = run("calibrate", walking_study, "--auto", "--walking-direction", "--out", flagged, *sensors)
+    assert result.returncode == 0, result.stderr
+    assert read_calibration_file(plain).entry("S1", "fb_waist")["status"] == "refused"
+    cal = read_calibration_file(flagged)  # the reader's checks pass
+    waist = cal.entry("S1", "fb_waist")
+    assert waist["status"] == "calibrated" and waist["quality"]["plane_source"] == "walking direction"
+    assert waist["requirements"]["meets_requirements"] is None  # the paper's requirements do not apply
+    assert waist["uncertainty_deg"]["total"] is not None and waist["uncertainty_deg"]["n_units"] >= 3
+    truth = read_true_calibrations(walking_study)[("S1", "fb_waist")]
+    # the back-mounted pelvis: within 4 deg of the truth on the simulation (travel helper's measurement: median 1.6)
+    assert angle_between(cal.matrix("S1", "fb_waist"), truth) < 4.0
+    assert cal.document["options"]["auto"]["walking_direction"] is True
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads((ROOT / "schemas" / "calibration.schema.json").read_text())
+    jsonschema.Draft202012Validator(schema).validate(cal.document)
 
 
 @pytest.mark.parametrize("args, fragment", [
