@@ -281,7 +281,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                          "--repetitions do not apply")
     options = AutoOptions(calibration=CalibrationOptions(
         static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule),
-        walking_direction=args.walking_direction, foot_travel=args.foot_travel)
+        walking_direction=args.walking_direction, foot_travel=args.foot_travel, quiet_window_s=args.quiet_window_s)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
     sign = "rules" if args.sign_rule else "hint"
@@ -329,6 +329,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                  "transitions": options.transitions, "n_resamples": options.n_resamples,
                  "synchronous": not args.per_sensor, "hinge": args.hinge,
                  "walking_direction": options.walking_direction, "foot_travel": options.foot_travel,
+                 "quiet_window_s": options.quiet_window_s,
                  "confidence": options.confidence, "seed": options.seed,
                  "rules": "analysis.method.auto (module docstring)"},
     }
@@ -536,6 +537,7 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     argparse.ArgumentParser
         Each subcommand sets ``handler``.
     """
+    from analysis.method.bouts import QUIET_WINDOW_S
     from analysis.study.auto import HINGE_MODES  # the one list of modes (the package is imported anyway)
 
     parser = argparse.ArgumentParser(
@@ -584,6 +586,9 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
                      help="with --auto: a foot's forward axis from its travel per stride (strapdown, zero-velocity "
                           "updates; rule 7, flagged 'foot travel'): the walking direction instead of the foot's "
                           "motion plane")
+    cal.add_argument("--quiet-window-s", type=float, default=QUIET_WINDOW_S, metavar="S",
+                     help=f"with --auto: shortest quiet-stance window, s (default {QUIET_WINDOW_S:g}; shorter for "
+                          "recordings whose only standing is brief)")
     cal.add_argument("--per-sensor", action="store_true",
                      help="with --auto: treat every sensor alone, instead of sharing what the synchronous sensors "
                           "of a set show (strides cut on a shank, kept where the pelvis walks straight; a quiet "

@@ -124,6 +124,7 @@ from analysis import checks
 from analysis.errors import CalibrationError, InputError
 from analysis.method.bouts import (
     QUIET_MAX_TILT_DEG,
+    QUIET_WINDOW_S,
     REQUIREMENTS,
     Bout,
     find_bouts,
@@ -259,6 +260,9 @@ class AutoOptions:
     foot_travel : bool
         Rule 7 for foot sensors (:data:`FOOT_SEGMENTS`): the forward axis from the strides'
         travel instead of the plane fit; off by default (the module notes say why).
+    quiet_window_s : float
+        Shortest quiet-stance window, s (:data:`analysis.method.bouts.QUIET_WINDOW_S`; shorter
+        for recordings whose only standing is brief).
     """
 
     calibration: CalibrationOptions = field(default_factory=CalibrationOptions)
@@ -271,6 +275,7 @@ class AutoOptions:
     seed: int = 0
     walking_direction: bool = False
     foot_travel: bool = False
+    quiet_window_s: float = QUIET_WINDOW_S
 
     def __post_init__(self) -> None:
         if not isinstance(self.calibration, CalibrationOptions):
@@ -280,6 +285,7 @@ class AutoOptions:
             raise InputError(f"requirements {unknown} unknown (known: {REQUIREMENTS})")
         checks.positive(self.max_uncertainty_deg, "max_uncertainty_deg")
         checks.positive(self.stance_max_angle_from_walking_deg, "stance_max_angle_from_walking_deg")
+        checks.positive(self.quiet_window_s, "quiet_window_s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -461,7 +467,8 @@ def walking_direction(vertical, strides: Sequence[StrideHarmonics], *, right_axi
 
 def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "recording",
                     transitions: bool = True, bouts: Sequence[Bout] | None = None,
-                    strides: Sequence[tuple[int, int]] | None = None) -> Candidates:
+                    strides: Sequence[tuple[int, int]] | None = None,
+                    quiet_window_s: float = QUIET_WINDOW_S) -> Candidates:
     """Quiet stance, strides and transitions of one recording of one sensor (rules 1-2).
 
     Parameters
@@ -480,6 +487,8 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     strides
         ``(start, stop)`` sample windows of strides cut on a synchronous reference sensor:
         each is one ``"stride"`` unit, besides the strides of the walking bouts.
+    quiet_window_s
+        Shortest quiet-stance window, s (:func:`analysis.method.bouts.find_bouts`).
 
     Returns
     -------
@@ -500,7 +509,7 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
             raise InputError(f"{recording}: stride [{start}, {stop}) is not within the recording's {n} samples")
     given = bouts is not None
     if not given:
-        bouts = find_bouts(acc, gyr, rate, transitions=transitions)
+        bouts = find_bouts(acc, gyr, rate, transitions=transitions, quiet_window_s=quiet_window_s)
     for bout in bouts:
         if not 0 <= bout.start < bout.stop <= n:
             raise InputError(f"{recording}: {bout.kind} bout [{bout.start}, {bout.stop}) is not within the "
@@ -828,5 +837,6 @@ def calibrate_recording(
     """
     opts = AutoOptions() if options is None else options
     found = find_candidates(acc, gyr, sampling_rate_hz, recording=recording, transitions=opts.transitions,
+                            quiet_window_s=opts.quiet_window_s,
                             bouts=bouts, strides=strides)
     return calibrate_candidates(found, right_axis=right_axis, segment=segment, vertical=vertical, options=opts)

@@ -405,15 +405,16 @@ def _signed_heading_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 #: The two forward axes of the gaitmap feet: the paper's plane fit and the foot's travel (rule 7).
 GAITMAP_METHODS: dict[str, AutoOptions] = {
-    METHOD_SAGITTAL: AutoOptions(), METHOD_FOOT_TRAVEL: AutoOptions(foot_travel=True)}
+    METHOD_SAGITTAL: AutoOptions(quiet_window_s=GAITMAP_QUIET_WINDOW_S),
+    METHOD_FOOT_TRAVEL: AutoOptions(foot_travel=True, quiet_window_s=GAITMAP_QUIET_WINDOW_S)}
 
 
 def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFrame, strides: pd.DataFrame) -> dict:
     """Feet: the automatic calibration from walking, its forward axis against the mocap walking direction.
 
-    Each foot is its own reference: :func:`analysis.method.bouts.find_bouts` on the foot,
-    with quiet windows of :data:`GAITMAP_QUIET_WINDOW_S` (the only quiet stance, 1.8 s, is
-    at the end); the units are the strides of its straight walking; the documented right
+    Each foot through :func:`analysis.method.auto.calibrate_recording` with quiet windows of
+    :data:`GAITMAP_QUIET_WINDOW_S` (the only quiet stance, 1.8 s, is at the end; ``imu-calib
+    calibrate --auto --quiet-window-s 1``); the units are the strides of its straight walking; the documented right
     axis is the hint.  Each foot is calibrated twice (:data:`GAITMAP_METHODS`): by the
     paper's plane fit and by the foot's travel (rule 7 of :mod:`analysis.method.auto`:
     strapdown integration between zero-velocity instants).  The forward axis ``x0`` is
@@ -447,15 +448,13 @@ def analyse_gaitmap(raw: RealRecording, rotated: RealRecording, mocap: pd.DataFr
     for sensor_id in raw.sensors["sensor_id"]:
         info = _info(raw, sensor_id)
         acc, gyr = _arrays(raw, sensor_id)
-        found = [b for b in bt.find_bouts(acc, gyr, fs) if b.kind != "quiet_stance"]
-        quiet = bt.quiet_stance_windows(acc, gyr, fs, window_s=GAITMAP_QUIET_WINDOW_S, order="time")
         hint = parse_axis(info["right_axis"])
         frames, heel = _foot_frames(mocap, info["side"])
         q, residual = _sensor_to_marker_frame(gyr, fs, frames, mocap_rate)
         gaitmap_x = fixed_rotation(acc, np.array(rotated.acc[sensor_id])).T @ np.array([1.0, 0.0, 0.0])
         for method, options in GAITMAP_METHODS.items():  # loop over the two forward axes
             result = calibrate_recording(acc, gyr, fs, right_axis=hint, segment="foot", recording=raw.name,
-                                         bouts=sorted(quiet + found, key=lambda b: b.start), options=options)
+                                         options=options)
             (results if method == METHOD_SAGITTAL else travel_results)[sensor_id] = result
             row = _row(result, sensor_id=sensor_id, side=info["side"])
             moments = _used_moments(acc, gyr, fs, result) if method == METHOD_SAGITTAL else []

@@ -49,7 +49,7 @@ error per segment) beside the labelled-test calibrations of
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -58,6 +58,7 @@ import pandas as pd
 from analysis.errors import InputError
 from analysis.layout import Study
 from analysis.method.auto import AutoCalibration, AutoOptions, calibrate_candidates, find_candidates
+from analysis.method.bouts import QUIET_WINDOW_S
 from analysis.method.hinge import JOINTS, calibrate_pair, pair_units
 from analysis.method.rotations import angle_between
 from analysis.study.synchronous import borrow_quiet_stance, synchronous_candidates
@@ -88,6 +89,7 @@ AUTO_COLUMNS: tuple[str, ...] = ("subject_id", "sensor_id", "set", "segment", "s
 ACCURACY_SUMMARY_COLUMNS: tuple[str, ...] = (
     "segment", "method", "n", "n_calibrated", "coverage", "n_sign_resolved", "median_error_deg",
     "max_error_deg", "median_axis_error_deg", "n_bounded", "n_error_within_bound",
+    "n_accuracy_bounded", "n_error_within_accuracy_bound", "median_accuracy_bound_deg",
 )
 _FLIP = np.diag([-1.0, -1.0, 1.0])  # the other sign of the medial-lateral axis: x0, y0 reversed
 
@@ -192,7 +194,8 @@ def calibrate_study_auto(
     sensor_ids = _chosen(sensors, list(study.sensor_ids), "sensor(s)")
     pairs = knee_pairs(study, sensor_ids) if hinge != "off" else []
     found, keys, paired = _find_study_candidates(study, subject_ids, sensor_ids, transitions=opts.transitions,
-                                                 progress=progress, synchronous=synchronous, pairs=pairs)
+                                                 progress=progress, synchronous=synchronous, pairs=pairs,
+                                                 quiet_window_s=opts.quiet_window_s)
     autos = _judge_study(study, found, keys, opts, sign)
     return _with_hinge(autos, paired, hinge, sign) if pairs else autos
 
@@ -226,8 +229,8 @@ def knee_pairs(study: Study, sensor_ids: Iterable[str] | None = None) -> list[tu
 
 
 def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: list[str], *, transitions: bool,
-                           progress: bool, synchronous: bool = True,
-                           pairs: list[tuple[str, str]] = ()) -> tuple[dict, dict, dict]:
+                           progress: bool, synchronous: bool = True, pairs: list[tuple[str, str]] = (),
+                           quiet_window_s: float = QUIET_WINDOW_S) -> tuple[dict, dict, dict]:
     """Every recording read once: the candidates of every (subject, sensor), nothing judged yet.
 
     For each ``(thigh, shank)`` of ``pairs``, also both sensors' samples over the shank's strides.
@@ -251,14 +254,15 @@ def _find_study_candidates(study: Study, subject_ids: list[str], sensor_ids: lis
             for members in groups:
                 found_here, given, _ = synchronous_candidates(
                     recording.acc, recording.gyr, recording.sampling_rate_hz, {s: segments[s] for s in members},
-                    recording=str(row.file), transitions=transitions)
+                    recording=str(row.file), transitions=transitions, quiet_window_s=quiet_window_s)
                 candidates.update(found_here)
                 for sensor_id in members:
                     lent[(row.subject_id, sensor_id)].append(given.get(sensor_id, ()))
         else:
             candidates = {sensor_id: find_candidates(
                 recording.acc[sensor_id], recording.gyr[sensor_id], recording.sampling_rate_hz,
-                recording=str(row.file), transitions=transitions) for sensor_id in sensor_ids}
+                recording=str(row.file), transitions=transitions, quiet_window_s=quiet_window_s)
+                for sensor_id in sensor_ids}
         for sensor_id in sensor_ids:
             found[(row.subject_id, sensor_id)].append(candidates[sensor_id])
         for a, b in pairs:  # the shank's strides, on both sensors of the pair
@@ -330,13 +334,17 @@ def _errors(auto: StudyAutoCalibrations, truth: Mapping[tuple[str, str], np.ndar
             raise InputError(f"no true rotation for subject {subject_id!r}, sensor {sensor_id!r}")
         true = truth[(subject_id, sensor_id)]
         row = {"subject_id": subject_id, "sensor_id": sensor_id, "calibrated": result.calibrated,
-               "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan}
+               "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan,
+               "accuracy_bound_deg": np.nan}
         if result.calibrated:
             error = float(angle_between(result.matrix, true))
-            row.update(sign_resolved=bool(result.calibration.sign_resolved), error_deg=error,
+            row.update(sign_resolved=bool(result.sign_resolved), error_deg=error,
                        axis_error_deg=min(error, float(angle_between(_FLIP @ result.matrix, true))))
-            if result.uncertainty is not None and result.uncertainty.total_deg is not None:
-                row["bound_deg"] = float(result.uncertainty.total_deg)
+            spread = result.uncertainty
+            if spread is not None and spread.total_deg is not None:
+                row["bound_deg"] = float(spread.total_deg)
+            if spread is not None and spread.accuracy_total_deg is not None:
+                row["accuracy_bound_deg"] = float(spread.accuracy_total_deg)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -347,6 +355,7 @@ def _summary(errors: pd.DataFrame, method: str) -> list[dict]:
         calibrated = group[group["calibrated"]]
         resolved = calibrated[calibrated["sign_resolved"] == True]  # noqa: E712 (object column)
         bounded = calibrated[calibrated["bound_deg"].notna()]
+        accurate = calibrated[calibrated["accuracy_bound_deg"].notna()]
         out.append({
             "segment": segment, "method": method, "n": len(group), "n_calibrated": len(calibrated),
             "coverage": len(calibrated) / len(group), "n_sign_resolved": len(resolved),
@@ -355,6 +364,9 @@ def _summary(errors: pd.DataFrame, method: str) -> list[dict]:
             "median_axis_error_deg": float(calibrated["axis_error_deg"].median()) if len(calibrated) else np.nan,
             "n_bounded": len(bounded),
             "n_error_within_bound": int((bounded["error_deg"] <= bounded["bound_deg"]).sum()),
+            "n_accuracy_bounded": len(accurate),
+            "n_error_within_accuracy_bound": int((accurate["error_deg"] <= accurate["accuracy_bound_deg"]).sum()),
+            "median_accuracy_bound_deg": float(accurate["accuracy_bound_deg"].median()) if len(accurate) else np.nan,
         })
     return out
 
@@ -387,10 +399,11 @@ def auto_accuracy(
         sign was resolved; ``median_axis_error_deg`` over all calibrated, the sign ignored
         (the smaller angle of the two signs of the medial-lateral axis); ``n_error_within_bound``
         counts the errors within the stated 95 % bound (a precision: see
-        :mod:`analysis.method.uncertainty`).
+        :mod:`analysis.method.uncertainty`), ``n_error_within_accuracy_bound`` those within the
+        accuracy bound (precision and model term).
     errors : pandas.DataFrame
         One row per (method, subject, sensor): ``calibrated``, ``sign_resolved``,
-        ``error_deg``, ``axis_error_deg``, ``bound_deg``.
+        ``error_deg``, ``axis_error_deg``, ``bound_deg``, ``accuracy_bound_deg`` (auto only).
     """
     autos = list(autos)
     if not autos:
@@ -413,7 +426,8 @@ def auto_accuracy(
             calibration = calibrations.full(subject_id, sensor_id, test)
             row = {"subject_id": subject_id, "sensor_id": sensor_id, "method": f"labelled {test}",
                    "segment": segments[sensor_id], "calibrated": calibration is not None,
-                   "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan}
+                   "sign_resolved": None, "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan,
+                   "accuracy_bound_deg": np.nan}
             if calibration is not None:
                 error = float(angle_between(calibration.matrix, truth[(subject_id, sensor_id)]))
                 row.update(sign_resolved=bool(calibration.sign_resolved), error_deg=error,
@@ -424,7 +438,8 @@ def auto_accuracy(
             if (subject_id, sensor_id, test) not in calibrations.subsets:
                 rows.append({"subject_id": subject_id, "sensor_id": sensor_id, "method": f"labelled {test}",
                              "segment": segments[sensor_id], "calibrated": False, "sign_resolved": None,
-                             "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan})
+                             "error_deg": np.nan, "axis_error_deg": np.nan, "bound_deg": np.nan,
+                             "accuracy_bound_deg": np.nan})
         labelled_errors = pd.DataFrame(rows)
         frames.append(labelled_errors)
         for method, group in labelled_errors.groupby("method", sort=True):
@@ -485,10 +500,50 @@ def requirement_rules_table(
     subject_ids, sensor_ids = list(study.subjects["subject_id"]), list(study.sensor_ids)
     # the candidates do not depend on the requirements: found once, judged once per rule
     found, keys, _ = _find_study_candidates(study, subject_ids, sensor_ids, transitions=base.transitions,
-                                            progress=False)
+                                            progress=False, quiet_window_s=base.quiet_window_s)
     tables = []
     for name, requirements in rules.items():  # loop over a handful of rules
         autos = _judge_study(study, found, keys, replace(base, requirements=tuple(requirements)), sign)
         summary, _ = auto_accuracy([autos], truth, labelled=False)
         tables.append(summary.assign(method=name))
     return pd.concat(tables, ignore_index=True)[list(ACCURACY_SUMMARY_COLUMNS)]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the free-living accuracy of a simulated study: ``python -m analysis.study.auto STUDY``.
+
+    Every recording calibrated as unlabelled with the defaults (hints from ``sensors.csv``),
+    against the truth, beside the labelled tests; the numbers of the README's free-living table.
+
+    Parameters
+    ----------
+    argv
+        ``[study folder]``.
+
+    Returns
+    -------
+    int
+        0.
+    """
+    from analysis.layout import load_study
+    from analysis.study.truth import read_true_calibrations
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) != 1:
+        raise SystemExit("usage: python -m analysis.study.auto STUDY")
+    study = load_study(args[0], load_recordings=False)
+    truth = read_true_calibrations(study.root)
+    if truth is None:
+        raise SystemExit(f"{study.root}: not a simulated study (no truth/sensors.csv)")
+    table, _ = auto_accuracy([calibrate_study_auto(study)], truth)
+    with pd.option_context("display.width", 200, "display.max_columns", 30, "display.max_rows", 200):
+        print(table.round(2).to_string(index=False))
+    auto = table[table["method"].str.startswith("auto")]
+    n, k = int(auto["n_accuracy_bounded"].sum()), int(auto["n_error_within_accuracy_bound"].sum())
+    print(f"auto: accuracy bound covers the true error in {k} of {n} calibrations ({k / max(n, 1):.1%}); "
+          f"precision bound {int(auto['n_error_within_bound'].sum())} of {int(auto['n_bounded'].sum())}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

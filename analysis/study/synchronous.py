@@ -183,7 +183,8 @@ def synchronous_strides(acc: Mapping, gyr: Mapping, sampling_rate_hz: float, *, 
 
 
 def synchronous_candidates(acc: Mapping, gyr: Mapping, sampling_rate_hz: float, segments: Mapping[str, str], *,
-                           recording: str = "recording", transitions: bool = True
+                           recording: str = "recording", transitions: bool = True,
+                           quiet_window_s: float = bt.QUIET_WINDOW_S,
                            ) -> tuple[dict[str, Candidates], dict[str, tuple], SynchronousStrides | None]:
     """The candidates of every sensor of one recording, with the module's rules 1-4.
 
@@ -199,6 +200,8 @@ def synchronous_candidates(acc: Mapping, gyr: Mapping, sampling_rate_hz: float, 
         Label of the recording in the units tables.
     transitions
         Look for sit-to-stand transitions (:func:`analysis.method.bouts.find_bouts`).
+    quiet_window_s
+        Shortest quiet-stance window, s (:func:`analysis.method.bouts.find_bouts`).
 
     Returns
     -------
@@ -212,8 +215,8 @@ def synchronous_candidates(acc: Mapping, gyr: Mapping, sampling_rate_hz: float, 
     """
     fs = float(sampling_rate_hz)
     sensor_ids = list(segments)
-    own = {s: bt.find_bouts(np.asarray(acc[s]), np.asarray(gyr[s]), fs, transitions=transitions)
-           for s in sensor_ids}  # loop over sensors
+    own = {s: bt.find_bouts(np.asarray(acc[s]), np.asarray(gyr[s]), fs, transitions=transitions,
+                            quiet_window_s=quiet_window_s) for s in sensor_ids}  # loop over sensors
     quiet = {s: [b for b in own[s] if b.kind == "quiet_stance"] for s in sensor_ids}
     quiet_time = {s: sum(b.n_samples for b in quiet[s]) for s in sensor_ids}
     lender = max(sensor_ids, key=lambda s: quiet_time[s]) if sensor_ids else None

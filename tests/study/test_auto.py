@@ -117,6 +117,8 @@ def test_cli_auto_walking_direction_writes_a_flagged_direction_entry(walking_stu
 @pytest.mark.parametrize("args, fragment", [
     (("--auto",), "--out"),
     (("--auto", "--out", "{tmp}/c.json", "--motion", "T6"), "do not apply"),
+    (("--auto", "--out", "{tmp}/c.json", "--quiet-window-s", "0"), "quiet_window_s"),
+    (("--auto", "--out", "{tmp}/c.json", "--hinge", "sometimes"), "--hinge"),
 ])
 def test_cli_auto_bad_arguments(sagittal_study, tmp_path, args, fragment):
     result = run("calibrate", sagittal_study, *(a.format(tmp=tmp_path) for a in args))
