@@ -219,18 +219,27 @@ def calibration_entry(subject_id: str, sensor_id: str, calibration, *, repetitio
         The entry, in plain JSON types.
     """
     quality = calibration.quality()
+    return _calibrated(subject_id, sensor_id, sensor, calibration.matrix, _uncertainty(uncertainty),
+                       quality["sign_rule"], quality["sign_resolved"], repetitions,
+                       {key: _json_value(quality[key]) for key in QUALITY_FIELDS},
+                       {key: _json_value(quality[key]) for key in REQUIREMENT_FIELDS}, notes)
+
+
+def _calibrated(subject_id, sensor_id, sensor, matrix, uncertainty: dict, sign_rule, sign_resolved, repetitions,
+                quality: dict, requirements: dict, notes) -> dict:
+    """The entry of a calibrated sensor from its parts (one layout for every method)."""
     return {
         **_identity(subject_id, sensor_id, sensor),
         "status": "calibrated",
         "reason": None,
-        "matrix": _json_value(np.asarray(calibration.matrix, dtype=float)),
-        "uncertainty_deg": _uncertainty(uncertainty),
-        "sign_rule": quality["sign_rule"],
-        "sign_resolved": bool(quality["sign_resolved"]),
+        "matrix": _json_value(np.asarray(matrix, dtype=float)),
+        "uncertainty_deg": uncertainty,
+        "sign_rule": str(sign_rule),
+        "sign_resolved": bool(sign_resolved),
         "tests_used": sorted({str(test) for test, _ in repetitions}),
         "repetitions_used": _repetitions(repetitions),
-        "quality": {key: _json_value(quality[key]) for key in QUALITY_FIELDS},
-        "requirements": {key: _json_value(quality[key]) for key in REQUIREMENT_FIELDS},
+        "quality": quality,
+        "requirements": requirements,
         "notes": [str(n) for n in notes],
     }
 
@@ -264,22 +273,11 @@ def direction_entry(subject_id: str, sensor_id: str, direction, *, repetitions: 
     quality = dict.fromkeys(QUALITY_FIELDS)
     quality.update(n_samples=0, n_repetitions=int(direction.n_units), plane_source=str(direction.method))
     bound = direction.bound_deg
-    return {
-        **_identity(subject_id, sensor_id, sensor),
-        "status": "calibrated",
-        "reason": None,
-        "matrix": _json_value(np.asarray(direction.matrix, dtype=float)),
-        "uncertainty_deg": {"heading": _json_value(bound), "total": _json_value(bound),
-                            "reason": None if bound is not None else "one stride: no bootstrap",
-                            "n_units": int(direction.n_units), "units_to_halve": 4 * int(direction.n_units)},
-        "sign_rule": str(direction.sign_rule),
-        "sign_resolved": bool(direction.sign_resolved),
-        "tests_used": sorted({str(test) for test, _ in repetitions}),
-        "repetitions_used": _repetitions(repetitions),
-        "quality": quality,
-        "requirements": dict.fromkeys(REQUIREMENT_FIELDS),
-        "notes": [str(n) for n in notes],
-    }
+    uncertainty = {"heading": _json_value(bound), "total": _json_value(bound),
+                   "reason": None if bound is not None else "one stride: no bootstrap",
+                   "n_units": int(direction.n_units), "units_to_halve": 4 * int(direction.n_units)}
+    return _calibrated(subject_id, sensor_id, sensor, direction.matrix, uncertainty, direction.sign_rule,
+                       direction.sign_resolved, repetitions, quality, dict.fromkeys(REQUIREMENT_FIELDS), notes)
 
 
 def refused_entry(subject_id: str, sensor_id: str, reason: str, *, repetitions: Sequence[tuple[str, int]] = (),
