@@ -8,7 +8,9 @@ folder to calibrations in one call), ``stats`` (summaries and tests), ``tables``
 ``outputs`` (atomic CSV/Markdown/PNG/PDF writers), ``truth`` (a simulated study's ground truth and
 the accuracy against it), ``plane_fit`` (Figure 2's two normals), ``summaries`` (small summaries
 shown by the notebooks), ``auto`` (every sensor calibrated from its recordings as unlabelled, and
-the accuracy of that against a simulated truth), ``notebook`` (the one setup call of every notebook) and ``bench``
+the accuracy of that against a simulated truth), ``repeatability`` (Tables 9 and 11 on the
+requirement-meeting calibrations, repeatability against accuracy), ``synchronous`` (bouts shared
+by the synchronous sensors of a set), ``notebook`` (the one setup call of every notebook) and ``bench``
 (``make bench``).
 """
 
@@ -29,6 +31,8 @@ _PUBLIC = {
     **{name: "analysis.study.stats" for name in ("ols_anova",)},
     **{name: "analysis.study.notebook" for name in ("setup",)},
     **{name: "analysis.study.auto" for name in ("StudyAutoCalibrations", "auto_accuracy", "calibrate_study_auto")},
+    **{name: "analysis.study.repeatability" for name in ("meeting_requirements", "repeatability_vs_accuracy",
+                                                          "requirement_flags")},
 }
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())

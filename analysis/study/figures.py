@@ -170,3 +170,50 @@ def figure_bouts(panels: list[dict]) -> plt.Figure:
     axes[-1, 0].set_xlabel("time (s)")
     figure.tight_layout()
     return figure
+
+
+def figure_repeatability_vs_accuracy(table: pd.DataFrame, *, title: str = "") -> plt.Figure:
+    """Test-retest angle against the error to the truth, one point per segment and test.
+
+    Parameters
+    ----------
+    table
+        :func:`analysis.study.repeatability.repeatability_vs_accuracy` (medians over subjects
+        and sensors).
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Log-log axes with the identity line: a point far above it is repeatable but not accurate;
+        filled markers where at least half the calibrations meet the paper's requirements.
+    """
+    use_style()
+    figure, axis = plt.subplots(figsize=(5.0, 4.2))
+    segments = list(dict.fromkeys(table["segment"]))
+    colours = {name: f"C{k}" for k, name in enumerate(segments)}
+    low = float(np.nanmin(table[["median_retest_angle_deg", "median_error_deg"]].to_numpy())) / 2.0
+    high = float(np.nanmax(table[["median_retest_angle_deg", "median_error_deg"]].to_numpy())) * 2.0
+    axis.plot([low, high], [low, high], color="0.6", linewidth=0.8, label="error = test-retest angle")
+    for row in table.itertuples(index=False):
+        meets = row.share_meeting_requirements >= 0.5
+        axis.scatter(row.median_retest_angle_deg, row.median_error_deg, s=28, color=colours[row.segment],
+                     facecolors=colours[row.segment] if meets else "none", linewidths=1.0)
+        axis.annotate(row.tex, (row.median_retest_angle_deg, row.median_error_deg), fontsize=6,
+                      xytext=(3, 2), textcoords="offset points")
+    for name in segments:
+        axis.scatter([], [], color=colours[name], s=28, label=name)
+    axis.scatter([], [], facecolors="none", edgecolors="0.3", s=28, label="< half meet the requirements")
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlim(low, high)
+    axis.set_ylim(low, high)
+    axis.set_aspect("equal")
+    axis.set_xlabel("median test-retest angle, eq. 15 (deg)")
+    axis.set_ylabel("median error against the truth (deg)")
+    axis.legend(fontsize=6, loc="lower right")
+    if title:
+        axis.set_title(title)
+    figure.tight_layout()
+    return figure
