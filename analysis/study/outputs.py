@@ -60,6 +60,26 @@ def save_figure(figure, name: str, figures_dir: str | Path, *, dpi: int = 150) -
     return png, pdf
 
 
+def write_text(text: str, name: str, figures_dir: str | Path) -> Path:
+    """Write ``<figures_dir>/<name>.md`` (generated prose, e.g. the reproduction summary), atomically.
+
+    Parameters
+    ----------
+    text
+        The Markdown text.
+    name
+        File stem.
+    figures_dir
+        Output folder.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    return atomic_write(Path(figures_dir) / f"{name}.md", lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
 def rounded(frame: pd.DataFrame, decimals: int = 3) -> pd.DataFrame:
     """A copy with float columns rounded (for display in notebooks, compared by nbval)."""
     out = frame.copy()
@@ -69,4 +89,4 @@ def rounded(frame: pd.DataFrame, decimals: int = 3) -> pd.DataFrame:
     return out
 
 
-__all__ = ["CSV_DECIMALS", "rounded", "save_figure", "write_table"]
+__all__ = ["CSV_DECIMALS", "rounded", "save_figure", "write_table", "write_text"]

@@ -187,3 +187,24 @@ def test_findings_check_sees_a_changed_reproduction(tmp_path):
     assert checks.loc["obj5_recommendation", "reproduced"] is False
     assert "shank T6 vs T4-T6, T5-T6: worst 6.29" in checks.loc["obj5_recommendation", "evidence"]
     assert checks.loc["obj5_feet_8_to_10", "reproduced"] is True
+
+
+def test_reproduction_summary_is_computed_from_the_tables():
+    import pandas as pd
+
+    from analysis.paper.comparison import reproduction_summary
+
+    comparison = pd.DataFrame({"table": ["9", "9", "11"], "statistic": ["mean (deg)"] * 3,
+                               "abs_difference": [1.0, 2.0, 4.0]})
+    checks = pd.DataFrame({"id": ["a", "b", "c"], "finding": ["A holds", "B fails", "C unknown"],
+                           "paper": [True, True, None], "reproduced": [True, False, None]})
+    recommendation = pd.DataFrame({"segment": ["head"], "recommended": ["T3"], "compared with": ["T1-T3"],
+                                   "worst mean angle (deg)": [2.5], "around or below 5 deg": [True]})
+    accuracy = pd.DataFrame({"tex": ["T2", "T1"], "segment": ["head", "head"], "mean": [1.25, 0.5]})
+    text = reproduction_summary(comparison, checks, recommendation, accuracy)
+    assert "| 9 | mean (deg) | 2 | 1.5 |" in text and "| 11 | mean (deg) | 1 | 4 |" in text
+    assert "On the paper's own tables 2 of 2 checkable findings hold (1 cannot be checked)." in text
+    assert "On the reproduction 1 of 2 checkable findings hold (1 cannot be checked)." in text
+    assert "- `a`: A holds" in text and "`b`" not in text
+    assert "- head: T3 against T1-T3, worst mean angle 2.50 deg: holds" in text
+    assert "- head: T1 0.50, T2 1.25" in text
