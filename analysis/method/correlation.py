@@ -63,6 +63,12 @@ class CorrelationResult:
         recommended measure (see :func:`correlate_calibrated`), but the likely definition
         behind the paper's Table 3: it explains why segments that barely move in a test
         (feet in T2, head in T4) still correlate at 0.99 there.
+    rms_difference
+        The paper's RMS difference (Objective 1): ``sqrt(mean_t |a[t] - b[t + lag]|^2)`` on
+        the overlap, the root mean square of the norm of the difference of the two
+        calibrated signals, in their unit (m/s^2 for accelerations).  Not centred: a
+        calibration error tilts gravity and shows here (``2 g sin(theta / 2)`` for two
+        calibrations ``theta`` apart about a horizontal axis while at rest).
     """
 
     pooled: float
@@ -70,6 +76,7 @@ class CorrelationResult:
     lag_samples: int
     n_samples: int
     flattened: float = float("nan")
+    rms_difference: float = float("nan")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -286,7 +293,8 @@ def correlate_calibrated(a: np.ndarray, b: np.ndarray, *, max_lag_samples: int =
     -------
     CorrelationResult
         ``pooled``, ``per_axis`` (shape (k,)), ``lag_samples`` (``a[t]`` paired with
-        ``b[t + lag_samples]``) and ``n_samples`` (overlap length).
+        ``b[t + lag_samples]``), ``n_samples`` (overlap length), ``flattened`` and
+        ``rms_difference`` (the RMS of ``|a - b|`` on the overlap, uncentred).
 
     Raises
     ------
@@ -317,5 +325,7 @@ def correlate_calibrated(a: np.ndarray, b: np.ndarray, *, max_lag_samples: int =
     flat_a = a_al.ravel() - a_al.mean()
     flat_b = b_al.ravel() - b_al.mean()
     flattened = float(np.clip(flat_a @ flat_b / np.sqrt((flat_a @ flat_a) * (flat_b @ flat_b)), -1.0, 1.0))
+    difference = a_al - b_al
+    rms_difference = float(np.sqrt(np.einsum("ij,ij->", difference, difference) / n_samples))
     return CorrelationResult(pooled=pooled, per_axis=per_axis, lag_samples=int(lag), n_samples=int(n_samples),
-                             flattened=flattened)
+                             flattened=flattened, rms_difference=rms_difference)

@@ -19,14 +19,14 @@ _PUBLIC = {
                                                    "reduce_study")},
     **{name: "analysis.study.objectives" for name in (
         "StudyCalibrations", "calibrate_study", "convergence_table", "correlation_table", "cross_test_table",
-        "measured_extraction", "quality_table", "resettable_table", "set_comparison",
+        "measured_extraction", "quality_table", "resettable_table", "set_comparison", "set_comparison_models",
     )},
     **{name: "analysis.study.pipeline" for name in ("Prepared", "prepare", "resolve")},
     **{name: "analysis.study.stats" for name in ("format_mean_sd", "mean_sd", "paired_t_test", "summarise")},
     **{name: "analysis.study.outputs" for name in ("rounded", "save_figure", "write_table")},
     **{name: "analysis.study.truth" for name in ("accuracy_table", "read_true_calibrations")},
     **{name: "analysis.study.auto" for name in ("requirement_rules_table",)},
-    **{name: "analysis.study.stats" for name in ("ols_anova",)},
+    **{name: "analysis.study.stats" for name in ("conclusions_differ", "mixed_model_effect", "mixed_model_terms")},
     **{name: "analysis.study.notebook" for name in ("setup",)},
     **{name: "analysis.study.auto" for name in ("StudyAutoCalibrations", "auto_accuracy", "calibrate_study_auto")},
 }

@@ -41,7 +41,7 @@ from analysis.method.rotations import (
 from analysis.method.segmentation import trim_span
 from analysis.protocol import SEGMENT_PAIRS, STATIC_TEST, paper_extraction
 from analysis.study.reduce import ReducedStudy, SegmentationSettings, sensor_masks
-from analysis.study.stats import paired_t_test
+from analysis.study.stats import ALPHA, mixed_model_effect, paired_t_test
 
 _UNDEFINED = CorrelationResult(pooled=float("nan"), per_axis=np.full(3, np.nan), lag_samples=0, n_samples=0)
 
@@ -256,7 +256,8 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
     pandas.DataFrame
         subject_id, pair, segment, side, set, tex, tap, repetition, quantity, r (pooled,
         per-axis centred), r_x, r_y, r_z, r_flattened (globally centred, MATLAB ``corr2``
-        style, for comparison with the paper), lag_samples, n_samples.
+        style, for comparison with the paper), rms_difference (the paper's RMS difference of
+        the two calibrated signals: m/s^2 for ``acc``, rad/s for ``gyr``), lag_samples, n_samples.
     """
     study = calibrations.study
     pairs = _pairs(study, kind, tuple(pair_key))
@@ -298,11 +299,11 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
                         "repetition": int(rec_row.repetition), "quantity": quantity, "r": result.pooled,
                         "r_x": float(result.per_axis[0]), "r_y": float(result.per_axis[1]),
                         "r_z": float(result.per_axis[2]), "r_flattened": result.flattened,
-                        "lag_samples": result.lag_samples,
+                        "rms_difference": result.rms_difference, "lag_samples": result.lag_samples,
                         "n_samples": result.n_samples,
                     })
     columns = ["subject_id", "pair", "segment", "side", "set", "tex", "tap", "repetition", "quantity", "r",
-               "r_x", "r_y", "r_z", "r_flattened", "lag_samples", "n_samples"]
+               "r_x", "r_y", "r_z", "r_flattened", "rms_difference", "lag_samples", "n_samples"]
     return pd.DataFrame(rows, columns=columns).sort_values(
         ["quantity", "pair", "side", "set", "subject_id", "tex", "tap", "repetition"], ignore_index=True)
 
@@ -387,6 +388,42 @@ def set_comparison(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str],
     return pd.DataFrame(rows)
 
 
+def set_comparison_models(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str], nested: Iterable = (),
+                          by: Iterable[str] = ("segment",), first: str = "frontal",
+                          second: str = "lateral") -> pd.DataFrame:
+    """The paired t-test and the mixed model side by side, per group (Tables 7, 8, 10).
+
+    Both compare the same pairs (rows equal on ``pair_on``); the mixed model
+    (:func:`analysis.study.stats.mixed_model_effect`: subject random effect, a variance
+    component per ``nested`` level, t on ``n_subjects - 1`` df) respects that the pairs come
+    from a few subjects.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group: ``t_``-prefixed columns of :func:`analysis.study.stats.paired_t_test`
+        (``t_n``, ``t_effect`` = mean difference first - second, ``t_ci_low``, ``t_ci_high``,
+        ``t_p_value``, ...), ``mixed_``-prefixed columns of the mixed model (``mixed_effect``,
+        ``mixed_ci_low``, ``mixed_ci_high``, ``mixed_p_value``, ``mixed_n_subjects``,
+        ``mixed_components``, ``mixed_converged``, ``mixed_warnings``, ...) and
+        ``conclusion_differs`` (significant at 0.05 in one and not the other).
+    """
+    by, pair_on = list(by), list(pair_on)
+    rows = []
+    for key, group in frame.groupby(by, sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        t_test = paired_t_test(group, pair_on=pair_on, condition="set", value=value, first=first, second=second)
+        t_test["effect"] = t_test.pop("mean_difference")
+        mixed = mixed_model_effect(group, pair_on=pair_on, condition="set", value=value, first=first,
+                                   second=second, nested=nested)
+        rows.append({**dict(zip(by, key)), **{f"t_{k}": v for k, v in t_test.items()},
+                     **{f"mixed_{k}": v for k, v in mixed.items()}})
+    table = pd.DataFrame(rows)
+    if len(table):
+        table["conclusion_differs"] = (table["t_p_value"] < ALPHA) != (table["mixed_p_value"] < ALPHA)
+    return table
+
+
 __all__ = [
     "MAX_LAG_S",
     "StudyCalibrations",
@@ -398,4 +435,5 @@ __all__ = [
     "quality_table",
     "resettable_table",
     "set_comparison",
+    "set_comparison_models",
 ]

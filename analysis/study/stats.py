@@ -1,4 +1,4 @@
-"""Statistics and table formatting: mean ± SD, paired t-tests, mixed models, OLS ANOVA, Markdown.
+"""Statistics and table formatting: mean ± SD, paired t-tests, mixed models, Markdown.
 
 Standard deviations are sample SDs (``ddof=1``), as is usual for a mean ± SD table.
 
@@ -36,9 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 from scipy import stats as sps
-from statsmodels.formula.api import ols
 from statsmodels.regression.mixed_linear_model import MixedLM
-from statsmodels.stats.anova import anova_lm
 
 from analysis.errors import InputError
 
@@ -380,33 +378,6 @@ def conclusions_differ(comparison: pd.DataFrame, *, t_p: str = "t_p_value", mixe
     differs = comparison[defined & (t_sig != m_sig)].copy()
     differs["which"] = np.where(t_sig[differs.index], "t-test only", "mixed model only")
     return differs.reset_index(drop=True)
-
-
-def ols_anova(frame: pd.DataFrame, formula: str, *, typ: int = 2) -> pd.DataFrame:
-    """ANOVA table of an ordinary least-squares fit, with each term's share of the sums of squares.
-
-    Parameters
-    ----------
-    frame
-        The data; rows with a missing value in a variable of the formula are dropped
-        (patsy's default).
-    formula
-        A patsy formula, e.g. ``"r ~ C(tex) + C(tap) * C(segment)"``.
-    typ
-        The type of the sums of squares (``statsmodels.stats.anova.anova_lm``): 2 (the
-        default) tests each term after every other term that does not contain it.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per term and ``Residual``: ``sum_sq``, ``df``, ``F``, ``PR(>F)`` (from
-        ``anova_lm``) and ``eta_sq``, each row's ``sum_sq`` divided by the sum of the
-        column (Residual included).  In a balanced design the sums of squares add up to the
-        total sum of squares, so ``eta_sq`` is the classical ``SS_term / SS_total``.
-    """
-    table = anova_lm(ols(formula, data=frame).fit(), typ=typ)
-    table["eta_sq"] = table["sum_sq"] / table["sum_sq"].sum()
-    return table
 
 
 def to_markdown(frame: pd.DataFrame, *, index: bool = False) -> str:

@@ -104,3 +104,34 @@ def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: s
     values = summary.merge(tests[[group, "n", "t", "p_value", "label"]].rename(columns={"n": "n_pairs"}),
                            on=group, how="left")
     return values, layout.reset_index().rename(columns={"index": "set"})
+
+
+def table_models(comparison: pd.DataFrame, *, group: str, decimals: int = 3) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The paired t-test beside the mixed model, one row per ``group`` (Tables 7, 8, 10 revisited).
+
+    ``comparison`` from :func:`analysis.study.objectives.set_comparison_models`.  The layout
+    gives each test's effect (first - second) with its 95 % confidence interval and its p
+    value, the number of pairs and of subjects, and whether the conclusions at 0.05 differ.
+    """
+    def effect(prefix: str):
+        return [f"{e:+.{decimals}f} [{lo:+.{decimals}f}, {hi:+.{decimals}f}]" if np.isfinite(e) else ""
+                for e, lo, hi in comparison[[f"{prefix}_effect", f"{prefix}_ci_low", f"{prefix}_ci_high"]]
+                .itertuples(index=False)]
+
+    def p_value(column: str):
+        return [f"{p:.2g}" if np.isfinite(p) else "" for p in comparison[column]]
+
+    order = [s for s in SEGMENTS if s in set(comparison[group])] or sorted(comparison[group])
+    layout = pd.DataFrame({
+        group: comparison[group],
+        "pairs (t-test)": comparison["t_n"],
+        "paired t-test: effect [95 % CI]": effect("t"),
+        "paired t-test: p": p_value("t_p_value"),
+        "subjects": comparison["mixed_n_subjects"],
+        "mixed model: effect [95 % CI]": effect("mixed"),
+        "mixed model: p": p_value("mixed_p_value"),
+        "conclusion differs": np.where(comparison["conclusion_differs"], "yes", ""),
+        "mixed model: converged": np.where(comparison["mixed_converged"], "yes", "no"),
+    })
+    layout = layout.set_index(group).reindex(order).reset_index()
+    return comparison, layout

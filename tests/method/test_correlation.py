@@ -358,3 +358,31 @@ def test_flattened_coefficient_is_corr2_and_rewards_gravity_offsets():
     assert result.flattened == pytest.approx(fa @ fb / np.sqrt((fa @ fa) * (fb @ fb)))
     assert result.flattened > 0.9  # the offset between axes, not the motion
     assert abs(result.pooled) < 0.15
+
+
+def _rotation_x(theta_rad):
+    c, s = np.cos(theta_rad), np.sin(theta_rad)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def test_rms_difference_of_a_tilted_gravity_is_the_chord():
+    """Two calibrations theta apart about x (forward): the difference is gravity's chord, 2 g sin(theta/2)."""
+    t = np.linspace(0.0, 4.0, 400)
+    # body frame x forward, y right, z down: at rest a sensor reads specific force up, i.e. -g on z
+    a = np.column_stack([np.sin(2.0 * np.pi * t), np.zeros_like(t), np.full_like(t, -STANDARD_GRAVITY_M_S2)])
+    theta = np.deg2rad(5.0)
+    b = a @ _rotation_x(theta).T  # the x motion is unchanged, gravity tilts into y
+    result = correlate_calibrated(a, b)
+    assert result.rms_difference == pytest.approx(2.0 * STANDARD_GRAVITY_M_S2 * np.sin(theta / 2.0), rel=1e-12)
+    assert correlate_calibrated(a, a).rms_difference == 0.0
+
+
+def test_rms_difference_is_uncentred_and_after_alignment():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(300, 3))
+    offset = np.array([0.3, -0.4, 0.0])  # |offset| = 0.5: invisible to the correlation, not to the RMS
+    result = correlate_calibrated(a, a + offset)
+    assert result.pooled == pytest.approx(1.0) and result.rms_difference == pytest.approx(0.5, rel=1e-12)
+    late = np.vstack([rng.normal(size=(7, 3)), a])[:300]  # b[t] = a[t - 7]
+    aligned = correlate_calibrated(a, late, max_lag_samples=10)
+    assert aligned.lag_samples == 7 and aligned.rms_difference == pytest.approx(0.0, abs=1e-12)

@@ -1,83 +1,187 @@
-"""The OLS ANOVA of Objective 1 against sums of squares computed by hand."""
+"""The paired t-test and the mixed-model wrapper against published and closed-form answers."""
+
+import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from analysis.study.stats import ols_anova
+from analysis.errors import InputError
+from analysis.study.objectives import set_comparison_models
+from analysis.study.stats import conclusions_differ, mixed_model_effect, mixed_model_terms, paired_t_test
+from analysis.study.tables import table_models
 
-# a balanced 2 x 3 design, two replicates per cell
-BALANCED = pd.DataFrame({
-    "a": ["p"] * 6 + ["q"] * 6,
-    "b": ["u", "u", "v", "v", "w", "w"] * 2,
-    "y": [1.0, 3.0, 4.0, 6.0, 2.0, 2.0,
-          5.0, 7.0, 6.0, 8.0, 9.0, 13.0],
-})
-
-
-def _hand_anova(frame):
-    """Two-way ANOVA with interaction from the textbook formulas of a balanced design."""
-    grand = frame.y.mean()
-    mean_a = frame.groupby("a").y.mean()
-    mean_b = frame.groupby("b").y.mean()
-    mean_ab = frame.groupby(["a", "b"]).y.mean()
-    n_a, n_b = len(mean_a), len(mean_b)
-    n = len(frame) // (n_a * n_b)
-    ss_a = n_b * n * ((mean_a - grand) ** 2).sum()
-    ss_b = n_a * n * ((mean_b - grand) ** 2).sum()
-    ss_ab = n * sum((mean_ab[(i, j)] - mean_a[i] - mean_b[j] + grand) ** 2 for i in mean_a.index for j in mean_b.index)
-    ss_e = sum((y - mean_ab[(i, j)]) ** 2 for i, j, y in frame[["a", "b", "y"]].itertuples(index=False))
-    df = {"C(a)": n_a - 1, "C(b)": n_b - 1, "C(a):C(b)": (n_a - 1) * (n_b - 1), "Residual": n_a * n_b * (n - 1)}
-    ss = {"C(a)": ss_a, "C(b)": ss_b, "C(a):C(b)": ss_ab, "Residual": ss_e}
-    return ss, df
+# Student (1908), "The probable error of a mean", Biometrika 6: extra hours of sleep of 10
+# patients under two drugs (R's datasets::sleep).  Published: t = -4.062, df = 9, p = 0.00283,
+# mean difference -1.58, 95 % CI [-2.460, -0.700] (R: t.test(extra ~ group, paired = TRUE)).
+DRUG_A = [0.7, -1.6, -0.2, -1.2, -0.1, 3.4, 3.7, 0.8, 0.0, 2.0]
+DRUG_B = [1.9, 0.8, 1.1, 0.1, -0.1, 4.4, 5.5, 1.6, 4.6, 3.4]
+SLEEP = pd.DataFrame({"subject_id": [f"P{i}" for i in range(10)] * 2, "drug": ["A"] * 10 + ["B"] * 10,
+                      "extra": DRUG_A + DRUG_B})
 
 
-def test_balanced_two_way_anova_matches_the_textbook_formulas():
-    table = ols_anova(BALANCED, "y ~ C(a) * C(b)")
-    ss, df = _hand_anova(BALANCED)
-    # by hand: grand mean 5.5; SS_A = 6 (3.0 - 5.5)^2 + 6 (8.0 - 5.5)^2 = 75
-    assert ss["C(a)"] == pytest.approx(75.0)
-    assert list(table.index) == ["C(a)", "C(b)", "C(a):C(b)", "Residual"]
-    mse = ss["Residual"] / df["Residual"]
-    for term in ("C(a)", "C(b)", "C(a):C(b)"):
-        assert table.loc[term, "sum_sq"] == pytest.approx(ss[term], rel=1e-10)
-        assert table.loc[term, "df"] == df[term]
-        f_value = ss[term] / df[term] / mse
-        assert table.loc[term, "F"] == pytest.approx(f_value, rel=1e-10)
-        assert table.loc[term, "PR(>F)"] == pytest.approx(sps.f.sf(f_value, df[term], df["Residual"]), rel=1e-8)
-    assert table.loc["Residual", "sum_sq"] == pytest.approx(ss["Residual"], rel=1e-10)
-    # balanced: the sums of squares add up to the total, eta_sq = SS_term / SS_total
-    total = ((BALANCED.y - BALANCED.y.mean()) ** 2).sum()
-    np.testing.assert_allclose(table["eta_sq"], [ss[t] / total for t in table.index], rtol=1e-10)
-    assert table["eta_sq"].sum() == pytest.approx(1.0)
+def test_paired_t_test_reproduces_students_sleep_data():
+    result = paired_t_test(SLEEP, pair_on=["subject_id"], condition="drug", value="extra", first="A", second="B")
+    assert result["n"] == 10 and result["df"] == 9
+    assert result["t"] == pytest.approx(-4.062, abs=5e-4)
+    assert result["p_value"] == pytest.approx(0.00283, abs=5e-6)
+    assert result["mean_difference"] == pytest.approx(-1.58, abs=1e-12)
+    assert result["ci_low"] == pytest.approx(-2.4599, abs=1e-4)
+    assert result["ci_high"] == pytest.approx(-0.7001, abs=1e-4)
+    assert result["label"] == "**"
+    # the same numbers independently: scipy on the two columns, and the formula on the differences
+    reference = sps.ttest_rel(DRUG_A, DRUG_B)
+    assert result["t"] == pytest.approx(float(reference.statistic), rel=1e-12)
+    d = np.subtract(DRUG_A, DRUG_B)
+    assert result["t"] == pytest.approx(d.mean() / (d.std(ddof=1) / np.sqrt(10)), rel=1e-12)
 
 
-def _rss(frame, columns):
-    """Residual sum of squares of y on an intercept and the dummies of ``columns``."""
-    parts = [np.ones((len(frame), 1))]
-    for column in columns:
-        parts.append(pd.get_dummies(frame[column], drop_first=True).to_numpy(float))
-    design = np.hstack(parts)
-    coefficients, *_ = np.linalg.lstsq(design, frame.y.to_numpy(float), rcond=None)
-    residual = frame.y.to_numpy(float) - design @ coefficients
-    return float(residual @ residual)
+def test_paired_t_test_averages_rows_equal_on_pair_on_and_drops_unpaired():
+    extra = pd.concat([SLEEP, pd.DataFrame({"subject_id": ["P0", "Q"], "drug": ["A", "A"], "extra": [0.7, 9.0]})],
+                      ignore_index=True)  # P0's duplicate is equal, Q has no B
+    result = paired_t_test(extra, pair_on=["subject_id"], condition="drug", value="extra", first="A", second="B")
+    assert result["n"] == 10 and result["t"] == pytest.approx(-4.0621, abs=1e-4)
 
 
-def test_type_two_sums_of_squares_in_an_unbalanced_design():
-    """Type II: each main effect after the other (not in formula order, as type I would)."""
-    frame = BALANCED.drop(index=[0, 2, 3]).reset_index(drop=True)  # unequal cell counts
-    table = ols_anova(frame, "y ~ C(a) + C(b)")
-    full = _rss(frame, ["a", "b"])
-    assert table.loc["C(a)", "sum_sq"] == pytest.approx(_rss(frame, ["b"]) - full, rel=1e-10)
-    assert table.loc["C(b)", "sum_sq"] == pytest.approx(_rss(frame, ["a"]) - full, rel=1e-10)
-    assert table.loc["Residual", "sum_sq"] == pytest.approx(full, rel=1e-10)
-    type_one_a = _rss(frame, []) - _rss(frame, ["a"])
-    assert abs(table.loc["C(a)", "sum_sq"] - type_one_a) > 1.0  # the design is unbalanced enough to tell
-    assert table["eta_sq"].sum() == pytest.approx(1.0)
-    assert table.loc["C(a)", "eta_sq"] == pytest.approx(table.loc["C(a)", "sum_sq"] / table["sum_sq"].sum())
+def test_mixed_model_with_one_unit_per_subject_is_the_paired_t_test():
+    """The sleep data as a random-intercept model (lme4: group effect 1.58, SE 0.389, t 4.06)."""
+    result = mixed_model_effect(SLEEP, pair_on=["subject_id"], condition="drug", value="extra", first="A",
+                                second="B")
+    d = np.subtract(DRUG_A, DRUG_B)
+    assert result["n_subjects"] == 10 and result["df"] == 9
+    assert result["effect"] == pytest.approx(-1.58, abs=1e-9)
+    assert result["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(10), rel=1e-6)
+    assert result["se"] == pytest.approx(0.389, abs=5e-4)
+    assert result["t"] == pytest.approx(-4.062, abs=5e-4)
+    assert result["p_value"] == pytest.approx(0.00283, abs=5e-6)
+    assert result["ci_low"] == pytest.approx(-2.4599, abs=1e-4)
+    assert result["ci_high"] == pytest.approx(-0.7001, abs=1e-4)
 
 
-def test_rows_with_a_missing_response_are_dropped():
-    with_missing = pd.concat([BALANCED, pd.DataFrame({"a": ["p"], "b": ["u"], "y": [np.nan]})], ignore_index=True)
-    pd.testing.assert_frame_equal(ols_anova(with_missing, "y ~ C(a) * C(b)"), ols_anova(BALANCED, "y ~ C(a) * C(b)"))
+def _balanced(seed=7, n_subjects=6, sides=("left", "right"), units=5, effect=0.8, sd_subject=0.6):
+    """Both conditions on every unit; each subject has its own effect (subject x condition)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for s in range(n_subjects):
+        level, own = rng.normal(0.0, 2.0), rng.normal(0.0, sd_subject)
+        for side in sides:
+            for u in range(units):
+                shared = rng.normal(0.0, 1.0)  # the unit's own level, common to both conditions
+                for condition, shift in (("frontal", effect + own), ("lateral", 0.0)):
+                    rows.append({"subject_id": f"S{s}", "side": side, "unit": u, "set": condition,
+                                 "y": level + shared + shift + rng.normal(0.0, 0.3)})
+    return pd.DataFrame(rows)
+
+
+def test_balanced_mixed_model_effect_is_the_mean_of_subject_differences():
+    """Balanced random-intercept model of the differences: effect = mean, SE = SD / sqrt(n)."""
+    frame = _balanced()
+    result = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                first="frontal", second="lateral")
+    means = frame.pivot_table(index="subject_id", columns="set", values="y")
+    d = means["frontal"] - means["lateral"]
+    assert result["n_subjects"] == 6 and result["n_units"] == 60 and result["df"] == 5
+    assert result["effect"] == pytest.approx(d.mean(), rel=1e-9)
+    assert result["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(6), rel=1e-4)
+    subject_level = sps.ttest_rel(means["frontal"], means["lateral"])
+    assert result["p_value"] == pytest.approx(float(subject_level.pvalue), rel=1e-3)
+    assert result["converged"]
+    # the naive t-test on the 60 pairs is far more confident than the 6 subjects allow
+    naive = paired_t_test(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                          first="frontal", second="lateral")
+    assert naive["p_value"] < result["p_value"] / 10
+
+
+def test_a_nested_level_enters_only_where_it_splits_the_subject():
+    frame = _balanced(seed=3)
+    two_sides = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                   first="frontal", second="lateral", nested=["side"])
+    assert two_sides["components"] == "subject_id, side"
+    midline = _balanced(seed=3, sides=("none",))
+    one_side = mixed_model_effect(midline, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                  first="frontal", second="lateral", nested=["side"])
+    assert one_side["components"] == "subject_id"  # side is the subject itself: confounded, left out
+
+
+def test_the_effect_sign_is_first_minus_second():
+    frame = _balanced(effect=2.0, sd_subject=0.2)
+    forward = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                 first="frontal", second="lateral")
+    backward = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                  first="lateral", second="frontal")
+    assert forward["effect"] == pytest.approx(2.0, abs=0.3) and forward["p_value"] < 0.001
+    assert backward["effect"] == pytest.approx(-forward["effect"], rel=1e-9)
+    assert backward["ci_low"] == pytest.approx(-forward["ci_high"], rel=1e-6)
+
+
+def test_mixed_model_refuses_bad_arguments_and_reports_too_few_subjects():
+    frame = _balanced()
+    with pytest.raises(InputError, match="no column"):
+        mixed_model_effect(frame, pair_on=["subject_id", "unit"], condition="set", value="angle_deg",
+                           first="frontal", second="lateral")
+    with pytest.raises(InputError, match="must be in pair_on"):
+        mixed_model_effect(frame, pair_on=["subject_id", "unit"], condition="set", value="y",
+                           first="frontal", second="lateral", nested=["side"])
+    with pytest.raises(InputError, match="both 'frontal'"):
+        mixed_model_effect(frame, pair_on=["subject_id", "unit"], condition="set", value="y",
+                           first="frontal", second="frontal")
+    one = mixed_model_effect(frame[frame.subject_id == "S0"], pair_on=["subject_id", "side", "unit"],
+                             condition="set", value="y", first="frontal", second="lateral")
+    assert one["n_subjects"] == 1 and np.isnan(one["p_value"]) and "fewer than 2 subjects" in one["warnings"]
+
+
+def test_no_warning_leaks_out_of_the_fit():
+    frame = _balanced(sd_subject=0.0)  # the subject variance on the boundary: statsmodels warns
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                                    first="frontal", second="lateral", nested=["side"])
+    assert np.isfinite(result["se"])
+
+
+def test_set_comparison_models_and_where_the_conclusions_differ():
+    frames = []
+    for segment, effect in (("head", 0.8), ("waist", 0.0)):
+        frames.append(_balanced(seed=11 if segment == "head" else 5, effect=effect, sd_subject=0.9)
+                      .assign(segment=segment))
+    frame = pd.concat(frames, ignore_index=True)
+    table = set_comparison_models(frame, value="y", pair_on=["subject_id", "side", "unit"], nested=["side"])
+    assert list(table["segment"]) == ["head", "waist"]
+    for row in table.itertuples(index=False):
+        assert row.t_effect == pytest.approx(row.mixed_effect, rel=1e-6)  # balanced: the same point estimate
+        assert row.mixed_ci_high - row.mixed_ci_low > row.t_ci_high - row.t_ci_low  # wider: 6 subjects, not 60
+    differ = conclusions_differ(table)
+    expected = (table["t_p_value"] < 0.05) != (table["mixed_p_value"] < 0.05)
+    assert list(differ["segment"]) == list(table.loc[expected, "segment"])
+    assert set(differ["which"]) <= {"t-test only", "mixed model only"}
+    values, layout = table_models(table, group="segment")
+    assert list(layout["segment"]) == ["head", "waist"] and "mixed model: effect [95 % CI]" in layout
+
+
+def test_conclusions_differ_by_hand():
+    table = pd.DataFrame({"g": list("abcd"), "t_p_value": [0.01, 0.2, 0.01, np.nan],
+                          "mixed_p_value": [0.3, 0.01, 0.02, 0.01]})
+    differ = conclusions_differ(table)
+    assert list(differ["g"]) == ["a", "b"] and list(differ["which"]) == ["t-test only", "mixed model only"]
+
+
+def test_mixed_model_terms_finds_a_real_effect_and_not_a_null_one():
+    rng = np.random.default_rng(5)
+    rows = []
+    for s in range(6):
+        level = rng.normal(0.0, 1.0)
+        for tap, shift in (("T1", 0.0), ("T2", 1.5)):
+            for tex in ("T1", "T2", "T3"):
+                for rep in range(4):
+                    rows.append({"subject_id": f"S{s}", "tap": tap, "tex": tex, "repetition": rep,
+                                 "r": level + shift + rng.normal(0.0, 0.5)})
+    frame = pd.DataFrame(rows)
+    terms, coefficients, _ = mixed_model_terms(frame, "C(tex) + C(tap)", value="r", nested=[("tap", "repetition")])
+    terms = terms.set_index("term")
+    assert terms.loc["C(tap)", "df"] == 1 and terms.loc["C(tex)", "df"] == 2
+    assert terms.loc["C(tap)", "p_value"] < 1e-6 and terms.loc["C(tex)", "p_value"] > 0.01
+    tap = coefficients.set_index("coefficient").loc["C(tap)[T.T2]"]
+    assert tap["ci_low"] < 1.5 < tap["ci_high"]
+    with pytest.raises(InputError, match="no column"):
+        mixed_model_terms(frame, "C(tap)", value="angle")
