@@ -14,9 +14,10 @@ differences::
     d_u = effect + w_s + sum_n v_{s, n} + e_u
 
 ``w_s`` is the subject's own effect (random intercept, grouped by ``subject``), ``v_{s, n}``
-a variance component for every nested level within the subject (``nested``, each a column
-or a tuple of columns of ``pair_on``: ``side`` is the site, ``(side, tex)`` the calibration
-from one test), ``e_u`` the unit's residual.  The factors crossed with the condition (Tex,
+a variance component for every level within the subject (``nested``, each a column or a
+tuple of columns of ``pair_on``, nested or crossed: ``side`` is the site, ``(side, tex)`` the
+calibration from one test, ``(side, tap, repetition)`` the recording), ``e_u`` the unit's
+residual.  The factors crossed with the condition (Tex,
 Tap, subset size) need no term: their main effects cancel in ``d``, and ``effect`` is the
 condition's effect averaged over them.  Fitted by REML (``statsmodels`` ``MixedLM``, the
 differences standardised for the optimiser and scaled back).  The effect's information
@@ -212,8 +213,9 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
     subject
         The grouping column (the subject's random effect).
     nested
-        Variance components within the subject, outermost first: each a column or a tuple
-        of columns of ``pair_on`` (e.g. ``"side"``, ``("side", "tex")``).
+        Variance components within the subject, nested or crossed: each a column or a tuple
+        of columns of ``pair_on`` (e.g. ``"side"``, ``("side", "tex")``,
+        ``("side", "tap", "repetition")``).
 
     Returns
     -------
@@ -221,9 +223,9 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
         ``n_subjects``, ``n_units``, ``effect`` (first - second), ``se``, ``df``
         (``n_subjects - 1``), ``ci_low``, ``ci_high`` (95 %), ``t``, ``p_value``, ``label``,
         ``sd_subject`` (SD of the subjects' own effects ``w``), ``sd_residual``,
-        ``components`` (the random effects fitted: a nested level that splits no unit of the
-        level above it, such as ``side`` on a midline segment, or that is the unit itself is
-        confounded and left out), ``converged`` and ``warnings`` (the fit's caught warnings;
+        ``components`` (the random effects fitted: a level that does not split the subject,
+        such as ``side`` on a midline segment, or that is the unit itself is confounded and
+        left out), ``converged`` and ``warnings`` (the fit's caught warnings;
         empty when none).
 
     Raises
@@ -250,20 +252,18 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
     data = pd.DataFrame({"_y": (wide[first] - wide[second]).to_numpy(float),
                          "_g": wide[subject].astype(str).to_numpy()})
     vc, used, columns_of = {}, [], {}
-    levels = data["_g"]
+    n_subjects = int(data["_g"].nunique())
     for i, columns in enumerate(nested_columns):
         label = wide[list(columns)].astype(str).agg("|".join, axis=1).to_numpy()
-        combined = levels + "/" + label
-        # a level that splits no unit of the level above it (one side per subject), or that
-        # is the unit itself, is confounded with that level or with the residual: left out
-        if combined.nunique() == levels.nunique() or combined.nunique() == len(data):
+        levels = (data["_g"] + "/" + label).nunique()
+        # a level that does not split the subject (one side per subject) or that is the unit
+        # itself is confounded with the subject or with the residual: left out
+        if levels == n_subjects or levels == len(data):
             continue
         data[f"_n{i}"] = label
         vc[":".join(columns)] = f"0 + C(_n{i})"
         used.append(":".join(columns))
         columns_of[":".join(columns)] = f"_n{i}"
-        levels = combined
-    n_subjects = int(data["_g"].nunique())
     result.update(n_subjects=n_subjects, n_units=int(len(data)), components=", ".join([subject, *used]))
     if n_subjects < 2:
         result["warnings"] = f"fewer than 2 subjects with both {first!r} and {second!r}: not fitted"

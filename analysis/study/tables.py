@@ -106,15 +106,16 @@ def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: s
     return values, layout.reset_index().rename(columns={"index": "set"})
 
 
-def table_models(comparison: pd.DataFrame, *, group: str, decimals: int = 3) -> tuple[pd.DataFrame, pd.DataFrame]:
+def table_models(comparison: pd.DataFrame, *, group: str, digits: int = 3) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The paired t-test beside the mixed model, one row per ``group`` (Tables 7, 8, 10 revisited).
 
     ``comparison`` from :func:`analysis.study.objectives.set_comparison_models`.  The layout
     gives each test's effect (first - second) with its 95 % confidence interval and its p
-    value, the number of pairs and of subjects, and whether the conclusions at 0.05 differ.
+    value, the number of pairs and of subjects, and whether the conclusions at 0.05 differ;
+    effects to ``digits`` significant digits (differences of correlations are of order 1e-5).
     """
     def effect(prefix: str):
-        return [f"{e:+.{decimals}f} [{lo:+.{decimals}f}, {hi:+.{decimals}f}]" if np.isfinite(e) else ""
+        return [f"{e:+.{digits}g} [{lo:+.{digits}g}, {hi:+.{digits}g}]" if np.isfinite(e) else ""
                 for e, lo, hi in comparison[[f"{prefix}_effect", f"{prefix}_ci_low", f"{prefix}_ci_high"]]
                 .itertuples(index=False)]
 
