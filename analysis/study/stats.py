@@ -17,12 +17,14 @@ differences::
 a variance component for every level within the subject (``nested``, each a column or a
 tuple of columns of ``pair_on``, nested or crossed: ``side`` is the site, ``(side, tex)`` the
 calibration from one test, ``(side, tap, repetition)`` the recording), ``e_u`` the unit's
-residual.  The factors crossed with the condition (Tex,
-Tap, subset size) need no term: their main effects cancel in ``d``, and ``effect`` is the
-condition's effect averaged over them.  Fitted by REML (``statsmodels`` ``MixedLM``, the
-differences standardised for the optimiser and scaled back).  The effect's information
-comes from the subjects, so its 95 % confidence interval and p value use the Student t
-distribution with ``n_subjects - 1`` degrees of freedom (the containment rule).  With one
+residual.  The factors crossed with the condition (Tex, Tap, subset size) need no term:
+their main effects cancel in ``d``, and ``effect`` is the condition's effect averaged over
+them.  Fitted by REML (``statsmodels`` ``MixedLM``, the differences standardised for the
+optimiser and scaled back, the converged fit of highest likelihood over several optimisers
+kept); the effect's SE is the generalised-least-squares one at the fitted variances (as
+lme4's ``vcov``), which stays defined when a variance is estimated at zero.  The effect's
+information comes from the subjects, so its 95 % confidence interval and p value use the
+Student t distribution with ``n_subjects - 1`` degrees of freedom (the containment rule).  With one
 unit per subject this is the paired t-test itself; in a balanced design the effect is the
 mean of the subjects' mean differences and its SE their SD over ``sqrt(n_subjects)`` (both
 tested in ``tests/study/test_stats.py``).  Warnings of the fit are caught and reported in a
