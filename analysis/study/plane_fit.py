@@ -9,9 +9,14 @@ true medial-lateral axis of a simulated sensor.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
+from analysis import checks
+from analysis.errors import InputError
+from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.layout import Study
 from analysis.method.calibration import fit_plane
 from analysis.method.rotations import vector_angle_deg
@@ -100,4 +105,185 @@ def plane_normal_errors(samples, true_calibration) -> pd.DataFrame:
                          for key, label in FITS.items()])
 
 
-__all__ = ["ERROR_COLUMN", "FITS", "axis_angle_deg", "motion_samples", "plane_normal_errors", "plane_normals"]
+
+
+# --- the sweep: when does the plane through the origin beat the plane through the centroid? ---
+
+#: The three ways a swing leaves the sagittal plane (:func:`swing_specific_force`), in the sweep's order.
+OUT_OF_PLANE_KINDS: dict[str, str] = {
+    "wobble": "wobble: roll oscillating in quadrature with the swing",
+    "tilted axis": "tilted axis: swing about a horizontal axis turned from y",
+    "rolled segment": "rolled segment: swing about y, y tilted from horizontal",
+}
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """The grid and the fixed conditions of :func:`plane_fit_sweep`.
+
+    Attributes
+    ----------
+    lever_arms_m
+        Distances of the sensor from the pivot, along the segment (its z axis, down), m.
+    ranges_of_motion_deg
+        Peak-to-peak swing about the segment's y axis, deg.
+    out_of_plane_shares
+        RMS of the out-of-plane angle over the RMS of the swing angle (see
+        :func:`swing_specific_force`); 0 is a pure sagittal swing.
+    kinds
+        Keys of :data:`OUT_OF_PLANE_KINDS`.
+    frequency_hz, cycles, sampling_rate_hz
+        The swing: ``cycles`` whole sine cycles at ``frequency_hz``.
+    acc_noise_m_s2
+        White noise added to every axis of every sample (standard deviation).
+    seed
+        Seeds the noise (one Generator, the same noise for every grid point).
+    """
+
+    lever_arms_m: tuple[float, ...] = (0.0, 0.25, 0.5)
+    ranges_of_motion_deg: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 60.0, 90.0, 120.0)
+    out_of_plane_shares: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2, 0.3, 0.5)
+    kinds: tuple[str, ...] = tuple(OUT_OF_PLANE_KINDS)
+    frequency_hz: float = 0.5
+    cycles: int = 4
+    sampling_rate_hz: float = 100.0
+    acc_noise_m_s2: float = 0.05
+    seed: int = 2016
+
+    def __post_init__(self) -> None:
+        for name in ("lever_arms_m", "ranges_of_motion_deg", "out_of_plane_shares"):
+            values = getattr(self, name)
+            if not values:
+                raise InputError(f"SweepOptions.{name} must not be empty")
+            for value in values:
+                checks.positive(value, f"SweepOptions.{name}", allow_zero=name != "ranges_of_motion_deg")
+        if unknown := [k for k in self.kinds if k not in OUT_OF_PLANE_KINDS]:
+            raise InputError(f"SweepOptions.kinds: unknown {unknown}; known: {list(OUT_OF_PLANE_KINDS)}")
+        checks.positive(self.frequency_hz, "SweepOptions.frequency_hz")
+        checks.sampling_rate(self.sampling_rate_hz)
+        if checks.non_negative_int(self.cycles, "SweepOptions.cycles") < 1:
+            raise InputError(f"SweepOptions.cycles must be at least 1, got {self.cycles}")
+        checks.positive(self.acc_noise_m_s2, "SweepOptions.acc_noise_m_s2", allow_zero=True)
+
+
+def _axis_rotations(axis: int, angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rotation matrices about a coordinate axis and their first two derivatives in the angle."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    rotation = np.zeros(np.shape(angle_rad) + (3, 3))
+    first, second = np.zeros_like(rotation), np.zeros_like(rotation)
+    rotation[..., axis, axis] = 1.0
+    rotation[..., i, i] = rotation[..., j, j] = c
+    rotation[..., i, j], rotation[..., j, i] = -s, s
+    first[..., i, i] = first[..., j, j] = -s
+    first[..., i, j], first[..., j, i] = -c, c
+    second[..., i, i] = second[..., j, j] = -c
+    second[..., i, j], second[..., j, i] = s, -s
+    return rotation, first, second
+
+
+def swing_specific_force(kind: str, *, lever_arm_m: float, range_of_motion_deg: float, out_of_plane_share: float,
+                         frequency_hz: float = 0.5, cycles: int = 4,
+                         sampling_rate_hz: float = 100.0) -> tuple[np.ndarray, np.ndarray]:
+    """What an ideal accelerometer on a swinging segment reads, in the segment's own frame.
+
+    The segment (frame x forward, y right, z down; at rest the world frame, gravity ``(0, 0, +g)``)
+    hangs from a fixed pivot; the sensor sits ``lever_arm_m`` below it on the segment's z axis.
+    It swings ``φ(t) = (θ/2) sin(2π f t)`` (``θ = range_of_motion_deg``), with an out-of-plane
+    part of share ``s = out_of_plane_share`` (RMS of the out-of-plane angle over RMS of ``φ``):
+
+    * ``"wobble"``: ``R = R_y(φ) R_x(ψ)``, ``ψ = s (θ/2) cos(2π f t)``, a roll in quadrature
+      (the samples thicken out of the plane; their mean stays in it);
+    * ``"tilted axis"``: ``R = R_z(τ) R_y(φ) R_z(τ)^T``, ``tan τ = s``: a swing about a horizontal
+      axis turned by τ from y (the plane through 0 is not the sagittal one; no fit can tell);
+    * ``"rolled segment"``: ``R = R_x(β) R_y(φ)``, ``β = s (θ/2)/√2``: a swing about the
+      segment's y axis, itself tilted by β from the horizontal (gravity keeps a constant
+      component along y: the plane is the sagittal one, offset from 0).
+
+    The true medial-lateral axis is the segment's y axis in every case.
+
+    Returns
+    -------
+    time_s : numpy.ndarray
+        (N,) ``cycles`` whole cycles.
+    specific_force : numpy.ndarray
+        (N, 3) ``R^T (d²(R r)/dt² - g)``, m/s^2, segment frame (at rest ``(0, 0, -g)``: up).
+    """
+    if kind not in OUT_OF_PLANE_KINDS:
+        raise InputError(f"kind: unknown {kind!r}; known: {list(OUT_OF_PLANE_KINDS)}")
+    checks.positive(lever_arm_m, "lever_arm_m", allow_zero=True)
+    checks.positive(range_of_motion_deg, "range_of_motion_deg")
+    share = checks.positive(out_of_plane_share, "out_of_plane_share", allow_zero=True)
+    rate = checks.sampling_rate(sampling_rate_hz)
+    omega = 2.0 * np.pi * checks.positive(frequency_hz, "frequency_hz")
+    time_s = np.arange(int(round(cycles * rate / frequency_hz))) / rate
+    amplitude = np.radians(range_of_motion_deg) / 2.0
+    phi = amplitude * np.sin(omega * time_s)
+    phi_rate, phi_acc = amplitude * omega * np.cos(omega * time_s), -omega**2 * phi
+    pitch, pitch_d, pitch_dd = _axis_rotations(1, phi)
+    pitch_d, pitch_dd = pitch_d * phi_rate[:, None, None], (pitch_dd * phi_rate[:, None, None] ** 2
+                                                           + pitch_d * phi_acc[:, None, None])
+    if kind == "wobble":
+        psi = share * amplitude * np.cos(omega * time_s)
+        psi_rate, psi_acc = -share * amplitude * omega * np.sin(omega * time_s), -omega**2 * psi
+        roll, roll_d, roll_dd = _axis_rotations(0, psi)
+        roll_d, roll_dd = roll_d * psi_rate[:, None, None], (roll_dd * psi_rate[:, None, None] ** 2
+                                                             + roll_d * psi_acc[:, None, None])
+        rotation = pitch @ roll
+        second = pitch_dd @ roll + 2.0 * pitch_d @ roll_d + pitch @ roll_dd
+    else:
+        if kind == "tilted axis":
+            before = _axis_rotations(2, np.arctan(share))[0]
+            after = before.T
+        else:
+            before, after = _axis_rotations(0, share * amplitude / np.sqrt(2.0))[0], np.eye(3)
+        rotation, second = before @ pitch @ after, before @ pitch_dd @ after
+    lever = np.array([0.0, 0.0, lever_arm_m])
+    world = second @ lever - np.array([0.0, 0.0, STANDARD_GRAVITY_M_S2])
+    return time_s, np.einsum("nji,nj->ni", rotation, world)
+
+
+#: Columns of :func:`plane_fit_sweep` holding the two fits' errors and their difference.
+SWEEP_ERRORS = {"centroid": "error_centroid_deg", "origin": "error_origin_deg"}
+SWEEP_DIFFERENCE = "origin_minus_centroid_deg"
+
+
+def plane_fit_sweep(options: SweepOptions = SweepOptions()) -> pd.DataFrame:
+    """Both fits of :func:`plane_normals` against the true normal over a grid of swings.
+
+    Every grid point of ``options`` is simulated by :func:`swing_specific_force`, the same
+    seeded noise added; the errors are the angles of each normal to the segment's y axis.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per grid point: ``kind``, ``lever_arm_m``, ``range_of_motion_deg``,
+        ``out_of_plane_share``, the two errors of :data:`SWEEP_ERRORS` (deg, 0-90) and
+        :data:`SWEEP_DIFFERENCE` (origin minus centroid: negative where the paper's fit (b)
+        is closer to the truth), sorted by the grid's order.
+    """
+    grid = pd.MultiIndex.from_product(
+        [list(options.kinds), list(options.lever_arms_m), list(options.ranges_of_motion_deg),
+         list(options.out_of_plane_shares)],
+        names=["kind", "lever_arm_m", "range_of_motion_deg", "out_of_plane_share"]).to_frame(index=False)
+    n = int(round(options.cycles * options.sampling_rate_hz / options.frequency_hz))
+    noise = np.random.default_rng(options.seed).normal(0.0, options.acc_noise_m_s2, (n, 3))
+    true_y = np.array([0.0, 1.0, 0.0])
+    rows = []
+    for point in grid.itertuples(index=False):  # a few hundred grid points; each one vectorised
+        samples = swing_specific_force(point.kind, lever_arm_m=point.lever_arm_m,
+                                       range_of_motion_deg=point.range_of_motion_deg,
+                                       out_of_plane_share=point.out_of_plane_share,
+                                       frequency_hz=options.frequency_hz, cycles=options.cycles,
+                                       sampling_rate_hz=options.sampling_rate_hz)[1] + noise
+        normals = plane_normals(samples)
+        rows.append([axis_angle_deg(normals[key], true_y) for key in SWEEP_ERRORS])
+    errors = pd.DataFrame(rows, columns=list(SWEEP_ERRORS.values()))
+    out = pd.concat([grid, errors], axis=1)
+    out[SWEEP_DIFFERENCE] = out[SWEEP_ERRORS["origin"]] - out[SWEEP_ERRORS["centroid"]]
+    return out
+
+
+__all__ = ["ERROR_COLUMN", "FITS", "OUT_OF_PLANE_KINDS", "SWEEP_DIFFERENCE", "SWEEP_ERRORS", "SweepOptions",
+           "axis_angle_deg", "motion_samples", "plane_fit_sweep", "plane_normal_errors", "plane_normals",
+           "swing_specific_force"]
