@@ -11,9 +11,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import seaborn as sns
+from matplotlib.colors import SymLogNorm
 
+from analysis.errors import InputError
 from analysis.method.segmentation import DEFAULT_THRESHOLD, activity_curves
 from analysis.protocol import MOTION_TESTS, SEGMENTS
+from analysis.study.plane_fit import FITS, OUT_OF_PLANE_KINDS, SWEEP_DIFFERENCE, plane_normals
 
 
 def use_style() -> None:
@@ -22,49 +25,154 @@ def use_style() -> None:
     plt.rcParams.update({"figure.dpi": 100, "savefig.bbox": "tight", "svg.hashsalt": "kong2016"})
 
 
+#: What the error bars of every figure show (seaborn's ``errorbar``), and its words: decided here once.
+ERROR_BAR = "sd"
+_ERROR_BAR_WORDS = {"sd": ("mean ± SD", ""), None: ("mean", "; no error bar")}
+#: The columns that replicate a plotted point, in the order they are named, and their plural.
+REPLICATES: dict[str, str] = {"subject_id": "subjects", "sensor_id": "sensors", "set": "sets", "side": "sides",
+                              "repetition": "repetitions", "subset": "subsets of repetitions"}
+#: Replicates that a sensor already names (its set and side).
+_NAMED_BY_SENSOR = ("set", "side")
+
+
+def error_bar_label(frame: pd.DataFrame, point: list[str], errorbar: str | None = ERROR_BAR) -> str:
+    """What one plotted point and its error bar are: the statistic and what it spreads over.
+
+    Parameters
+    ----------
+    frame
+        The plotted rows.
+    point
+        The columns that make one point (panel, x and hue).
+    errorbar
+        :data:`ERROR_BAR` or ``None`` (the point is a mean without a bar).
+
+    Returns
+    -------
+    str
+        E.g. ``"mean ± SD over subjects, sides and repetitions (n = 25-50 per point)"``: the
+        :data:`REPLICATES` columns that vary within a point, and the range of rows per point.
+    """
+    if errorbar not in _ERROR_BAR_WORDS:
+        raise InputError(f"errorbar: {errorbar!r} has no words; known: {list(_ERROR_BAR_WORDS)}")
+    groups = frame.groupby(point, observed=True)
+    varying = [c for c in REPLICATES if c in frame.columns and c not in point and (groups[c].nunique() > 1).any()]
+    if "sensor_id" in varying:
+        varying = [c for c in varying if c not in _NAMED_BY_SENSOR]
+    names = [REPLICATES[c] for c in varying]
+    over = f" over {', '.join(names[:-1])} and {names[-1]}" if len(names) > 1 else (f" over {names[0]}" if names
+                                                                                       else "")
+    sizes = groups.size()
+    n = f"{sizes.min()}" if sizes.min() == sizes.max() else f"{sizes.min()}-{sizes.max()}"
+    statistic, note = _ERROR_BAR_WORDS[errorbar]
+    return f"{statistic}{over} (n = {n} per point{note})"
+
+
 def _segments(frame: pd.DataFrame, column: str = "segment") -> list[str]:
     present = list(frame[column].unique())
     ordered = [s for s in SEGMENTS if s in present]
     return ordered + sorted(s for s in present if s not in ordered)
 
 
-def figure02_plane_fit(samples: np.ndarray, *, title: str = "") -> plt.Figure:
+def figure02_plane_fit(samples: np.ndarray, *, title: str = "", true_axis=None) -> plt.Figure:
     """Figure 2: the plane fitted to accelerations without (a) and with (b) their negatives.
+
+    Both panels share one cube of equal scales on the three axes, centred on the origin.
 
     Parameters
     ----------
     samples
         (N, 3) specific force of one sensor during a motion, sensor frame, m/s^2.
+    title
+        The figure's title.
+    true_axis
+        The true medial-lateral axis in the sensor frame (a unit 3-vector), drawn when given.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two 3-D panels with a shared legend.
     """
     samples = np.asarray(samples, dtype=float)
-    centred = samples - samples.mean(axis=0)
-    normal_a = np.linalg.svd(centred, full_matrices=False)[2][2]
+    normals = plane_normals(samples)
     both = np.vstack([samples, -samples])
-    normal_b = np.linalg.svd(both, full_matrices=False)[2][2]
-    figure = plt.figure(figsize=(9, 4.2))
-    for index, (data, normal, centre, label) in enumerate(
-        ((samples, normal_a, samples.mean(axis=0), "(a) PCA on the samples: plane through their centroid"),
-         (both, normal_b, np.zeros(3), "(b) with the origin-symmetric samples: plane through 0"))
-    ):
+    extent = float(np.abs(both).max())
+    figure = plt.figure(figsize=(9, 4.8))
+    panels = ((normals["centroid"], samples.mean(axis=0), FITS["centroid"]),
+              (normals["origin"], np.zeros(3), FITS["origin"]))
+    for index, (normal, centre, label) in enumerate(panels):
         axis = figure.add_subplot(1, 2, index + 1, projection="3d")
-        step = max(1, data.shape[0] // 1500)
-        axis.scatter(*data[::step].T, s=2, alpha=0.4)
-        extent = np.abs(data).max()
+        step = max(1, samples.shape[0] // 1500)
+        axis.scatter(*samples[::step].T, s=2, alpha=0.4, color="C0", label="samples a")
+        if index == 1:
+            axis.scatter(*(-samples[::step]).T, s=2, alpha=0.4, color="C4", label="origin-symmetric samples -a")
         u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
         u /= np.linalg.norm(u)
         v = np.cross(normal, u)
-        grid = np.linspace(-extent, extent, 2)
+        grid = np.linspace(-0.8 * extent, 0.8 * extent, 2)
         gu, gv = np.meshgrid(grid, grid)
         plane = centre[:, None, None] + u[:, None, None] * gu + v[:, None, None] * gv
-        axis.plot_surface(*plane, alpha=0.25, color="C1")
-        axis.quiver(*centre, *(normal * extent * 0.6), color="C3")
-        axis.scatter([0], [0], [0], color="k", s=15)
+        axis.plot_surface(*plane, alpha=0.25, color="C1", label="fitted plane")
+        axis.quiver(*centre, *(normal * extent * 0.6), color="C3", label="fitted normal")
+        if true_axis is not None:
+            axis.quiver(0, 0, 0, *(np.asarray(true_axis, dtype=float) * extent * 0.6), color="k", linestyle="--",
+                        label="true medial-lateral axis")
+        axis.scatter([0], [0], [0], color="k", s=15, label="origin")
+        axis.set_xlim(-extent, extent)
+        axis.set_ylim(-extent, extent)
+        axis.set_zlim(-extent, extent)
+        axis.set_box_aspect((1, 1, 1))
         axis.set_title(label, fontsize=8)
         axis.set_xlabel("x (m/s²)")
         axis.set_ylabel("y (m/s²)")
         axis.set_zlabel("z (m/s²)")
+    handles, labels = axis.get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, markerscale=3)
     if title:
         figure.suptitle(title)
+    return figure
+
+
+def figure02_plane_fit_sweep(sweep: pd.DataFrame, *, title: str = "") -> plt.Figure:
+    """The Figure 2 sweep: error of fit (b) minus error of fit (a), per kind and lever arm.
+
+    Parameters
+    ----------
+    sweep
+        :func:`analysis.study.plane_fit.plane_fit_sweep`'s table.
+    title
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One map per out-of-plane kind (rows) and lever arm (columns): range of motion against
+        out-of-plane share, each cell annotated with the difference in degrees; blue where the
+        origin-symmetric fit (b) is closer to the truth, red where the centroid fit (a) is.
+    """
+    kinds = [k for k in OUT_OF_PLANE_KINDS if k in set(sweep.kind)]
+    arms = sorted(sweep.lever_arm_m.unique())
+    figure, axes = plt.subplots(len(kinds), len(arms), figsize=(3.6 * len(arms), 2.9 * len(kinds)),
+                                sharex=True, sharey=True, squeeze=False)
+    norm = SymLogNorm(linthresh=1.0, vmin=-90.0, vmax=90.0, base=10)
+    for row, kind in enumerate(kinds):
+        for column, arm in enumerate(arms):
+            axis = axes[row, column]
+            grid = sweep[(sweep.kind == kind) & (sweep.lever_arm_m == arm)].pivot(
+                index="out_of_plane_share", columns="range_of_motion_deg", values=SWEEP_DIFFERENCE)
+            image = axis.imshow(grid.to_numpy(), cmap="RdBu_r", norm=norm, origin="lower", aspect="auto")
+            for (i, j), value in np.ndenumerate(grid.to_numpy()):
+                text = (f"{value:.0f}" if abs(value) >= 1 else f"{value:.1f}").replace("-0.0", "0.0")
+                axis.text(j, i, text, ha="center", va="center", fontsize=5.5, color="w" if abs(value) > 20 else "k")
+            axis.set_xticks(range(grid.shape[1]), [f"{v:g}" for v in grid.columns])
+            axis.set_yticks(range(grid.shape[0]), [f"{v:g}" for v in grid.index])
+            axis.grid(False)
+            axis.set_title(f"{OUT_OF_PLANE_KINDS[kind].split(':')[0]}, lever arm {arm:g} m", fontsize=8)
+    figure.supxlabel("range of motion (deg, peak to peak)", fontsize=9)
+    figure.supylabel("out-of-plane share (RMS out-of-plane angle / RMS swing angle)", fontsize=9)
+    figure.colorbar(image, ax=axes, shrink=0.8, ticks=[-90, -10, -1, 0, 1, 10, 90], label="error (b) - error (a), deg\n"
+                    "< 0: origin-symmetric fit (b) closer to the truth; > 0: centroid fit (a)")
+    figure.suptitle(title or "Figure 2 sweep: which plane fit is closer to the true medial-lateral axis")
     return figure
 
 
@@ -94,8 +202,9 @@ def figure05_segmentation(examples: list[dict]) -> plt.Figure:
     return figure
 
 
-def _small_multiples(groups, height_in: float, draw, *, xlabel: str, ylabel: str, title: str) -> plt.Figure:
-    """One panel per group, sharing the y axis; ``draw(axis, name)`` fills a panel."""
+def _small_multiples(groups, height_in: float, draw, *, xlabel: str, ylabel: str, title: str,
+                     points: str) -> plt.Figure:
+    """One panel per group, sharing the y axis; ``draw(axis, name)`` fills a panel; ``points`` says what they are."""
     figure, axes = plt.subplots(1, len(groups), figsize=(2.3 * len(groups), height_in), sharey=True, squeeze=False)
     for axis, name in zip(axes[0], groups, strict=True):
         draw(axis, name)
@@ -103,6 +212,7 @@ def _small_multiples(groups, height_in: float, draw, *, xlabel: str, ylabel: str
         axis.set_xlabel(xlabel)
         axis.legend(title="Tex", fontsize=6, title_fontsize=6)
     axes[0, 0].set_ylabel(ylabel)
+    figure.supxlabel(f"points: {points}", fontsize=8)
     if title:
         figure.suptitle(title)
     figure.tight_layout()
@@ -117,10 +227,11 @@ def figure_correlation_by_test(frame: pd.DataFrame, *, group: str = "segment", v
     def draw(axis, name):
         data = frame[frame[group] == name]
         sns.pointplot(data=data, x="tap", y=value, hue="tex", order=[t for t in MOTION_TESTS if t in set(data.tap)],
-                      hue_order=sorted(data.tex.unique()), errorbar="sd", dodge=0.4, markersize=3,
+                      hue_order=sorted(data.tex.unique()), errorbar=ERROR_BAR, dodge=0.4, markersize=3,
                       linewidth=1, ax=axis)
 
-    return _small_multiples(groups, 3.2, draw, xlabel="Tap", ylabel="correlation", title=title)
+    return _small_multiples(groups, 3.2, draw, xlabel="Tap", ylabel="correlation", title=title,
+                            points=error_bar_label(frame, [group, "tap", "tex"]))
 
 
 def figure_angles_by_repetitions(frame: pd.DataFrame, *, title: str = "") -> plt.Figure:
@@ -132,7 +243,7 @@ def figure_angles_by_repetitions(frame: pd.DataFrame, *, title: str = "") -> plt
                       errorbar=None, markersize=3, linewidth=1, ax=axis)
 
     return _small_multiples(_segments(frame), 3.0, draw, xlabel="repetitions k", ylabel="mean error angle (deg)",
-                            title=title)
+                            title=title, points=error_bar_label(frame, ["segment", "k", "tex"], None))
 
 
 _BOUT_COLOURS = {"quiet_stance": "C2", "walking": "C0", "turn": "C3", "sit_to_stand": "C4",
