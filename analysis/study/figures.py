@@ -227,7 +227,8 @@ def figure_correlation_by_test(frame: pd.DataFrame, *, group: str = "segment", v
     def draw(axis, name):
         data = frame[frame[group] == name]
         sns.pointplot(data=data, x="tap", y=value, hue="tex", order=[t for t in MOTION_TESTS if t in set(data.tap)],
-                      hue_order=sorted(data.tex.unique()), errorbar=ERROR_BAR, dodge=0.4, markersize=3,
+                      hue_order=sorted(data.tex.unique()), errorbar=ERROR_BAR,
+                      dodge=0.4 if data.tex.nunique() > 1 else False, markersize=3,
                       linewidth=1, ax=axis)
 
     return _small_multiples(groups, 3.2, draw, xlabel="Tap", ylabel="correlation", title=title,

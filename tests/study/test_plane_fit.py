@@ -144,7 +144,8 @@ def test_a_rolled_segment_misleads_only_the_fit_through_the_origin():
     """Gravity keeps -g sin β along y: the centroid fit is exact; the origin fit's normal is the
     least eigenvector of sum(f f^T), whose y-z block (x decouples) has the closed form below."""
     share, rom = 0.3, 60.0
-    sweep = _noise_free(kinds=("rolled segment",), lever_arms_m=(0.0,), out_of_plane_shares=(share,), ranges_of_motion_deg=(rom,))
+    sweep = _noise_free(kinds=("rolled segment",), lever_arms_m=(0.0,), out_of_plane_shares=(share,),
+                        ranges_of_motion_deg=(rom,))
     assert sweep[SWEEP_ERRORS["centroid"]].iloc[0] < 1e-6
     time_s, _ = swing_specific_force("rolled segment", lever_arm_m=0.0, range_of_motion_deg=rom,
                                      out_of_plane_share=share)
