@@ -284,6 +284,91 @@ def plane_fit_sweep(options: SweepOptions = SweepOptions()) -> pd.DataFrame:
     return out
 
 
-__all__ = ["ERROR_COLUMN", "FITS", "OUT_OF_PLANE_KINDS", "SWEEP_DIFFERENCE", "SWEEP_ERRORS", "SweepOptions",
-           "axis_angle_deg", "motion_samples", "plane_fit_sweep", "plane_normal_errors", "plane_normals",
-           "swing_specific_force"]
+
+#: Differences of :func:`plane_fit_sweep` within this many degrees count as a tie in :func:`sweep_regimes`.
+TIE_DEG = 1.0
+
+
+def sweep_regimes(sweep: pd.DataFrame, *, tie_deg: float = TIE_DEG) -> pd.DataFrame:
+    """How often, and by how much, each fit wins over the sweep's grid, per out-of-plane kind.
+
+    Parameters
+    ----------
+    sweep
+        :func:`plane_fit_sweep`'s table.
+    tie_deg
+        Differences of at most this many degrees are ties.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per ``kind``: ``grid_points``, ``origin_better`` and ``centroid_better`` (counts of
+        points where that fit is closer by more than ``tie_deg``), ``ties``, and the largest
+        advantage of each fit (deg, 0 when it never wins).
+    """
+    tie = checks.positive(tie_deg, "tie_deg", allow_zero=True)
+    difference = sweep[SWEEP_DIFFERENCE]
+    frame = sweep.assign(origin_better=difference < -tie, centroid_better=difference > tie,
+                         ties=difference.abs() <= tie, origin_gain=(-difference).clip(lower=0.0),
+                         centroid_gain=difference.clip(lower=0.0))
+    out = frame.groupby("kind", sort=False).agg(
+        grid_points=(SWEEP_DIFFERENCE, "size"), origin_better=("origin_better", "sum"),
+        centroid_better=("centroid_better", "sum"), ties=("ties", "sum"),
+        max_origin_advantage_deg=("origin_gain", "max"), max_centroid_advantage_deg=("centroid_gain", "max"))
+    return out.reset_index()
+
+
+def sample_position(samples, true_calibration) -> pd.DataFrame:
+    """Where one recording sits on the sweep's axes, measured against its truth.
+
+    Parameters
+    ----------
+    samples
+        (N, 3) specific force of one sensor during a sagittal motion, sensor frame, m/s^2.
+    true_calibration
+        The sensor's true ``0_iR`` (rows: the body axes x, y, z in the sensor frame).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row: the range of motion (peak to peak of the specific force's angle in the true
+        x-z plane, deg), the mean and SD of its component along the true y axis (m/s^2: a mean
+        is the rolled segment's offset that biases the origin fit, an SD the scatter that
+        misleads the centroid fit), and the angle between the two fits' normals (deg).
+    """
+    samples = np.asarray(samples, dtype=float)
+    body = samples @ np.asarray(true_calibration, dtype=float).T  # rows: the samples in the body axes
+    swing = np.degrees(np.unwrap(np.arctan2(body[:, 0], -body[:, 2])))
+    normals = plane_normals(samples)
+    return pd.DataFrame([{"range of motion (deg)": float(np.ptp(swing)),
+                          "mean along the true y axis (m/s^2)": float(body[:, 1].mean()),
+                          "SD along the true y axis (m/s^2)": float(body[:, 1].std()),
+                          "angle between the two normals (deg)": axis_angle_deg(normals["centroid"],
+                                                                                normals["origin"])}])
+
+
+def fits_verdict(errors: pd.DataFrame) -> str:
+    """One sentence on :func:`plane_normal_errors`'s table: whether fit (b) improves on fit (a) here.
+
+    Parameters
+    ----------
+    errors
+        :func:`plane_normal_errors`'s table.
+
+    Returns
+    -------
+    str
+        Both angles and whether they support the paper's argument for adding ``-a``.
+    """
+    angle = dict(zip(errors["fit"], errors[ERROR_COLUMN], strict=True))
+    a, b = angle[FITS["centroid"]], angle[FITS["origin"]]
+    verdict = (f"(b) is {a - b:.2f} deg closer, as the paper argues" if b < a else
+               f"(b) is {b - a:.2f} deg further from the truth, contrary to the paper's argument that adding -a "
+               "improves the fit")
+    return (f"On this sample the origin-symmetric fit (b) is {b:.2f} deg and the centroid fit (a) {a:.2f} deg from "
+            f"the true medial-lateral axis: {verdict}.")
+
+
+__all__ = ["ERROR_COLUMN", "FITS", "OUT_OF_PLANE_KINDS", "SWEEP_DIFFERENCE", "SWEEP_ERRORS", "TIE_DEG",
+           "SweepOptions", "axis_angle_deg", "fits_verdict", "motion_samples", "plane_fit_sweep",
+           "plane_normal_errors", "plane_normals", "sample_position", "sweep_regimes", "swing_specific_force"]

@@ -17,10 +17,13 @@ from analysis.study.plane_fit import (
     SWEEP_ERRORS,
     SweepOptions,
     axis_angle_deg,
+    fits_verdict,
     motion_samples,
     plane_fit_sweep,
     plane_normal_errors,
     plane_normals,
+    sample_position,
+    sweep_regimes,
     swing_specific_force,
 )
 from analysis.study.reduce import sensor_masks
@@ -205,3 +208,38 @@ def test_bad_sweep_options_are_refused_by_name(field, value, message):
         SweepOptions(**{field: value})
     with pytest.raises(InputError, match="kind: unknown 'sideways'"):
         swing_specific_force("sideways", lever_arm_m=0.0, range_of_motion_deg=10.0, out_of_plane_share=0.0)
+
+
+def test_sweep_regimes_count_wins_ties_and_the_largest_advantage():
+    sweep = pd.DataFrame({"kind": ["wobble"] * 4 + ["tilted axis"],
+                          SWEEP_DIFFERENCE: [-30.0, -0.5, 2.0, 1.0, 0.0]})
+    regimes = sweep_regimes(sweep).set_index("kind")
+    assert regimes.loc["wobble"].tolist() == [4, 1, 1, 2, 30.0, 2.0]
+    assert regimes.loc["tilted axis"].tolist() == [1, 0, 0, 1, 0.0, 0.0]
+    assert list(sweep_regimes(sweep, tie_deg=0.0).set_index("kind").loc["wobble", ["origin_better", "ties"]]) == [2, 0]
+
+
+def test_sample_position_reads_the_rolled_segment_back():
+    """Noise-free rolled segment, r = 0: the swing's range, gravity's -g sin β along y, no scatter,
+    and the normals as far apart as the origin fit is from y (the centroid fit being exact)."""
+    rom, share = 40.0, 0.4
+    _, samples = swing_specific_force("rolled segment", lever_arm_m=0.0, range_of_motion_deg=rom,
+                                      out_of_plane_share=share)
+    mounting = Rotation.from_euler("xyz", [20.0, 70.0, -35.0], degrees=True).as_matrix()
+    position = sample_position(samples @ mounting, mounting).iloc[0]
+    beta = share * np.radians(rom) / 2 / np.sqrt(2)
+    assert position["range of motion (deg)"] == pytest.approx(rom, abs=0.01)
+    assert position["mean along the true y axis (m/s^2)"] == pytest.approx(-G * np.sin(beta))
+    assert position["SD along the true y axis (m/s^2)"] == pytest.approx(0.0, abs=1e-9)
+    origin_error = plane_normal_errors(samples @ mounting, mounting)[ERROR_COLUMN].iloc[1]
+    assert position["angle between the two normals (deg)"] == pytest.approx(origin_error, abs=1e-6)
+
+
+def test_fits_verdict_says_which_way_the_sample_goes():
+    def table(a, b):
+        return pd.DataFrame({"fit": list(FITS.values()), ERROR_COLUMN: [a, b]})
+    assert fits_verdict(table(9.80, 10.61)) == (
+        "On this sample the origin-symmetric fit (b) is 10.61 deg and the centroid fit (a) 9.80 deg from the true "
+        "medial-lateral axis: (b) is 0.81 deg further from the truth, contrary to the paper's argument that adding "
+        "-a improves the fit.")
+    assert fits_verdict(table(12.0, 2.5)).endswith("(b) is 9.50 deg closer, as the paper argues.")
