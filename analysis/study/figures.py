@@ -282,3 +282,72 @@ def figure_bouts(panels: list[dict]) -> plt.Figure:
     axes[-1, 0].set_xlabel("time (s)")
     figure.tight_layout()
     return figure
+
+
+def figure_exploration(exploration) -> plt.Figure:
+    """The explorer's view: raw signals with the Figure 5 trimming, the samples in 3-D with the plane.
+
+    Parameters
+    ----------
+    exploration
+        An :class:`analysis.study.explore.Exploration`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: the accelerometer axes and ``|gyr|`` of each repetition in turn, the trimmed span
+        shaded; right: the trimmed specific force (sensor frame, equal scales) with the fitted
+        plane through the origin, the calibration's medial-lateral axis and, on a simulated
+        study, the true one.
+    """
+    figure = plt.figure(figsize=(11, 5))
+    grid = figure.add_gridspec(2, 2, width_ratios=(1.5, 1.0))
+    acc_axis = figure.add_subplot(grid[0, 0])
+    gyr_axis = figure.add_subplot(grid[1, 0], sharex=acc_axis)
+    offset = 0.0
+    for index, signal in enumerate(exploration.signals):
+        t = signal["time_s"] - signal["time_s"][0] + offset
+        for k, name in enumerate("xyz"):
+            acc_axis.plot(t, signal["acc"][:, k], lw=0.6, color=f"C{k}", label=f"acc {name}" if index == 0 else None)
+        gyr_axis.plot(t, np.linalg.norm(signal["gyr"], axis=1), lw=0.6, color="0.3",
+                      label="|gyr|" if index == 0 else None)
+        for axis in (acc_axis, gyr_axis):
+            axis.fill_between(t, 0, 1, where=signal["mask"], transform=axis.get_xaxis_transform(), color="C2",
+                              alpha=0.15, lw=0, label="trimmed data (Figure 5)" if index == 0 else None)
+        acc_axis.text(t[0], 1.0, f"R{signal['repetition']}", transform=acc_axis.get_xaxis_transform(), fontsize=7,
+                      va="bottom")
+        offset = t[-1] + 1.0
+    acc_axis.set_ylabel("specific force (m/s²)")
+    gyr_axis.set_ylabel("|gyr| (rad/s)")
+    gyr_axis.set_xlabel("time, repetitions one after another (s)")
+    acc_axis.legend(fontsize=6, loc="upper right", ncol=4)
+    gyr_axis.legend(fontsize=6, loc="upper right", ncol=2)
+    space = figure.add_subplot(grid[:, 1], projection="3d")
+    kept = np.vstack([s["acc"][s["mask"]] for s in exploration.signals])
+    step = max(1, kept.shape[0] // 2000)
+    space.scatter(*kept[::step].T, s=2, alpha=0.4, color="C0", label="trimmed samples")
+    extent = float(np.abs(kept).max())
+    calibration = exploration.calibration
+    if calibration is not None:
+        normal = calibration.normal / np.linalg.norm(calibration.normal)
+        u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+        u /= np.linalg.norm(u)
+        gu, gv = np.meshgrid(*(2 * [np.linspace(-0.8 * extent, 0.8 * extent, 2)]))
+        space.plot_surface(*(u[:, None, None] * gu + np.cross(normal, u)[:, None, None] * gv), alpha=0.25,
+                           color="C1", label=f"fitted plane ({calibration.plane_source})")
+        space.quiver(0, 0, 0, *(calibration.matrix[1] * extent * 0.7), color="C3", label="calibrated y0 (right)")
+    if exploration.true_calibration is not None:
+        space.quiver(0, 0, 0, *(exploration.true_calibration[1] * extent * 0.7), color="k", linestyle="--",
+                     label="true y0")
+    for setter in (space.set_xlim, space.set_ylim, space.set_zlim):
+        setter(-extent, extent)
+    space.set_box_aspect((1, 1, 1))
+    space.set_xlabel("x (m/s²)")
+    space.set_ylabel("y (m/s²)")
+    space.set_zlabel("z (m/s²)")
+    space.legend(fontsize=6, loc="upper left")
+    repetitions = ", ".join(f"R{r}" for r in exploration.repetitions)
+    figure.suptitle(f"{exploration.sensor_id}, {exploration.subject_id} {exploration.test} ({repetitions})"
+                    + ("" if calibration is not None else f": refused: {exploration.refusal}"), fontsize=9)
+    figure.tight_layout()
+    return figure
