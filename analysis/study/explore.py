@@ -194,6 +194,25 @@ def explore(study: Study, subject_id: str, sensor_id: str, test: str, repetition
                        summary=calibration_summary(calibration, refusal, true_calibration))
 
 
+def show_exploration(exploration: Exploration) -> None:
+    """Display one view in a notebook: :func:`analysis.study.figures.figure_exploration` and the summary.
+
+    Parameters
+    ----------
+    exploration
+        What :func:`explore` returned.
+    """
+    import matplotlib.pyplot as plt
+    from IPython.display import display
+
+    from analysis.study.figures import figure_exploration
+    from analysis.study.outputs import rounded
+
+    figure = figure_exploration(exploration)
+    display(figure, rounded(exploration.summary, 3))
+    plt.close(figure)
+
+
 def explorer_widget(study: Study, truth=None, *, show=None):
     """The interactive explorer: dropdowns for the choice and the options, the view below them.
 
@@ -204,8 +223,7 @@ def explorer_widget(study: Study, truth=None, *, show=None):
     truth
         As for :func:`explore`.
     show
-        ``show(exploration)`` draws one view (the notebook passes one that displays
-        :func:`analysis.study.figures.figure_exploration` and the summary).
+        ``show(exploration)`` draws one view (default :func:`show_exploration`).
 
     Returns
     -------
@@ -213,7 +231,6 @@ def explorer_widget(study: Study, truth=None, *, show=None):
         The controls and an output area updated on every change.
     """
     import ipywidgets as widgets
-    from IPython.display import display
 
     available = choices(study)
     controls = {
@@ -237,7 +254,7 @@ def explorer_widget(study: Study, truth=None, *, show=None):
             except InputError as error:
                 print(error)
                 return
-            (show or display)(exploration)
+            (show or show_exploration)(exploration)
 
     for control in controls.values():
         control.observe(update, names="value")
@@ -246,4 +263,4 @@ def explorer_widget(study: Study, truth=None, *, show=None):
                          output])
 
 
-__all__ = ["HINT", "SIGN_CHOICES", "Exploration", "calibration_summary", "choices", "explore", "explorer_widget"]
+__all__ = ["HINT", "SIGN_CHOICES", "Exploration", "calibration_summary", "choices", "explore", "explorer_widget", "show_exploration"]
