@@ -263,4 +263,5 @@ def explorer_widget(study: Study, truth=None, *, show=None):
                          output])
 
 
-__all__ = ["HINT", "SIGN_CHOICES", "Exploration", "calibration_summary", "choices", "explore", "explorer_widget", "show_exploration"]
+__all__ = ["HINT", "SIGN_CHOICES", "Exploration", "calibration_summary", "choices", "explore", "explorer_widget",
+           "show_exploration"]
