@@ -99,8 +99,8 @@ templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinema
 bench: $(STAMP) data ## Time the pipeline's stages against the I/O floor (build/bench.json)
 	$(PY) -m analysis.study.bench
 
-lab: $(STAMP) ## Open JupyterLab on notebooks/ with the project's kernel
-	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+lab: $(STAMP) data ## Open JupyterLab on notebooks/ with the project's kernel, at the explorer (11_explorer)
+	$(VENV)/bin/jupyter lab --notebook-dir=$(CURDIR)/notebooks $(CURDIR)/notebooks/11_explorer.ipynb $(LAB_ARGS)
 
 clean: ## Remove build outputs (keeps .venv, data and figures)
 	rm -rf build .pytest_cache .hypothesis

@@ -7,7 +7,7 @@ import pytest
 from analysis.errors import InputError
 from analysis.method.calibration import calibrate_from_moments
 from analysis.simulate.cohort import SimulationOptions, generate_study
-from analysis.study.explore import SIGN_CHOICES, choices, explore
+from analysis.study.explore import SIGN_CHOICES, choices, explore, explorer_widget
 from analysis.study.figures import figure_exploration
 from analysis.study.pipeline import prepare
 from analysis.study.truth import read_true_calibrations
@@ -74,3 +74,15 @@ def test_bad_choices_are_named(sagittal, arguments, message):
     with pytest.raises(InputError, match=message):
         explore(prepared.study, **choice)
     assert "right-axis hint" in SIGN_CHOICES
+
+
+def test_the_widget_redraws_with_the_changed_option(sagittal):
+    prepared, truth = sagittal
+    seen = []
+    ui = explorer_widget(prepared.study, truth, show=seen.append)
+    assert len(seen) == 1 and seen[0].summary.iloc[0].plane_source == "acc"
+    controls = {control.description: control for row in ui.children[:2] for control in row.children}
+    controls["plane source"].value = "gyr"
+    assert seen[-1].summary.iloc[0].plane_source == "gyr"
+    controls["repetitions"].value = (2,)
+    assert seen[-1].repetitions == (2,)
