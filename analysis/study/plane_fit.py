@@ -5,6 +5,12 @@ negatives, i.e. through the origin (:func:`analysis.method.calibration.fit_plane
 uncentred second moment).  Plain PCA fits the plane through the samples' centroid.
 :func:`plane_normals` gives both normals, :func:`plane_normal_errors` their angles to the
 true medial-lateral axis of a simulated sensor.
+
+Whether the origin helps is a property of the motion, so :func:`plane_fit_sweep` asks it of
+simulated swings with a known normal (:func:`swing_specific_force`: lever arm, range of motion,
+out-of-plane share, and three kinds of out-of-plane motion), :func:`sweep_regimes` counts where
+each fit wins, :func:`sample_position` places a recording on the sweep's axes and
+:func:`fits_verdict` says in one sentence what a recording's two errors show.
 """
 
 from __future__ import annotations
