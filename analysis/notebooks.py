@@ -61,6 +61,13 @@ def check_parameters(path, names) -> None:
         raise NotebookError(f"{name} has no parameter {', '.join(unknown)} (its parameters: {', '.join(declared)})")
 
 
+#: Longest a cell may run, s: a stuck cell fails with papermill's timeout error instead of hanging
+#: make (the slowest cell of the default study takes about 40 s).
+CELL_TIMEOUT_S: int = 900
+#: Longest the kernel may take to start, s.
+KERNEL_START_TIMEOUT_S: int = 120
+
+
 def run(source, target, parameters: dict | None = None) -> None:
     """Execute ``source`` (kernel ``python3``, in ``notebooks/``) and write it to ``target`` atomically.
 
@@ -76,7 +83,8 @@ def run(source, target, parameters: dict | None = None) -> None:
 
     def execute(tmp: Path) -> None:
         nb = papermill.execute_notebook(source, tmp, parameters, kernel_name="python3", cwd=ROOT / "notebooks",
-                                        progress_bar=False, extra_arguments=KERNEL_ARGUMENTS)
+                                        progress_bar=False, extra_arguments=KERNEL_ARGUMENTS,
+                                        execution_timeout=CELL_TIMEOUT_S, start_timeout=KERNEL_START_TIMEOUT_S)
         for cell in nb.cells:  # what nbstripout cannot strip: papermill's random id and empty tags
             if "injected-parameters" in cell.metadata.get("tags", []):
                 cell.id = "injected-parameters"
