@@ -70,6 +70,8 @@ __all__ = [
     "GYR_RAD_S_PERCENTILE",
     "MAX_GYR_SATURATED_FRACTION",
     "MAX_SATURATED_FRACTION",
+    "STUCK_MIN_ROTATION_RAD_S",
+    "STUCK_MIN_SAMPLES",
     "MIN_SAMPLES",
     "RANGE_TOLERANCE_FRACTION",
     "RECORDINGS_FILE",
@@ -192,6 +194,16 @@ SATURATION_LEVEL_FRACTION: float = 0.995
 #: samples is an error (0.01 = 1 %; a fraction equal to it is only flagged): the
 #: accelerometer is what the calibration is computed from.
 MAX_SATURATED_FRACTION: float = 0.01
+#: A recording of at least this many samples in which all three axes of an accelerometer keep one
+#: value each while its gyroscope turns faster than :data:`STUCK_MIN_ROTATION_RAD_S` is refused
+#: as a stuck accelerometer (issue 12: a frozen accelerometer beside a moving gyroscope
+#: calibrated 3.3 deg off with perfect quality figures).  Physically impossible: a rotating
+#: sensor sees gravity turn in its frame.  (A constant value alone is not enough: a noise-free
+#: simulated sensor at rest reads one value.)
+STUCK_MIN_SAMPLES: int = 10
+#: Rotation that must move a working accelerometer's reading, rad/s (5.7 deg/s: quiet-stance sway
+#: turns the trunk at well under 1 deg/s, any deliberate motion at tens of deg/s).
+STUCK_MIN_ROTATION_RAD_S: float = 0.1
 #: The same for the *gyroscope* (0.25 = 25 %).  It is larger because gyroscopes at the
 #: paper's ±400 deg/s saturate on the feet in every stride of ordinary walking (the foot
 #: swings at 500-800 deg/s): the real foot recordings of ../shared/datasets/gaitmap_example
@@ -900,6 +912,21 @@ def _acc_problems(sensor_id: str, unit: str, raw: np.ndarray, acc_g: np.ndarray)
     return []
 
 
+def _stuck_problems(sensor_id: str, acc_raw: np.ndarray, gyr_rad_s: np.ndarray) -> list[str]:
+    """An accelerometer frozen at one value while its own gyroscope shows the sensor rotating."""
+    if acc_raw.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(acc_raw, axis=0) > 0):
+        return []
+    rotation = float(np.max(np.linalg.norm(gyr_rad_s, axis=1)))
+    if not rotation > STUCK_MIN_ROTATION_RAD_S:
+        return []  # a sensor at rest without noise (a noise-free simulation) reads one value legitimately
+    value = ", ".join(f"{v:.6g}" for v in acc_raw[0])
+    return [
+        f"sensor {sensor_id!r} (columns {', '.join(f'{sensor_id}.{c}' for c in _ACC_CHANNELS)}): accelerometer "
+        f"stuck: every one of the {acc_raw.shape[0]} samples is ({value}) while the gyroscope turns at up to "
+        f"{rotation:.3g} rad/s; a rotating sensor sees gravity move, so this output is frozen, not a measurement"
+    ]
+
+
 def _gyr_problems(sensor_id: str, unit: str, raw: np.ndarray) -> list[str]:
     """Unit plausibility of one gyroscope (declared rad/s but looks like deg/s)."""
     if unit != "rad/s":
@@ -1034,7 +1061,8 @@ def read_recording(
         acc_g = acc_m_s2 / STANDARD_GRAVITY_M_S2
         gyr_dps = np.rad2deg(gyr_rad_s)
 
-        acc_problems = _acc_problems(sensor.sensor_id, sensor.acc_unit, acc_raw, acc_g)
+        acc_problems = (_stuck_problems(sensor.sensor_id, acc_raw, gyr_rad_s)
+                        or _acc_problems(sensor.sensor_id, sensor.acc_unit, acc_raw, acc_g))
         if not acc_problems:
             acc_problems = _range_problems(
                 sensor.sensor_id, _ACC_CHANNELS, acc_g, sensor.acc_range_g, "g",

@@ -457,6 +457,12 @@ ERROR_CASES = {
         set_cell("recordings.csv", 0, "repetition", "1.5"),
         r"recordings\.csv: row 1, column 'repetition': '1\.5' is not a positive integer",
     ),
+    "stuck accelerometer while the gyroscope turns": (
+        edit_recording(T1_CSV, lambda f: f.assign(**dict(zip(("shank_l.acc_x", "shank_l.acc_y", "shank_l.acc_z"),
+                                                             (0.01, -1.0, 0.03))))),
+        r"S1_T1_r2\.csv.*sensor 'shank_l'.*accelerometer stuck: every one of the \d+ samples is \(0\.01, -1, 0\.03\)"
+        r" while the gyroscope turns",
+    ),
     "sampling rate not positive": (
         set_cell("recordings.csv", 1, "sampling_rate_hz", "0"),
         r"recordings\.csv: row 2, column 'sampling_rate_hz': '0'",
@@ -469,6 +475,14 @@ def test_study_errors(study_dir: Path, corrupt: Callable[[Path], None], message:
     corrupt(study_dir)
     with pytest.raises(StudyError, match=message):
         load_study(study_dir)
+
+
+def test_a_constant_accelerometer_at_rest_is_not_stuck(study_dir: Path) -> None:
+    """A noise-free sensor at rest reads one value legitimately (no rotation to contradict it)."""
+    edit_recording(T0, lambda f: f.assign(**{f"shank_l.acc_{a}": v for a, v in zip("xyz", (0.01, -1.0, 0.03))},
+                                          **{f"shank_l.gyr_{a}": 0.0 for a in "xyz"}))(study_dir)
+    recording = load_study(study_dir).load_recording("S1", "T0", 1)
+    assert np.ptp(np.asarray(recording.acc["shank_l"]), axis=0).max() == 0.0
 
 
 def test_study_error_is_value_error() -> None:
