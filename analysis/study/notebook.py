@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import paths
-from analysis.layout import Study
+from analysis.layout import Study, load_study
 from analysis.study.figures import use_style
 from analysis.study.pipeline import Prepared, prepare, resolve
 
@@ -162,5 +162,33 @@ def setup_real_data(datasets_dir: str | Path, figures_dir: str | Path, seed: int
                          rng=np.random.default_rng(seed))
 
 
+def setup_explorer(study_dir: str | Path) -> tuple[Study, dict | None, dict[str, list]]:
+    """Set up the explorer notebook: options, the study (lazily), its truth, what can be chosen.
+
+    Parameters
+    ----------
+    study_dir : str or Path
+        The study folder (relative to the repository root or absolute).
+
+    Returns
+    -------
+    tuple
+        ``(study, truth, available)``: the study loaded without its recordings, its truth
+        (:func:`analysis.study.truth.read_true_calibrations`, ``None`` when not simulated; then
+        :data:`analysis.study.truth.NO_TRUTH` is printed) and
+        :func:`analysis.study.explore.choices`; the study's one-line description is printed.
+    """
+    from analysis.study.explore import choices
+    from analysis.study.truth import NO_TRUTH, read_true_calibrations
+
+    apply_display_options()
+    study = load_study(resolve(study_dir), load_recordings=False)
+    truth = read_true_calibrations(study.root)
+    print(describe(study))
+    if truth is None:
+        print(NO_TRUTH)
+    return study, truth, choices(study)
+
+
 __all__ = ["DISPLAY_OPTIONS", "REAL_DATA_SKIPPED", "NotebookSetup", "RealDataSetup", "apply_display_options",
-           "describe", "setup", "setup_real_data"]
+           "describe", "setup", "setup_explorer", "setup_real_data"]

@@ -30,6 +30,7 @@ __all__ = [
     "requirement_flags",
     "meeting_requirements",
     "repeatability_vs_accuracy",
+    "repeatability_headline",
 ]
 
 #: Columns of :func:`requirement_flags`.
@@ -128,3 +129,29 @@ def repeatability_vs_accuracy(retest: pd.DataFrame, accuracy: pd.DataFrame, flag
     order = {name: k for k, name in enumerate(dict.fromkeys(accuracy["segment"]))}
     table = table.sort_values(["segment", "tex"], key=lambda c: c.map(order) if c.name == "segment" else c)
     return table[list(REPEATABILITY_COLUMNS)].reset_index(drop=True)
+
+
+def repeatability_headline(comparison: pd.DataFrame) -> str:
+    """One sentence on a :func:`repeatability_vs_accuracy` table: the most repeatable site-test and its error.
+
+    Parameters
+    ----------
+    comparison
+        :func:`repeatability_vs_accuracy` (at least one row).
+
+    Returns
+    -------
+    str
+        The most repeatable (segment, test) and how far it is from the truth, the least accurate
+        and its test-retest angle, and in how many pairs the error exceeds the test-retest angle.
+    """
+    if not len(comparison):
+        raise InputError("comparison: no (segment, test) with both a test-retest angle and an error")
+    steady = comparison.loc[comparison["median_retest_angle_deg"].idxmin()]
+    worst = comparison.loc[comparison["median_error_deg"].idxmax()]
+    above = int((comparison["median_error_deg"] > comparison["median_retest_angle_deg"]).sum())
+    return (f"most repeatable: {steady.segment} from {steady.tex} (test-retest {steady.median_retest_angle_deg:.2f} "
+            f"deg, {steady.share_meeting_requirements:.0%} meet the requirements) is {steady.median_error_deg:.2f} "
+            f"deg from the truth; least accurate: {worst.segment} from {worst.tex}, {worst.median_error_deg:.1f} deg "
+            f"off with a test-retest angle of {worst.median_retest_angle_deg:.2f} deg; the error exceeds the "
+            f"test-retest angle in {above} of {len(comparison)} site-test pairs")

@@ -84,3 +84,13 @@ def test_setup_real_data_finds_the_shared_data_sets(restored_state, tmp_path, ca
         pd.set_option("display.max_colwidth", saved)
     assert available is True and datasets == paths.SHARED_DATASETS
     assert capsys.readouterr().out == "real data sets available:\n"
+
+
+def test_setup_explorer_loads_lazily_and_says_there_is_no_truth(restored_state, capsys):
+    from analysis.study.explore import choices
+    from analysis.study.notebook import setup_explorer
+    from analysis.study.truth import NO_TRUTH
+
+    study, truth, available = setup_explorer(EXAMPLE)
+    assert capsys.readouterr().out == f"example_study subjects: 1 sensors: 2 recordings: 3\n{NO_TRUTH}\n"
+    assert truth is None and study.root == EXAMPLE and available == choices(study)

@@ -67,3 +67,17 @@ def test_on_a_simulated_study_the_flags_are_the_calibrations_own(tmp_path):
     assert 0 < len(kept) <= len(retest)
     table = repeatability_vs_accuracy(retest, accuracy_table(calibrations, read_true_calibrations(root)), flags)
     assert set(table["tex"]) <= {"T1", "T2"} and (table["n"] > 0).all()
+
+
+def test_repeatability_headline_names_the_extremes():
+    from analysis.study.repeatability import repeatability_headline
+
+    table = pd.DataFrame({"segment": ["waist", "thigh", "head"], "tex": ["T2", "T3", "T1"], "n": [10, 20, 10],
+                          "share_meeting_requirements": [0.0, 1.0, 1.0],
+                          "median_retest_angle_deg": [0.03, 1.8, 1.1], "median_error_deg": [2.9, 12.5, 0.9]})
+    text = repeatability_headline(table)
+    assert text.startswith("most repeatable: waist from T2 (test-retest 0.03 deg, 0% meet the requirements) is 2.90")
+    assert "least accurate: thigh from T3, 12.5 deg off with a test-retest angle of 1.80 deg" in text
+    assert text.endswith("in 2 of 3 site-test pairs")
+    with pytest.raises(InputError, match="comparison"):
+        repeatability_headline(table.iloc[:0])
