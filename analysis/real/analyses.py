@@ -34,7 +34,6 @@ from scipy.spatial.transform import Rotation
 from analysis.frames import parse_axis
 from analysis.method import bouts as bt
 from analysis.method.auto import (
-    LEAN_SEGMENTS,
     METHOD_FOOT_TRAVEL,
     METHOD_SAGITTAL,
     AutoCalibration,
@@ -216,8 +215,8 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator,
 
     The recording is written as a study (:func:`analysis.real.recording.to_study`, a temporary
     folder) and calibrated by :func:`analysis.study.auto.calibrate_study_auto` with its defaults,
-    as ``imu-calib import opensense`` then ``imu-calib calibrate --auto`` do.  Trunk sensors it
-    refuses are also tried with rule 6 (``AutoOptions(walking_direction=True)``, flagged).
+    as ``imu-calib import opensense`` then ``imu-calib calibrate --auto --walking-direction`` do
+    (rule 6, flagged, changes only trunk sensors whose units all fail).
 
     Parameters
     ----------
@@ -250,17 +249,13 @@ def analyse_opensense(recording: RealRecording, *, rng: np.random.Generator,
     sensors = recording.sensors
     fs = recording.sampling_rate_hz
     segments = sensors.set_index("sensor_id")["segment"].to_dict()
-    trunk = [sid for sid, segment in segments.items() if segment in LEAN_SEGMENTS]
     with tempfile.TemporaryDirectory() as folder:
         study = load_study(to_study(recording, Path(folder) / "opensense"), load_recordings=False)
         subject = study.subjects["subject_id"].iloc[0]
-        auto = calibrate_study_auto(study)
-        # every sensor again (the trunk borrows its quiet stance from the limbs), rule 6 on
-        rule6 = calibrate_study_auto(study, options=AutoOptions(walking_direction=True)) if trunk else None
+        # the CLI's defaults plus rule 6 (--walking-direction): it changes only trunk sensors whose
+        # units all fail, every other result is the default one
+        auto = calibrate_study_auto(study, options=AutoOptions(walking_direction=True))
     results = {sid: auto.calibrations[(subject, sid)] for sid in segments}
-    for sid in trunk:
-        if not results[sid].calibrated or rule6.calibrations[(subject, sid)].walking is not None:
-            results[sid] = rule6.calibrations[(subject, sid)]
     turn_reference, stride_reference = references(segments)
     acc = {sid: _arrays(recording, sid)[0] for sid in segments}
     gyr = {sid: _arrays(recording, sid)[1] for sid in segments}
