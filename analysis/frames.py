@@ -83,3 +83,54 @@ def format_axis(vector: np.ndarray) -> str:
     if not np.allclose(np.delete(vector, index), 0.0) or not np.isclose(abs(vector[index]), 1.0):
         raise ValueError(f"{vector!r} is not a signed unit axis vector")
     return ("+" if vector[index] > 0 else "-") + "xyz"[index]
+
+
+def _quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Row-wise Hamilton product ``p q`` of scalar-last quaternions (the rotation ``q``, then ``p``)."""
+    px, py, pz, pw = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    qx, qy, qz, qw = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    return np.column_stack((
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+        pw * qw - px * qx - py * qy - pz * qz,
+    ))
+
+
+def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.ndarray:
+    """The attitude integrated from a gyroscope, as scalar-last unit quaternions.
+
+    ``C(t)`` maps sensor-frame vectors at sample ``t`` to the sensor frame at sample 0
+    (``dC/dt = C [ω×]``; ``C(0)`` is the identity), each step the exact rotation by the
+    mid-point rate over one sample period.  A world-fixed vector ``v`` (gravity) seen at
+    sample ``a`` is, in the sensor frame at sample ``b``, ``(C(a)^-1 C(b))^-1 v``
+    (``dv/dt = v × ω``).  The product is an inclusive parallel prefix (Hillis-Steele): log2(N)
+    vectorised passes.
+
+    Parameters
+    ----------
+    gyr_rad_s : numpy.ndarray
+        (N, 3) angular velocity, sensor frame, rad/s (finite; not checked here).
+    sampling_rate_hz : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 4) unit quaternions ``(x, y, z, w)``, the order :class:`scipy.spatial.transform.Rotation`
+        uses.
+    """
+    n = gyr_rad_s.shape[0]
+    steps = np.zeros((n, 4))
+    steps[:, 3] = 1.0
+    if n > 1:
+        rotation = 0.5 * (gyr_rad_s[:-1] + gyr_rad_s[1:]) / sampling_rate_hz  # rotation vector per step
+        angle = np.linalg.norm(rotation, axis=1)
+        scale = 0.5 * np.sinc(angle / (2.0 * np.pi))  # sin(angle / 2) / angle, finite at 0
+        steps[1:, :3] = rotation * scale[:, None]
+        steps[1:, 3] = np.cos(0.5 * angle)
+    offset = 1
+    while offset < n:  # log2(N) passes: steps[i] becomes the product of steps[i - 2 offset + 1 .. i]
+        steps[offset:] = _quaternion_product(steps[:-offset], steps[offset:])
+        offset *= 2
+    return steps / np.linalg.norm(steps, axis=1)[:, None]

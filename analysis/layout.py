@@ -50,13 +50,30 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from analysis import faults
 from analysis.atomic import atomic_write
 from analysis.errors import AnalysisError, StudyError
+
+# The per-sensor signal checks and their thresholds live in analysis.faults (issue 12); the
+# threshold names stay importable from here.
+from analysis.faults import (
+    ACC_MEDIAN_NORM_MAX_G,
+    ACC_MEDIAN_NORM_MIN_G,
+    ACC_WRONG_UNIT_BAND_G,
+    FAULT_COLUMNS,
+    GYR_RAD_S_MAX_PERCENTILE_RAD_S,
+    GYR_RAD_S_PERCENTILE,
+    MAX_GYR_SATURATED_FRACTION,
+    MAX_SATURATED_FRACTION,
+    RANGE_TOLERANCE_FRACTION,
+    SATURATION_LEVEL_FRACTION,
+    STUCK_MIN_ROTATION_RAD_S,
+    STUCK_MIN_SAMPLES,
+)
 from analysis.frames import (
     ACC_UNIT_TO_M_S2,
     GYR_UNIT_TO_RAD_S,
     SENSOR_AXES,
-    STANDARD_GRAVITY_M_S2,
     parse_axis,
 )
 
@@ -166,51 +183,8 @@ MIN_SAMPLES: int = 2
 #: ``1 / sampling_rate_hz`` (dimensionless; 0.02 = 2 %).
 SAMPLING_RATE_TOLERANCE_FRACTION: float = 0.02
 
-#: Lowest plausible median accelerometer norm over a recording, in g (after conversion).
-#: Body-worn sensors spend most of any recording near 1 g of specific force.
-ACC_MEDIAN_NORM_MIN_G: float = 0.3
-#: Highest plausible median accelerometer norm over a recording, in g (after conversion).
-ACC_MEDIAN_NORM_MAX_G: float = 3.0
-#: If the median norm of the *raw* accelerometer values falls in this band (in g)
-#: expressed in the *other* unit, the declared unit is reported as probably wrong:
-#: declared ``m/s^2`` with a raw median norm in [0.5, 2] "looks like g"; declared ``g``
-#: with a raw median norm in [0.5, 2] x 9.80665 "looks like m/s^2".
-ACC_WRONG_UNIT_BAND_G: tuple[float, float] = (0.5, 2.0)
-
-#: Percentile of the absolute gyroscope values (per axis) used by the unit check, %.
-GYR_RAD_S_PERCENTILE: float = 99.0
-#: Declared ``rad/s`` but the :data:`GYR_RAD_S_PERCENTILE` percentile of ``|value|`` on
-#: some axis exceeds this (rad/s, about 2000 deg/s: impossible for human motion and
-#: beyond any gyroscope range in rad/s) -> the data "looks like deg/s".
-GYR_RAD_S_MAX_PERCENTILE_RAD_S: float = 35.0
-
-#: Values may exceed the declared range (``acc_range_g`` in g, ``gyr_range_dps`` in
-#: deg/s) by at most this fraction (0.05 = 5 %); beyond, the unit or range is wrong.
-RANGE_TOLERANCE_FRACTION: float = 0.05
-
-#: An axis value is saturated if ``|value| >= SATURATION_LEVEL_FRACTION * range``.
-SATURATION_LEVEL_FRACTION: float = 0.995
-#: A sensor whose *accelerometer* is saturated in a larger fraction of a recording's
-#: samples is an error (0.01 = 1 %; a fraction equal to it is only flagged): the
-#: accelerometer is what the calibration is computed from.
-MAX_SATURATED_FRACTION: float = 0.01
-#: A recording of at least this many samples in which all three axes of an accelerometer keep one
-#: value each while its gyroscope turns faster than :data:`STUCK_MIN_ROTATION_RAD_S` is refused
-#: as a stuck accelerometer (issue 12: a frozen accelerometer beside a moving gyroscope
-#: calibrated 3.3 deg off with perfect quality figures).  Physically impossible: a rotating
-#: sensor sees gravity turn in its frame.  (A constant value alone is not enough: a noise-free
-#: simulated sensor at rest reads one value.)
-STUCK_MIN_SAMPLES: int = 10
-#: Rotation that must move a working accelerometer's reading, rad/s (5.7 deg/s: quiet-stance sway
-#: turns the trunk at well under 1 deg/s, any deliberate motion at tens of deg/s).
-STUCK_MIN_ROTATION_RAD_S: float = 0.1
-#: The same for the *gyroscope* (0.25 = 25 %).  It is larger because gyroscopes at the
-#: paper's ±400 deg/s saturate on the feet in every stride of ordinary walking (the foot
-#: swings at 500-800 deg/s): the real foot recordings of ../shared/datasets/gaitmap_example
-#: exceed 400 deg/s on some axis in 5-6 % of all samples of a 2 x 20 m walk, and the
-#: walking part alone far more.  The gyroscope only drives the segmentation (shanks and
-#: chest) and the pitch quality figure, which flag their own problems.
-MAX_GYR_SATURATED_FRACTION: float = 0.25
+# The signal-check thresholds (units, ranges, saturation, stuck, flat-lined, clipping, gaps, the
+# gyroscope unit) are constants of analysis.faults, imported above.
 
 #: ``(subject_id, test, repetition)``: the key of a recording in a study.
 RecordingKey = tuple[str, str, int]
@@ -257,6 +231,14 @@ class Recording:
         ``gyr_saturated_samples``, ``n_samples``, ``acc_saturated_fraction``,
         ``gyr_saturated_fraction``, ``flagged`` (any saturated sample).  See
         :data:`SATURATION_LEVEL_FRACTION`.
+    faults
+        One row per sensor, the flags of the signal checks (:data:`analysis.faults.FAULT_COLUMNS`):
+        clipping runs and the samples in them per instrument (:func:`analysis.faults.clipping`), the
+        gyroscope unit judged from the data (``gyr_unit_verdict`` ``"consistent"`` or ``"no verdict"``
+        with ``gyr_unit_note`` saying why; ``gyr_unit_ratio``, the gyroscope's tilt change over the
+        accelerometer's; :func:`analysis.faults.gyr_unit_check`), the recording's dropped samples
+        (``dropped_gaps``, ``dropped_samples``, ``longest_gap_s``; :func:`analysis.faults.time_gaps`)
+        and ``flagged`` (any clipping run or gap).
     """
 
     subject_id: str | None
@@ -268,6 +250,7 @@ class Recording:
     acc: dict[str, np.ndarray]
     gyr: dict[str, np.ndarray]
     saturation: pd.DataFrame
+    faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
 
     @property
     def n_samples(self) -> int:
@@ -301,7 +284,8 @@ class Recording:
     def _fresh_copy(self) -> Recording:
         """Same read-only arrays, new containers (so the caller cannot alter a cache)."""
         return replace(
-            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=self.saturation.copy()
+            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=self.saturation.copy(),
+            faults=self.faults.copy(),
         )
 
 
@@ -886,92 +870,6 @@ def _check_time(time_s: np.ndarray, sampling_rate_hz: float, where: str) -> None
         )
 
 
-def _acc_problems(sensor_id: str, unit: str, raw: np.ndarray, acc_g: np.ndarray) -> list[str]:
-    """Unit plausibility of one accelerometer (median norm)."""
-    what = f"sensor {sensor_id!r} (columns {sensor_id}.acc_*)"
-    low, high = ACC_WRONG_UNIT_BAND_G
-    raw_norm = float(np.median(np.linalg.norm(raw, axis=1)))
-    norm_g = float(np.median(np.linalg.norm(acc_g, axis=1)))
-    if unit == "m/s^2" and low <= raw_norm <= high:
-        return [
-            f"{what}: median accelerometer norm is {raw_norm:.4g} m/s^2 but about "
-            f"{STANDARD_GRAVITY_M_S2:.2f} is expected; acc_unit is 'm/s^2' but the data "
-            "looks like g"
-        ]
-    if unit == "g" and low * STANDARD_GRAVITY_M_S2 <= raw_norm <= high * STANDARD_GRAVITY_M_S2:
-        return [
-            f"{what}: median accelerometer norm is {raw_norm:.4g} g but about 1 is "
-            "expected; acc_unit is 'g' but the data looks like m/s^2"
-        ]
-    if not ACC_MEDIAN_NORM_MIN_G <= norm_g <= ACC_MEDIAN_NORM_MAX_G:
-        return [
-            f"{what}: median accelerometer norm {norm_g:.4g} g (after conversion from "
-            f"{unit!r}) is outside [{ACC_MEDIAN_NORM_MIN_G:g}, {ACC_MEDIAN_NORM_MAX_G:g}] g; "
-            "wrong unit, or not specific force?"
-        ]
-    return []
-
-
-def _stuck_problems(sensor_id: str, acc_raw: np.ndarray, gyr_rad_s: np.ndarray) -> list[str]:
-    """An accelerometer frozen at one value while its own gyroscope shows the sensor rotating."""
-    if acc_raw.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(acc_raw, axis=0) > 0):
-        return []
-    rotation = float(np.max(np.linalg.norm(gyr_rad_s, axis=1)))
-    if not rotation > STUCK_MIN_ROTATION_RAD_S:
-        return []  # a sensor at rest without noise (a noise-free simulation) reads one value legitimately
-    value = ", ".join(f"{v:.6g}" for v in acc_raw[0])
-    return [
-        f"sensor {sensor_id!r} (columns {', '.join(f'{sensor_id}.{c}' for c in _ACC_CHANNELS)}): accelerometer "
-        f"stuck: every one of the {acc_raw.shape[0]} samples is ({value}) while the gyroscope turns at up to "
-        f"{rotation:.3g} rad/s; a rotating sensor sees gravity move, so this output is frozen, not a measurement"
-    ]
-
-
-def _gyr_problems(sensor_id: str, unit: str, raw: np.ndarray) -> list[str]:
-    """Unit plausibility of one gyroscope (declared rad/s but looks like deg/s)."""
-    if unit != "rad/s":
-        return []
-    percentile = np.percentile(np.abs(raw), GYR_RAD_S_PERCENTILE, axis=0)
-    axis = int(np.argmax(percentile))
-    if percentile[axis] > GYR_RAD_S_MAX_PERCENTILE_RAD_S:
-        return [
-            f"sensor {sensor_id!r} (column {sensor_id}.{_GYR_CHANNELS[axis]}): "
-            f"{GYR_RAD_S_PERCENTILE:g}th percentile of |value| is {percentile[axis]:.4g} "
-            f"rad/s (> {GYR_RAD_S_MAX_PERCENTILE_RAD_S:g}); gyr_unit is 'rad/s' but the "
-            "data looks like deg/s"
-        ]
-    return []
-
-
-def _range_problems(
-    sensor_id: str,
-    channels: Sequence[str],
-    values: np.ndarray,
-    full_scale: float,
-    unit_text: str,
-    range_column: str,
-    time_s: np.ndarray,
-) -> list[str]:
-    """Values beyond the declared range (+ tolerance); ``values`` in the range's unit."""
-    magnitude = np.abs(values)
-    row, axis = np.unravel_index(int(np.argmax(magnitude)), magnitude.shape)
-    peak = float(magnitude[row, axis])
-    if peak > full_scale * (1.0 + RANGE_TOLERANCE_FRACTION):
-        return [
-            f"sensor {sensor_id!r} (column {sensor_id}.{channels[axis]}): |value| reaches "
-            f"{peak:.4g} {unit_text} at row {int(row)} (time_s={time_s[row]:.6g}), which "
-            f"exceeds the declared {range_column} {full_scale:g} by more than "
-            f"{RANGE_TOLERANCE_FRACTION:.0%}: wrong unit or range"
-        ]
-    return []
-
-
-def _saturated_rows(values: np.ndarray, full_scale: float) -> int:
-    """Number of rows where any axis reaches the saturation level."""
-    saturated = np.abs(values) >= SATURATION_LEVEL_FRACTION * full_scale
-    return int(np.count_nonzero(saturated.any(axis=1)))
-
-
 def read_recording(
     path: str | Path,
     sensors: pd.DataFrame,
@@ -1002,7 +900,8 @@ def read_recording(
     -------
     Recording
         Time in s, accelerometer in m/s^2, gyroscope in rad/s (read-only float64
-        arrays) and the per-sensor saturation counts.
+        arrays), the per-sensor saturation counts and the flags of the signal checks
+        (:attr:`Recording.faults`).
 
     Raises
     ------
@@ -1011,13 +910,17 @@ def read_recording(
         missing, unreadable or empty file (zero rows); missing ``time_s``; missing
         sensor columns; columns of unknown sensors or other unknown columns;
         non-numeric columns; NaN or infinite values; ``time_s`` not strictly
-        increasing; a sampling rate disagreeing with ``time_s``; accelerometer or
-        gyroscope magnitudes implausible for the declared unit
-        (:data:`ACC_MEDIAN_NORM_MIN_G`, :data:`ACC_MEDIAN_NORM_MAX_G`,
-        :data:`ACC_WRONG_UNIT_BAND_G`, :data:`GYR_RAD_S_MAX_PERCENTILE_RAD_S`); values
-        beyond the declared range by more than :data:`RANGE_TOLERANCE_FRACTION`;
+        increasing; a sampling rate disagreeing with ``time_s``; and every per-sensor signal
+        check of :mod:`analysis.faults` (:func:`analysis.faults.sensor_checks`, in its order):
+        magnitudes beyond any IMU, a stuck accelerometer or gyroscope, magnitudes implausible
+        for the declared unit (:data:`ACC_MEDIAN_NORM_MIN_G`, :data:`ACC_MEDIAN_NORM_MAX_G`,
+        :data:`ACC_WRONG_UNIT_BAND_G`, :data:`GYR_RAD_S_MAX_PERCENTILE_RAD_S`), values beyond the
+        declared range by more than :data:`RANGE_TOLERANCE_FRACTION`, a flat-lined channel,
         more than :data:`MAX_SATURATED_FRACTION` of a sensor's accelerometer samples, or
-        :data:`MAX_GYR_SATURATED_FRACTION` of its gyroscope samples, saturated.
+        :data:`MAX_GYR_SATURATED_FRACTION` of its gyroscope samples, saturated or clipped, a
+        gyroscope whose rotation disagrees with the accelerometer's tilt by the deg/s <-> rad/s
+        factor, and more than :data:`analysis.faults.MAX_MISSING_FRACTION` of the samples missing
+        in gaps of ``time_s``.
     """
     path = Path(path)
     where = str(path)
@@ -1050,47 +953,22 @@ def read_recording(
     n_samples = values.shape[0]
     acc: dict[str, np.ndarray] = {}
     gyr: dict[str, np.ndarray] = {}
-    problems: list[str] = []
-    saturation_rows = []
+    gaps = faults.time_gaps(time_s, rate)
+    problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
+    saturation_rows, fault_rows = [], []
     for position, sensor in enumerate(table.itertuples(index=False)):  # per sensor
         first = 1 + position * len(CHANNELS)
         acc_raw = values[:, first : first + 3]
         gyr_raw = values[:, first + 3 : first + 6]
-        acc_m_s2 = acc_raw * ACC_UNIT_TO_M_S2[sensor.acc_unit]  # new arrays
-        gyr_rad_s = gyr_raw * GYR_UNIT_TO_RAD_S[sensor.gyr_unit]
-        acc_g = acc_m_s2 / STANDARD_GRAVITY_M_S2
-        gyr_dps = np.rad2deg(gyr_rad_s)
-
-        acc_problems = (_stuck_problems(sensor.sensor_id, acc_raw, gyr_rad_s)
-                        or _acc_problems(sensor.sensor_id, sensor.acc_unit, acc_raw, acc_g))
-        if not acc_problems:
-            acc_problems = _range_problems(
-                sensor.sensor_id, _ACC_CHANNELS, acc_g, sensor.acc_range_g, "g",
-                "acc_range_g", time_s,
-            )
-        gyr_problems = _gyr_problems(sensor.sensor_id, sensor.gyr_unit, gyr_raw)
-        if not gyr_problems:
-            gyr_problems = _range_problems(
-                sensor.sensor_id, _GYR_CHANNELS, gyr_dps, sensor.gyr_range_dps, "deg/s",
-                "gyr_range_dps", time_s,
-            )
-        acc_saturated = _saturated_rows(acc_g, sensor.acc_range_g)
-        gyr_saturated = _saturated_rows(gyr_dps, sensor.gyr_range_dps)
-        for quantity, count, unit_problems, limit in (
-            ("accelerometer", acc_saturated, acc_problems, MAX_SATURATED_FRACTION),
-            ("gyroscope", gyr_saturated, gyr_problems, MAX_GYR_SATURATED_FRACTION),
-        ):
-            fraction = count / n_samples
-            if not unit_problems and fraction > limit:
-                unit_problems.append(
-                    f"sensor {sensor.sensor_id!r}: {quantity} saturated in {count} of "
-                    f"{n_samples} samples ({fraction:.2%} > {limit:.0%} "
-                    f"allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x declared range)"
-                )
-        problems += acc_problems + gyr_problems
-
-        acc_m_s2 = np.ascontiguousarray(acc_m_s2)
-        gyr_rad_s = np.ascontiguousarray(gyr_rad_s)
+        acc_m_s2 = np.ascontiguousarray(acc_raw * ACC_UNIT_TO_M_S2[sensor.acc_unit])  # new arrays
+        gyr_rad_s = np.ascontiguousarray(gyr_raw * GYR_UNIT_TO_RAD_S[sensor.gyr_unit])
+        found = faults.sensor_checks(
+            sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit,
+            acc_range_g=sensor.acc_range_g, gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw,
+            gyr_raw=gyr_raw, acc_m_s2=acc_m_s2, gyr_rad_s=gyr_rad_s, time_s=time_s,
+            sampling_rate_hz=rate, gaps=gaps,
+        )
+        problems += found.problems
         acc_m_s2.setflags(write=False)
         gyr_rad_s.setflags(write=False)
         acc[sensor.sensor_id] = acc_m_s2
@@ -1098,14 +976,15 @@ def read_recording(
         saturation_rows.append(
             (
                 sensor.sensor_id,
-                acc_saturated,
-                gyr_saturated,
+                found.acc_saturated,
+                found.gyr_saturated,
                 n_samples,
-                acc_saturated / n_samples,
-                gyr_saturated / n_samples,
-                bool(acc_saturated or gyr_saturated),
+                found.acc_saturated / n_samples,
+                found.gyr_saturated / n_samples,
+                bool(found.acc_saturated or found.gyr_saturated),
             )
         )
+        fault_rows.append(found.faults)
     if problems:
         raise StudyError(f"{where}: " + "; ".join(problems))
 
@@ -1121,6 +1000,7 @@ def read_recording(
         acc=acc,
         gyr=gyr,
         saturation=saturation,
+        faults=pd.DataFrame(fault_rows, columns=list(FAULT_COLUMNS)),
     )
 
 

@@ -1,0 +1,1037 @@
+"""Sensor faults: every per-sensor signal check of the package, written once (issue 12).
+
+Two callers use the same checks: :func:`analysis.layout.read_recording` (a
+:class:`~analysis.errors.StudyError` naming the file, sensor and column) and
+:func:`analysis.method.calibration.calibrate` (a :class:`~analysis.errors.CalibrationError` naming
+the argument), "before every calibration".  A check returns the problems it found as texts (empty
+when the data pass), each starting with the owner and column it concerns; the caller puts its
+context in front and raises its own error.  Figures that are not errors (clipping runs, dropped
+samples, the gyroscope-unit verdict) are *flags*: :func:`sensor_checks` returns them as one row of
+:attr:`analysis.layout.Recording.faults` (:data:`FAULT_COLUMNS`).
+
+Conventions: accelerometers in m/s^2 (specific force, +9.81 up at rest), gyroscopes in rad/s,
+time in s (:mod:`analysis.frames`); runs are ``[start, stop)`` sample indices
+(:func:`analysis.checks.runs`); rows in messages are :func:`row_text`.
+
+The checks, in the order :func:`sensor_checks` applies them (the first problem of a quantity
+stops that quantity's later checks):
+
+1. **Impossible magnitude** (:func:`impossible_problems`): ``|value|`` beyond
+   :data:`MAX_PHYSICAL_ACC_G` or :data:`MAX_PHYSICAL_GYR_DPS`, beyond the full scale of any IMU:
+   not a measurement (e.g. 1e200, which would overflow the norms below).
+2. **Stuck** (:func:`stuck_acc_problems`, :func:`stuck_gyr_problems`): all three axes of one
+   instrument hold one value each over the whole recording while the other instrument shows the
+   sensor turning.
+3. **Unit and range** of the accelerometer (:func:`acc_unit_problems`), the gyroscope
+   (:func:`gyr_unit_problems`, the 99th percentile) and both (:func:`range_problems`).
+4. **Flat-lined channel** (:func:`flatline_problems`): one axis holds one value for
+   :data:`FLATLINE_MIN_SAMPLES` samples or more while another axis of the same instrument moves.
+5. **Saturation** (:func:`saturated_rows`) and **clipping** (:func:`clipping`): samples at the
+   declared range, and runs of one value at the channel's extreme below it; too many of either
+   is an error (:data:`MAX_SATURATED_FRACTION`, :data:`MAX_GYR_SATURATED_FRACTION`).
+6. **Gyroscope unit from the data** (:func:`gyr_unit_check`): between still moments, the tilt
+   change integrated from the gyroscope against the accelerometer's; a gyroscope in rad/s
+   declared deg/s (or the reverse) sees 1/57.3 (57.3 times) the rotation.  No verdict without
+   tilt changes (quiet stance), said in the flags.
+7. **Dropped samples** (:func:`time_gaps`): steps of ``time_s`` longer than
+   :data:`GAP_MIN_PERIODS` sample periods; too many missing samples is an error.
+
+Measured on every data set available (why each threshold is what it is)
+-----------------------------------------------------------------------
+``python -m tests.test_faults_datasets`` prints these figures; they were measured on the default
+simulated study (``data/kong2016-sim``, 155 recordings x 18 sensors, and the box study), small
+simulated studies (1 subject x 2 repetitions of T0-T6: with noise at 100 Hz and 50 Hz, noise-free
+rigid, noise-free sagittal, noise-free box), ``tests/data/example_study`` and every real recording
+in ``../shared/datasets`` (OpenSense 8 Xsens; gaitmap 2 feet, device and foot frame, and the stair
+ascent; Mobilise-D 3 lower-back recordings).
+
+* Largest magnitudes anywhere: 16.1 g (gaitmap feet, heel strike) and 796 deg/s (gaitmap feet).
+* Longest run of one repeated value of any channel: 2 samples in the real data (OpenSense,
+  gaitmap acc) and 3 (Mobilise-D gyr), 6 in the noisy simulations (16-bit quantisation at rest).
+  In the noise-free simulations channels hold for whole still phases (up to 2000 samples), but
+  the other axes then vary by round-off only (at most 8e-15 m/s^2 or rad/s).
+* Runs at the channel's extreme with ``|value|`` of at least 2 g or 125 deg/s: at most 2 samples
+  below the declared range (default simulation), none in the real data; the simulated gyroscopes
+  clip at their 400 deg/s range for up to 16 samples (feet in walking), which is real clipping.
+* ``time_s``: every data set steps by exactly one sample period (max step 1.000 periods).
+* Gyroscope unit (still moments of :data:`UNIT_STILL_BLOCK_S`, accelerometer SD at most
+  :data:`UNIT_STILL_MAX_SD_G`, pairs of consecutive still moments whose tilt changed by
+  :data:`UNIT_MIN_TILT_DEG` or more within :data:`UNIT_MAX_GAP_S`): with the declared unit the
+  gyroscope predicts the accelerometer's tilt change to within a median 1.8 deg on every
+  simulated recording that has such pairs (227 of 2790 sensor recordings of the default study,
+  the box study's rotations to 2.2 deg) and 3.5 deg on the Mobilise-D recordings with
+  sit-to-stand (2 of 3); read 57.3 times larger or smaller the error is at least 3.7 deg
+  (noise-free sagittal) and typically 20-60 deg; the ratio of the gyroscope's tilt change to the
+  accelerometer's is 0.95-1.20.  OpenSense, gaitmap and the Mobilise-D straight walk have no
+  still moments at different tilts: no verdict.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from analysis.checks import runs
+from analysis.frames import STANDARD_GRAVITY_M_S2, attitude_quaternions
+
+__all__ = [
+    "ACC_MEDIAN_NORM_MAX_G",
+    "ACC_MEDIAN_NORM_MIN_G",
+    "ACC_WRONG_UNIT_BAND_G",
+    "CLIP_MIN_LEVEL_ACC_G",
+    "CLIP_MIN_LEVEL_GYR_DPS",
+    "CLIP_MIN_RUN_SAMPLES",
+    "FAULT_COLUMNS",
+    "FLATLINE_MIN_OTHER_RANGE_M_S2",
+    "FLATLINE_MIN_OTHER_RANGE_RAD_S",
+    "FLATLINE_MIN_SAMPLES",
+    "GAP_MIN_PERIODS",
+    "GYR_RAD_S_MAX_PERCENTILE_RAD_S",
+    "GYR_RAD_S_PERCENTILE",
+    "MAX_GYR_SATURATED_FRACTION",
+    "MAX_MISSING_FRACTION",
+    "MAX_PHYSICAL_ACC_G",
+    "MAX_PHYSICAL_GYR_DPS",
+    "MAX_SATURATED_FRACTION",
+    "RANGE_TOLERANCE_FRACTION",
+    "SATURATION_LEVEL_FRACTION",
+    "STUCK_BLOCK_SAMPLES",
+    "STUCK_GYR_MIN_TILT_DEG",
+    "STUCK_MIN_ROTATION_RAD_S",
+    "STUCK_MIN_SAMPLES",
+    "UNIT_CLEAR_FACTOR",
+    "UNIT_MAX_GAP_S",
+    "UNIT_MIN_TILT_DEG",
+    "UNIT_STILL_BLOCK_S",
+    "UNIT_STILL_MAX_SD_G",
+    "UNIT_STILL_NORM_TOLERANCE",
+    "Clipping",
+    "GyrUnitCheck",
+    "SensorChecks",
+    "TimeGaps",
+    "array_problems",
+    "acc_unit_problems",
+    "clipping",
+    "flatline_problems",
+    "gap_problems",
+    "gyr_unit_check",
+    "gyr_unit_problems",
+    "impossible_problems",
+    "range_problems",
+    "row_text",
+    "saturated_rows",
+    "sensor_checks",
+    "stuck_acc_problems",
+    "stuck_gyr_problems",
+    "time_gaps",
+]
+
+# --------------------------------------------------------------------------------------
+# Thresholds (each with where its value comes from; the measurements are in the module notes)
+# --------------------------------------------------------------------------------------
+
+#: Largest ``|value|`` of an accelerometer axis that can be a measurement, g: 2.5 times the largest
+#: full scale of MEMS accelerometers (±400 g, ST H3LIS331DL; body-worn IMUs are ±2-±200 g).  The
+#: real data reach 16.1 g (gaitmap heel strikes).
+MAX_PHYSICAL_ACC_G: float = 1000.0
+#: Largest ``|value|`` of a gyroscope axis that can be a measurement, deg/s: 2.5 times the largest
+#: full scale of MEMS gyroscopes (±4000 deg/s, TDK ICM-42686-P).  The real data reach 796 deg/s.
+MAX_PHYSICAL_GYR_DPS: float = 10000.0
+
+#: Lowest plausible median accelerometer norm over a recording, in g (after conversion).
+#: Body-worn sensors spend most of any recording near 1 g of specific force.
+ACC_MEDIAN_NORM_MIN_G: float = 0.3
+#: Highest plausible median accelerometer norm over a recording, in g (after conversion).
+ACC_MEDIAN_NORM_MAX_G: float = 3.0
+#: If the median norm of the *raw* accelerometer values falls in this band (in g)
+#: expressed in the *other* unit, the declared unit is reported as probably wrong:
+#: declared ``m/s^2`` with a raw median norm in [0.5, 2] "looks like g"; declared ``g``
+#: with a raw median norm in [0.5, 2] x 9.80665 "looks like m/s^2".
+ACC_WRONG_UNIT_BAND_G: tuple[float, float] = (0.5, 2.0)
+
+#: Percentile of the absolute gyroscope values (per axis) used by the unit check, %.
+GYR_RAD_S_PERCENTILE: float = 99.0
+#: Declared ``rad/s`` but the :data:`GYR_RAD_S_PERCENTILE` percentile of ``|value|`` on
+#: some axis exceeds this (rad/s, about 2000 deg/s: impossible for human motion and
+#: beyond any gyroscope range in rad/s) -> the data "looks like deg/s".
+GYR_RAD_S_MAX_PERCENTILE_RAD_S: float = 35.0
+
+#: Values may exceed the declared range (``acc_range_g`` in g, ``gyr_range_dps`` in
+#: deg/s) by at most this fraction (0.05 = 5 %); beyond, the unit or range is wrong.
+RANGE_TOLERANCE_FRACTION: float = 0.05
+
+#: An axis value is saturated if ``|value| >= SATURATION_LEVEL_FRACTION * range``.
+SATURATION_LEVEL_FRACTION: float = 0.995
+#: A sensor whose *accelerometer* is saturated (or clipped, :func:`clipping`) in a larger fraction
+#: of a recording's samples is an error (0.01 = 1 %; a fraction equal to it is only flagged): the
+#: accelerometer is what the calibration is computed from.
+MAX_SATURATED_FRACTION: float = 0.01
+#: The same for the *gyroscope* (0.25 = 25 %).  It is larger because gyroscopes at the
+#: paper's ±400 deg/s saturate on the feet in every stride of ordinary walking (the foot
+#: swings at 500-800 deg/s): the real foot recordings of ../shared/datasets/gaitmap_example
+#: exceed 400 deg/s on some axis in 5-6 % of all samples of a 2 x 20 m walk, and the
+#: walking part alone far more.  The gyroscope only drives the segmentation (shanks and
+#: chest) and the pitch quality figure, which flag their own problems.
+MAX_GYR_SATURATED_FRACTION: float = 0.25
+
+#: A recording of at least this many samples in which all three axes of an accelerometer keep one
+#: value each while its gyroscope turns faster than :data:`STUCK_MIN_ROTATION_RAD_S` is refused
+#: as a stuck accelerometer (issue 12: a frozen accelerometer beside a moving gyroscope
+#: calibrated 3.3 deg off with perfect quality figures).  Physically impossible: a rotating
+#: sensor sees gravity turn in its frame.  (A constant value alone is not enough: a noise-free
+#: simulated sensor at rest reads one value.)  The same for a stuck gyroscope.
+STUCK_MIN_SAMPLES: int = 10
+#: Rotation that must move a working accelerometer's reading, rad/s (5.7 deg/s: quiet-stance sway
+#: turns the trunk at well under 1 deg/s, any deliberate motion at tens of deg/s).
+STUCK_MIN_ROTATION_RAD_S: float = 0.1
+#: A gyroscope that holds one value on all three axes over the whole recording is stuck when the
+#: accelerometer's direction (means of :data:`STUCK_BLOCK_SAMPLES` samples) moves more than this
+#: from its mean, deg: the sensor then turned.  Quiet-stance sway tilts a segment by 1-2 deg;
+#: a noise-free simulated sensor at rest (one value on every axis) moves by 0.
+STUCK_GYR_MIN_TILT_DEG: float = 10.0
+#: Samples averaged per accelerometer direction in the stuck-gyroscope rule (0.1 s at 100 Hz:
+#: averages the noise, keeps any deliberate tilt).
+STUCK_BLOCK_SAMPLES: int = 10
+
+#: A channel that holds one value for at least this many consecutive samples while another axis
+#: of the same instrument moves (:data:`FLATLINE_MIN_OTHER_RANGE_M_S2`,
+#: :data:`FLATLINE_MIN_OTHER_RANGE_RAD_S`) is flat-lined: 8 times the longest run of one value
+#: measured on any noisy recording (6 samples, 16-bit simulated accelerometer at rest; 2-3 in the
+#: real data), 0.5 s at 100 Hz.
+FLATLINE_MIN_SAMPLES: int = 50
+#: "Another accelerometer axis moves" during a flat-lined run: its range there exceeds this,
+#: m/s^2 (0.05 g; in the noise-free simulations the other axes of a held channel vary by
+#: round-off only, at most 8e-15).
+FLATLINE_MIN_OTHER_RANGE_M_S2: float = 0.5
+#: "Another gyroscope axis moves": its range exceeds this, rad/s (:data:`STUCK_MIN_ROTATION_RAD_S`).
+FLATLINE_MIN_OTHER_RANGE_RAD_S: float = STUCK_MIN_ROTATION_RAD_S
+
+#: A clipping run holds the channel's extreme value (its maximum or minimum over the recording) for
+#: at least this many consecutive samples (legitimate slow peaks repeat a quantised extreme for at
+#: most 2 samples at the levels below, measured; the real data never repeat it).
+CLIP_MIN_RUN_SAMPLES: int = 3
+#: Only values of at least this magnitude can be a range limit, g: the smallest full scale of
+#: MEMS accelerometers (±2 g).
+CLIP_MIN_LEVEL_ACC_G: float = 2.0
+#: The same for gyroscopes, deg/s: the smallest full scale of MEMS gyroscopes (±125 deg/s).
+CLIP_MIN_LEVEL_GYR_DPS: float = 125.0
+
+#: A step of ``time_s`` longer than this many sample periods is a gap (one dropped sample makes a
+#: step of 2 periods; half a period is left for timestamp jitter).
+GAP_MIN_PERIODS: float = 1.5
+#: More missing samples than this fraction of the recording is an error (0.01 = 1 %, the share of
+#: samples that may be saturated accelerometer readings: :data:`MAX_SATURATED_FRACTION`).
+MAX_MISSING_FRACTION: float = MAX_SATURATED_FRACTION
+
+#: Length of the blocks whose accelerometer mean gives the tilt at a still moment, s.
+UNIT_STILL_BLOCK_S: float = 0.5
+#: A block is still when the SD of its accelerometer samples (norm of the per-axis SDs) is at most
+#: this, g (quiet stance: 0.002-0.01 g in the real and simulated data; one walking step 0.1 g).
+UNIT_STILL_MAX_SD_G: float = 0.02
+#: ... and its mean norm is within this fraction of the recording's median norm (the sensor's 1 g;
+#: real accelerometers read 9.8-10.3 m/s^2 at rest).
+UNIT_STILL_NORM_TOLERANCE: float = 0.05
+#: Only pairs of consecutive still blocks whose accelerometer tilt differs by at least this, deg,
+#: judge the unit: below, "the gyroscope saw almost nothing" (read 57.3 times too small) fits too.
+UNIT_MIN_TILT_DEG: float = 10.0
+#: ... and at most this far apart, s (gyroscope bias drifts the integration by ~0.3 deg/s).
+UNIT_MAX_GAP_S: float = 10.0
+#: A unit is chosen only when its median tilt error is this many times smaller than the others'.
+UNIT_CLEAR_FACTOR: float = 3.0
+
+#: The scale factors the unit check compares: as declared, and the deg/s <-> rad/s mix-ups.
+_UNIT_SCALES: dict[str, float] = {"declared": 1.0, "x57.3": 180.0 / np.pi, "/57.3": np.pi / 180.0}
+
+#: Columns of :attr:`analysis.layout.Recording.faults` (one row per sensor).
+FAULT_COLUMNS: tuple[str, ...] = (
+    "sensor_id",
+    "acc_clipped_runs",
+    "acc_clipped_samples",
+    "gyr_clipped_runs",
+    "gyr_clipped_samples",
+    "gyr_unit_verdict",
+    "gyr_unit_ratio",
+    "gyr_unit_error_deg",
+    "gyr_unit_pairs",
+    "gyr_unit_note",
+    "dropped_gaps",
+    "dropped_samples",
+    "longest_gap_s",
+    "flagged",
+)
+
+_AXES = ("x", "y", "z")
+
+
+def row_text(index: int, time_s: np.ndarray | None = None) -> str:
+    """How a sample is named in a message: ``row <index>`` (0-based sample index), with its time.
+
+    The one place the row convention of the signal checks lives.
+
+    Parameters
+    ----------
+    index : int
+        Sample index.
+    time_s : numpy.ndarray, optional
+        The sample times; with them, ``(time_s=...)`` is added.
+
+    Returns
+    -------
+    str
+        E.g. ``"row 12 (time_s=0.24)"``.
+    """
+    text = f"row {int(index)}"
+    if time_s is not None:
+        text += f" (time_s={float(time_s[index]):.6g})"
+    return text
+
+
+# --------------------------------------------------------------------------------------
+# Problems (errors)
+# --------------------------------------------------------------------------------------
+
+
+def _physical_limit(quantity: str) -> tuple[float, str, float]:
+    """(limit in SI units, unit text, limit in the text's unit) of an instrument."""
+    if quantity == "acc":
+        return MAX_PHYSICAL_ACC_G * STANDARD_GRAVITY_M_S2, "g", STANDARD_GRAVITY_M_S2
+    return np.deg2rad(MAX_PHYSICAL_GYR_DPS), "deg/s", np.pi / 180.0
+
+
+def impossible_problems(values: np.ndarray, quantity: str, owner: str, columns: Sequence[str],
+                        time_s: np.ndarray | None = None) -> list[str]:
+    """Values beyond any IMU's full scale (:data:`MAX_PHYSICAL_ACC_G`, :data:`MAX_PHYSICAL_GYR_DPS`).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (N, 3) finite samples, m/s^2 (``quantity="acc"``) or rad/s (``"gyr"``).
+    quantity : str
+        ``"acc"`` or ``"gyr"``.
+    owner : str
+        Who the samples belong to, e.g. ``"sensor 'chest'"`` or ``"motion_acc[1]"``.
+    columns : sequence of str
+        The names of the three axes in messages, e.g. ``("column chest.acc_x", ...)``.
+    time_s : numpy.ndarray, optional
+        Sample times, quoted with the row.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    limit, unit, per_unit = _physical_limit(quantity)
+    magnitude = np.abs(values)
+    if not magnitude.size or magnitude.max() <= limit:
+        return []
+    row, axis = np.unravel_index(int(np.argmax(magnitude)), magnitude.shape)
+    count = int(np.count_nonzero((magnitude > limit).any(axis=1)))
+    return [
+        f"{owner} ({columns[axis]}): |value| reaches {magnitude[row, axis] / per_unit:.4g} {unit} at "
+        f"{row_text(row, time_s)} ({count} sample(s) beyond {limit / per_unit:g} {unit}), beyond the full "
+        "scale of any IMU: not a measurement (corrupt export or wrong unit?)"
+    ]
+
+
+def stuck_acc_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str) -> list[str]:
+    """An accelerometer frozen at one value while its own gyroscope shows the sensor rotating.
+
+    Parameters
+    ----------
+    acc, gyr : numpy.ndarray
+        (N, 3) specific force (any unit) and angular velocity, rad/s, of one sensor.
+    owner : str
+        Who the samples belong to (see :func:`impossible_problems`).
+    group : str
+        The accelerometer's three axes in messages, e.g. ``"columns chest.acc_x, chest.acc_y, chest.acc_z"``.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    if acc.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(acc, axis=0) > 0) or gyr.shape[0] == 0:
+        return []
+    rotation = float(np.max(np.linalg.norm(gyr, axis=1)))
+    if not rotation > STUCK_MIN_ROTATION_RAD_S:
+        return []  # a sensor at rest without noise (a noise-free simulation) reads one value legitimately
+    value = ", ".join(f"{v:.6g}" for v in acc[0])
+    return [
+        f"{owner} ({group}): accelerometer stuck: every one of the {acc.shape[0]} samples is "
+        f"({value}) while the gyroscope turns at up to {rotation:.3g} rad/s; a rotating sensor sees gravity "
+        "move, so this output is frozen, not a measurement"
+    ]
+
+
+def _direction_range_deg(acc: np.ndarray) -> float:
+    """Largest angle between a block-mean accelerometer direction and their mean direction, deg."""
+    n_blocks = max(1, acc.shape[0] // STUCK_BLOCK_SAMPLES)
+    blocks = acc[: n_blocks * STUCK_BLOCK_SAMPLES].reshape(n_blocks, -1, 3).mean(axis=1)
+    norms = np.linalg.norm(blocks, axis=1)
+    blocks = blocks[norms > 0] / norms[norms > 0, None]
+    if blocks.shape[0] < 2:
+        return 0.0
+    mean = blocks.mean(axis=0)
+    mean /= np.linalg.norm(mean)
+    return float(np.degrees(np.arccos(np.clip(blocks @ mean, -1.0, 1.0))).max())
+
+
+def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str) -> list[str]:
+    """A gyroscope frozen at one value (all axes) while the accelerometer's direction changes.
+
+    Parameters
+    ----------
+    acc, gyr : numpy.ndarray
+        (N, 3) specific force and angular velocity (any units) of one sensor.
+    owner : str
+        Who the samples belong to (see :func:`impossible_problems`).
+    group : str
+        The gyroscope's three axes in messages.
+
+    Returns
+    -------
+    list of str
+        One problem, or none (also when the sensor is at rest: a noise-free gyroscope at rest
+        reads one value legitimately).
+    """
+    if gyr.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(gyr, axis=0) > 0) or acc.shape[0] == 0:
+        return []
+    tilt = _direction_range_deg(acc)
+    if not tilt > STUCK_GYR_MIN_TILT_DEG:
+        return []
+    value = ", ".join(f"{v:.6g}" for v in gyr[0])
+    return [
+        f"{owner} ({group}): gyroscope stuck: every one of the {gyr.shape[0]} samples is "
+        f"({value}) while the accelerometer's direction moves by {tilt:.3g} deg (more than "
+        f"{STUCK_GYR_MIN_TILT_DEG:g}); the sensor turned, so this output is frozen, not a measurement"
+    ]
+
+
+def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of at least ``min_length`` samples of one repeated value, over the three axes.
+
+    Returns ``(runs, extreme)``: (K, 3) integer rows ``axis, start, stop`` and (K,) bool, whether
+    the run holds its channel's maximum or minimum with a magnitude that can be a range limit
+    (:data:`CLIP_MIN_LEVEL_ACC_G`, :data:`CLIP_MIN_LEVEL_GYR_DPS`): clipping, not a flat line.
+    """
+    n = values.shape[0]
+    if n < max(min_length, 2):
+        return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
+    held = np.diff(values, axis=0) == 0  # (N-1, 3): sample k+1 equals sample k
+    flat = np.concatenate([held.T, np.zeros((values.shape[1], 1), dtype=bool)], axis=1).ravel()  # axis-major
+    spans = runs(flat)
+    axis = spans[:, 0] // n
+    start = spans[:, 0] - axis * n
+    stop = spans[:, 1] - axis * n + 1  # n equal steps join n + 1 samples
+    keep = stop - start >= min_length
+    found = np.column_stack((axis, start, stop))[keep]
+    value = values[found[:, 1], found[:, 0]]
+    level = CLIP_MIN_LEVEL_ACC_G * STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.deg2rad(CLIP_MIN_LEVEL_GYR_DPS)
+    extreme = ((value == values.max(axis=0)[found[:, 0]]) | (value == values.min(axis=0)[found[:, 0]])) & (
+        np.abs(value) >= level)
+    return found, extreme
+
+
+def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Sequence[str],
+                      time_s: np.ndarray | None = None, *, held: tuple | None = None) -> list[str]:
+    """One axis holding one value for a long run while another axis of the instrument moves.
+
+    A held run at the channel's extreme that could be a range limit is clipping
+    (:func:`clipping`), not a flat line.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (N, 3) samples of one instrument, m/s^2 (``quantity="acc"``) or rad/s (``"gyr"``).
+    quantity : str
+        ``"acc"`` or ``"gyr"``.
+    owner : str
+        Who the samples belong to (see :func:`impossible_problems`).
+    columns : sequence of str
+        The names of the three axes.
+    time_s : numpy.ndarray, optional
+        Sample times, quoted with the rows.
+    held : tuple, optional
+        The held runs of ``values`` if already found (``_held_runs`` with any minimum length up to
+        :data:`FLATLINE_MIN_SAMPLES`).
+
+    Returns
+    -------
+    list of str
+        One problem per flat-lined axis (its longest run), or none.
+    """
+    moving = FLATLINE_MIN_OTHER_RANGE_M_S2 if quantity == "acc" else FLATLINE_MIN_OTHER_RANGE_RAD_S
+    unit = "m/s^2" if quantity == "acc" else "rad/s"
+    found, extreme = _held_runs(values, FLATLINE_MIN_SAMPLES, quantity) if held is None else held
+    long_enough = (found[:, 2] - found[:, 1] >= FLATLINE_MIN_SAMPLES) & ~extreme
+    longest: dict[int, tuple[int, int, float]] = {}
+    for axis, start, stop in found[long_enough]:  # per run, not per sample
+        others = [other for other in range(values.shape[1]) if other != axis]
+        spread = float(np.ptp(values[start:stop, others], axis=0).max())
+        previous = longest.get(axis)
+        if spread > moving and (previous is None or stop - start > previous[1] - previous[0]):
+            longest[axis] = (start, stop, spread)
+    problems = []
+    for axis, (start, stop, spread) in sorted(longest.items()):
+        problems.append(
+            f"{owner} ({columns[axis]}): flat-lined: holds {values[start, axis]:.6g} for {stop - start} samples "
+            f"from {row_text(start, time_s)} while another axis moves by {spread:.3g} {unit}; a working axis "
+            f"never holds one value that long (at most {FLATLINE_MIN_SAMPLES - 1} samples allowed)"
+        )
+    return problems
+
+
+def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray) -> list[str]:
+    """Unit plausibility of one accelerometer from its median norm.
+
+    Parameters
+    ----------
+    owner : str
+        Who the samples belong to, e.g. ``"sensor 'chest' (columns chest.acc_*)"``.
+    unit : str
+        The declared unit, ``"m/s^2"`` or ``"g"``.
+    raw, acc_g : numpy.ndarray
+        (N, 3) values as stored and converted to g.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    low, high = ACC_WRONG_UNIT_BAND_G
+    raw_norm = float(np.median(np.linalg.norm(raw, axis=1)))
+    norm_g = float(np.median(np.linalg.norm(acc_g, axis=1)))
+    if unit == "m/s^2" and low <= raw_norm <= high:
+        return [
+            f"{owner}: median accelerometer norm is {raw_norm:.4g} m/s^2 but about "
+            f"{STANDARD_GRAVITY_M_S2:.2f} is expected; acc_unit is 'm/s^2' but the data looks like g"
+        ]
+    if unit == "g" and low * STANDARD_GRAVITY_M_S2 <= raw_norm <= high * STANDARD_GRAVITY_M_S2:
+        return [
+            f"{owner}: median accelerometer norm is {raw_norm:.4g} g but about 1 is "
+            "expected; acc_unit is 'g' but the data looks like m/s^2"
+        ]
+    if not ACC_MEDIAN_NORM_MIN_G <= norm_g <= ACC_MEDIAN_NORM_MAX_G:
+        return [
+            f"{owner}: median accelerometer norm {norm_g:.4g} g (after conversion from "
+            f"{unit!r}) is outside [{ACC_MEDIAN_NORM_MIN_G:g}, {ACC_MEDIAN_NORM_MAX_G:g}] g; "
+            "wrong unit, or not specific force?"
+        ]
+    return []
+
+
+def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.ndarray) -> list[str]:
+    """Unit plausibility of one gyroscope from its magnitudes (declared rad/s but looks like deg/s).
+
+    Parameters
+    ----------
+    owner : str
+        Who the samples belong to, e.g. ``"sensor 'chest'"``.
+    columns : sequence of str
+        The names of the three axes.
+    unit : str
+        The declared unit, ``"rad/s"`` or ``"deg/s"``.
+    raw : numpy.ndarray
+        (N, 3) values as stored.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    if unit != "rad/s":
+        return []
+    percentile = np.percentile(np.abs(raw), GYR_RAD_S_PERCENTILE, axis=0)
+    axis = int(np.argmax(percentile))
+    if percentile[axis] > GYR_RAD_S_MAX_PERCENTILE_RAD_S:
+        return [
+            f"{owner} ({columns[axis]}): {GYR_RAD_S_PERCENTILE:g}th percentile of |value| is "
+            f"{percentile[axis]:.4g} rad/s (> {GYR_RAD_S_MAX_PERCENTILE_RAD_S:g}); gyr_unit is 'rad/s' but the "
+            "data looks like deg/s"
+        ]
+    return []
+
+
+def range_problems(owner: str, columns: Sequence[str], values: np.ndarray, full_scale: float, unit_text: str,
+                   range_column: str, time_s: np.ndarray) -> list[str]:
+    """Values beyond the declared range (+ :data:`RANGE_TOLERANCE_FRACTION`).
+
+    Parameters
+    ----------
+    owner : str
+        Who the samples belong to, e.g. ``"sensor 'chest'"``.
+    columns : sequence of str
+        The names of the three axes.
+    values : numpy.ndarray
+        (N, 3) values in the range's unit (g or deg/s).
+    full_scale : float
+        The declared range.
+    unit_text, range_column : str
+        Its unit and the ``sensors.csv`` column it comes from.
+    time_s : numpy.ndarray
+        Sample times.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    magnitude = np.abs(values)
+    row, axis = np.unravel_index(int(np.argmax(magnitude)), magnitude.shape)
+    peak = float(magnitude[row, axis])
+    if peak > full_scale * (1.0 + RANGE_TOLERANCE_FRACTION):
+        return [
+            f"{owner} ({columns[axis]}): |value| reaches {peak:.4g} {unit_text} at {row_text(row, time_s)}, "
+            f"which exceeds the declared {range_column} {full_scale:g} by more than "
+            f"{RANGE_TOLERANCE_FRACTION:.0%}: wrong unit or range"
+        ]
+    return []
+
+
+def saturated_rows(values: np.ndarray, full_scale: float) -> np.ndarray:
+    """Which rows have any axis at the saturation level (:data:`SATURATION_LEVEL_FRACTION`).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (N, 3) values in the range's unit.
+    full_scale : float
+        The declared range.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) bool.
+    """
+    return (np.abs(values) >= SATURATION_LEVEL_FRACTION * full_scale).any(axis=1)
+
+
+def array_problems(acc: np.ndarray | None, gyr: np.ndarray | None, owner_acc: str, owner_gyr: str) -> list[str]:
+    """The checks that apply to bare arrays: impossible magnitude, stuck, flat-lined.
+
+    What :func:`analysis.method.calibration.calibrate` runs on its inputs (finite values are
+    checked by :mod:`analysis.checks` before).
+
+    Parameters
+    ----------
+    acc, gyr : numpy.ndarray or None
+        (N, 3) specific force, m/s^2, and angular velocity, rad/s, of one sensor (either may
+        be ``None``; the stuck rules need both).
+    owner_acc, owner_gyr : str
+        Their names in messages, e.g. ``"motion_acc[1]"`` (the axes are named ``axis x`` ...).
+
+    Returns
+    -------
+    list of str
+        Every problem found (the first of each instrument stops its later checks).
+    """
+    columns = tuple(f"axis {axis}" for axis in _AXES)
+    problems = []
+    for quantity, values, owner in (("acc", acc, owner_acc), ("gyr", gyr, owner_gyr)):
+        if values is None:
+            continue
+        found = impossible_problems(values, quantity, owner, columns)
+        if not found and acc is not None and gyr is not None:
+            stuck = stuck_acc_problems if quantity == "acc" else stuck_gyr_problems
+            found = stuck(acc, gyr, owner, "all axes")
+        if not found:
+            found = flatline_problems(values, quantity, owner, columns)
+        problems += found
+    return problems
+
+
+# --------------------------------------------------------------------------------------
+# Flags
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Clipping:
+    """Runs of one instrument at its channels' extremes (:func:`clipping`).
+
+    Attributes
+    ----------
+    runs : int
+        Number of clipping runs (over the three axes).
+    samples : numpy.ndarray
+        (N,) bool: the rows inside any clipping run.
+    level : float
+        Largest ``|value|`` of a clipping run (SI units), 0 when there is none.
+    """
+
+    runs: int
+    samples: np.ndarray
+    level: float
+
+
+def clipping(values: np.ndarray, quantity: str, *, held: tuple | None = None) -> Clipping:
+    """Clipping runs: :data:`CLIP_MIN_RUN_SAMPLES` or more samples of one value at the channel's extreme.
+
+    Only values of at least :data:`CLIP_MIN_LEVEL_ACC_G` (:data:`CLIP_MIN_LEVEL_GYR_DPS`) can be a
+    range limit.  Unlike saturation (:func:`saturated_rows`) it needs no declared range: it finds
+    a device whose range is lower than declared.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (N, 3) samples, m/s^2 (``quantity="acc"``) or rad/s (``"gyr"``).
+    quantity : str
+        ``"acc"`` or ``"gyr"``.
+    held : tuple, optional
+        The held runs of ``values`` if already found (``_held_runs`` with :data:`CLIP_MIN_RUN_SAMPLES`).
+
+    Returns
+    -------
+    Clipping
+        The runs, the rows they cover and their level.
+    """
+    found, extreme = _held_runs(values, CLIP_MIN_RUN_SAMPLES, quantity) if held is None else held
+    found = found[extreme & (found[:, 2] - found[:, 1] >= CLIP_MIN_RUN_SAMPLES)]
+    rows = np.zeros(values.shape[0] + 1, dtype=np.intp)
+    np.add.at(rows, found[:, 1], 1)
+    np.add.at(rows, found[:, 2], -1)
+    level = float(np.abs(values[found[:, 1], found[:, 0]]).max()) if found.size else 0.0
+    return Clipping(runs=int(found.shape[0]), samples=np.cumsum(rows)[:-1] > 0, level=level)
+
+
+@dataclass(frozen=True)
+class TimeGaps:
+    """Dropped samples in ``time_s`` (:func:`time_gaps`).
+
+    Attributes
+    ----------
+    gaps : int
+        Steps longer than :data:`GAP_MIN_PERIODS` sample periods.
+    missing_samples : int
+        Samples missing in them (each gap: its length in periods, rounded, minus 1).
+    longest_s : float
+        The longest step, s (one sample period when there is no gap).
+    first_row : int or None
+        The first sample after the first gap.
+    """
+
+    gaps: int
+    missing_samples: int
+    longest_s: float
+    first_row: int | None
+
+
+def time_gaps(time_s: np.ndarray, sampling_rate_hz: float) -> TimeGaps:
+    """Dropped-sample bursts: steps of ``time_s`` longer than :data:`GAP_MIN_PERIODS` periods.
+
+    Parameters
+    ----------
+    time_s : numpy.ndarray
+        (N,) strictly increasing sample times, s.
+    sampling_rate_hz : float
+        The declared rate, Hz.
+
+    Returns
+    -------
+    TimeGaps
+        Their count, the missing samples, the longest step and where the first one ends.
+    """
+    periods = np.diff(time_s) * sampling_rate_hz
+    gap = periods > GAP_MIN_PERIODS
+    first = np.flatnonzero(gap)
+    return TimeGaps(
+        gaps=int(gap.sum()),
+        missing_samples=int(np.sum(np.rint(periods[gap]) - 1)),
+        longest_s=float(periods.max() / sampling_rate_hz) if periods.size else 0.0,
+        first_row=int(first[0]) + 1 if first.size else None,
+    )
+
+
+def gap_problems(gaps: TimeGaps, n_samples: int, time_s: np.ndarray, column: str = "time_s") -> list[str]:
+    """An error when more than :data:`MAX_MISSING_FRACTION` of the samples are missing.
+
+    Parameters
+    ----------
+    gaps : TimeGaps
+        From :func:`time_gaps`.
+    n_samples : int
+        Samples present.
+    time_s : numpy.ndarray
+        Sample times (quoted with the first gap).
+    column : str
+        The time column's name.
+
+    Returns
+    -------
+    list of str
+        One problem, or none.
+    """
+    expected = n_samples + gaps.missing_samples
+    if not gaps.gaps or gaps.missing_samples <= MAX_MISSING_FRACTION * expected:
+        return []
+    return [
+        f"column {column!r}: {gaps.missing_samples} of {expected} samples missing "
+        f"({gaps.missing_samples / expected:.2%} > {MAX_MISSING_FRACTION:.0%} allowed) in {gaps.gaps} gap(s) "
+        f"longer than {GAP_MIN_PERIODS:g} sample periods, the longest {gaps.longest_s:.4g} s, the first before "
+        f"{row_text(gaps.first_row, time_s)}: dropped-sample bursts (fill or cut them upstream)"
+    ]
+
+
+@dataclass(frozen=True)
+class GyrUnitCheck:
+    """The gyroscope's unit judged from the data (:func:`gyr_unit_check`).
+
+    Attributes
+    ----------
+    verdict : str
+        ``"consistent"`` (the declared unit fits), ``"x57.3"`` (the gyroscope reads 57.3 times too
+        little: rad/s declared as deg/s), ``"/57.3"`` (57.3 times too much: deg/s declared as
+        rad/s), or ``"no verdict"``.
+    ratio : float or None
+        The gyroscope's tilt change over the accelerometer's, summed over the judged pairs of
+        still moments (about 1 for the right unit, 1/57.3 for rad/s declared as deg/s).
+    errors_deg : dict
+        Median angle between the accelerometer's tilt and the gyroscope's prediction, deg, per
+        scale (``"declared"``, ``"x57.3"``, ``"/57.3"``); empty without a judged pair.
+    pairs : int
+        Judged pairs of still moments.
+    note : str
+        Why there is no verdict, or what was compared.
+    """
+
+    verdict: str
+    ratio: float | None
+    errors_deg: dict
+    pairs: int
+    note: str
+
+    @property
+    def wrong(self) -> bool:
+        """The declared unit does not fit (``verdict`` is a scale)."""
+        return self.verdict in _UNIT_SCALES and self.verdict != "declared"
+
+
+def _still_blocks(acc: np.ndarray, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`)."""
+    size = max(2, int(round(UNIT_STILL_BLOCK_S * sampling_rate_hz)))
+    count = acc.shape[0] // size
+    if count < 2:
+        return np.zeros(0, dtype=int), np.zeros((0, 3))
+    blocks = acc[: count * size].reshape(count, size, 3)
+    mean = blocks.mean(axis=1)
+    spread_g = np.linalg.norm(blocks.std(axis=1), axis=1) / STANDARD_GRAVITY_M_S2
+    norm = np.linalg.norm(mean, axis=1)
+    one_g = float(np.median(np.linalg.norm(acc, axis=1)))
+    steady = np.abs(norm / one_g - 1.0) <= UNIT_STILL_NORM_TOLERANCE
+    still = np.flatnonzero((spread_g <= UNIT_STILL_MAX_SD_G) & steady)
+    return still * size + size // 2, mean[still] / norm[still, None]
+
+
+def _angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise angles between two (K, 3) arrays of vectors, deg."""
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1)))
+
+
+def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float) -> GyrUnitCheck:
+    """Does the gyroscope's unit fit the accelerometer?  The tilt between still moments, both ways.
+
+    At a still moment (a block of :data:`UNIT_STILL_BLOCK_S` whose accelerometer SD is at most
+    :data:`UNIT_STILL_MAX_SD_G` and whose mean norm is the sensor's 1 g within
+    :data:`UNIT_STILL_NORM_TOLERANCE`) the accelerometer gives the direction of gravity.  Between
+    two consecutive still moments whose directions differ by :data:`UNIT_MIN_TILT_DEG` or more
+    (and at most :data:`UNIT_MAX_GAP_S` apart), the gyroscope integrated over the motion in between
+    (:func:`analysis.frames.attitude_quaternions`) must turn the first direction into the second.
+    The median angle between its prediction and the accelerometer's direction is computed for the
+    declared unit and for the two deg/s <-> rad/s mix-ups (57.3 times more, 57.3 times less); a
+    scale wins when its error is :data:`UNIT_CLEAR_FACTOR` times smaller than the others'.
+
+    Parameters
+    ----------
+    acc : numpy.ndarray
+        (N, 3) specific force, m/s^2.
+    gyr : numpy.ndarray
+        (N, 3) angular velocity in rad/s *as declared* (converted with the declared unit).
+    sampling_rate_hz : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    GyrUnitCheck
+        The verdict and its figures; ``"no verdict"`` (with the reason) without tilt changes
+        between still moments (quiet stance only, continuous walking) or when no scale is clearly
+        best.
+    """
+    centres, directions = _still_blocks(acc, sampling_rate_hz)
+    if centres.size < 2:
+        return GyrUnitCheck("no verdict", None, {}, 0, f"fewer than 2 still moments ({UNIT_STILL_BLOCK_S:g} s, "
+                            f"accelerometer SD <= {UNIT_STILL_MAX_SD_G:g} g)")
+    tilt = _angles_deg(directions[:-1], directions[1:])
+    gap_s = np.diff(centres) / sampling_rate_hz
+    judged = np.flatnonzero((tilt >= UNIT_MIN_TILT_DEG) & (gap_s <= UNIT_MAX_GAP_S))
+    if not judged.size:
+        return GyrUnitCheck("no verdict", None, {}, 0, f"too little rotation: no two still moments within "
+                            f"{UNIT_MAX_GAP_S:g} s whose tilt differs by {UNIT_MIN_TILT_DEG:g} deg or more "
+                            f"(largest {tilt.max():.3g} deg)")
+    start, stop = centres[judged], centres[judged + 1]
+    before, after = directions[judged], directions[judged + 1]
+    errors, predicted_tilt = {}, {}
+    for name, scale in _UNIT_SCALES.items():  # three hypotheses, each one vectorised pass
+        attitude = Rotation.from_quat(attitude_quaternions(gyr * scale, sampling_rate_hz))
+        relative = attitude[start].inv() * attitude[stop]
+        predicted = relative.inv().apply(before)
+        errors[name] = float(np.median(_angles_deg(predicted, after)))
+        predicted_tilt[name] = float(np.sum(_angles_deg(before, predicted)))
+    ratio = predicted_tilt["declared"] / float(np.sum(tilt[judged]))
+    best = min(errors, key=errors.get)
+    others = [errors[name] for name in errors if name != best]
+    figures = ", ".join(f"{name} {value:.3g} deg" for name, value in errors.items())
+    if all(UNIT_CLEAR_FACTOR * errors[best] <= other for other in others):
+        verdict = "consistent" if best == "declared" else best
+        note = f"{judged.size} pair(s) of still moments; median tilt error {figures}"
+    else:
+        verdict = "no verdict"
+        note = f"inconclusive: no scale fits {UNIT_CLEAR_FACTOR:g} times better ({figures})"
+    return GyrUnitCheck(verdict, ratio, errors, int(judged.size), note)
+
+
+# --------------------------------------------------------------------------------------
+# One sensor of a recording (the loader's loop body)
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SensorChecks:
+    """What :func:`sensor_checks` found for one sensor of one recording.
+
+    Attributes
+    ----------
+    problems : list of str
+        Errors (empty when the sensor passes).
+    acc_saturated, gyr_saturated : int
+        Saturated rows (:func:`saturated_rows`).
+    faults : dict
+        The sensor's row of :attr:`analysis.layout.Recording.faults` (:data:`FAULT_COLUMNS`).
+    """
+
+    problems: list
+    acc_saturated: int
+    gyr_saturated: int
+    faults: dict
+
+
+def _names(sensor_id: str, quantity: str) -> tuple[str, tuple[str, ...], str]:
+    """Owner, single-column and group labels of one instrument of a sensor in loader messages."""
+    channels = [f"{sensor_id}.{quantity}_{axis}" for axis in _AXES]
+    return f"sensor {sensor_id!r}", tuple(f"column {c}" for c in channels), "columns " + ", ".join(channels)
+
+
+def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: float, gyr_range_dps: float,
+                  acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: np.ndarray, gyr_rad_s: np.ndarray,
+                  time_s: np.ndarray, sampling_rate_hz: float, gaps: TimeGaps) -> SensorChecks:
+    """Every signal check of one sensor of one recording, in the order of the module notes.
+
+    Parameters
+    ----------
+    sensor_id : str
+        The sensor (named in every message with its columns ``<sensor_id>.acc_x`` ...).
+    acc_unit, gyr_unit : str
+        Declared units (``sensors.csv``).
+    acc_range_g, gyr_range_dps : float
+        Declared ranges.
+    acc_raw, gyr_raw : numpy.ndarray
+        (N, 3) values as stored in the file.
+    acc_m_s2, gyr_rad_s : numpy.ndarray
+        The same converted with the declared units.
+    time_s : numpy.ndarray
+        (N,) sample times, s.
+    sampling_rate_hz : float
+        Declared rate, Hz.
+    gaps : TimeGaps
+        The recording's dropped samples (:func:`time_gaps`), copied into the flags.
+
+    Returns
+    -------
+    SensorChecks
+        The errors, saturation counts and the row of flags.
+    """
+    acc_owner, acc_columns, acc_group = _names(sensor_id, "acc")
+    gyr_owner, gyr_columns, gyr_group = _names(sensor_id, "gyr")
+    n_samples = acc_raw.shape[0]
+    acc_g = acc_m_s2 / STANDARD_GRAVITY_M_S2
+    gyr_dps = np.rad2deg(gyr_rad_s)
+    acc_held = _held_runs(acc_m_s2, CLIP_MIN_RUN_SAMPLES, "acc")
+    gyr_held = _held_runs(gyr_rad_s, CLIP_MIN_RUN_SAMPLES, "gyr")
+
+    acc_problems = impossible_problems(acc_m_s2, "acc", acc_owner, acc_columns, time_s)
+    gyr_problems = impossible_problems(gyr_rad_s, "gyr", gyr_owner, gyr_columns, time_s)
+    if not (acc_problems or gyr_problems):  # the stuck rules read both instruments
+        acc_problems = stuck_acc_problems(acc_raw, gyr_rad_s, acc_owner, acc_group)
+        gyr_problems = stuck_gyr_problems(acc_m_s2, gyr_raw, gyr_owner, gyr_group)
+    acc_problems = (acc_problems
+                    or acc_unit_problems(f"{acc_owner} (columns {sensor_id}.acc_*)", acc_unit, acc_raw, acc_g)
+                    or range_problems(acc_owner, acc_columns, acc_g, acc_range_g, "g", "acc_range_g", time_s)
+                    or flatline_problems(acc_m_s2, "acc", acc_owner, acc_columns, time_s, held=acc_held))
+    gyr_problems = (gyr_problems
+                    or gyr_unit_problems(gyr_owner, gyr_columns, gyr_unit, gyr_raw)
+                    or range_problems(gyr_owner, gyr_columns, gyr_dps, gyr_range_dps, "deg/s", "gyr_range_dps", time_s)
+                    or flatline_problems(gyr_rad_s, "gyr", gyr_owner, gyr_columns, time_s, held=gyr_held))
+    valid = not (acc_problems or gyr_problems)
+
+    acc_saturated = saturated_rows(acc_g, acc_range_g) if not acc_problems else np.zeros(n_samples, dtype=bool)
+    gyr_saturated = saturated_rows(gyr_dps, gyr_range_dps) if not gyr_problems else np.zeros(n_samples, dtype=bool)
+    none = Clipping(0, np.zeros(n_samples, dtype=bool), 0.0)
+    acc_clipped = clipping(acc_m_s2, "acc", held=acc_held) if not acc_problems else none
+    gyr_clipped = clipping(gyr_rad_s, "gyr", held=gyr_held) if not gyr_problems else none
+    for quantity, saturated, clipped, found, limit, unit, per_unit in (
+        ("accelerometer", acc_saturated, acc_clipped, acc_problems, MAX_SATURATED_FRACTION, "g",
+         STANDARD_GRAVITY_M_S2),
+        ("gyroscope", gyr_saturated, gyr_clipped, gyr_problems, MAX_GYR_SATURATED_FRACTION, "deg/s", np.pi / 180),
+    ):
+        if found:
+            continue
+        count = int(saturated.sum())
+        if count / n_samples > limit:
+            found.append(
+                f"sensor {sensor_id!r}: {quantity} saturated in {count} of {n_samples} samples "
+                f"({count / n_samples:.2%} > {limit:.0%} allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x "
+                "declared range)"
+            )
+            continue
+        lost = int(np.count_nonzero(saturated | clipped.samples))
+        if lost / n_samples > limit:
+            found.append(
+                f"sensor {sensor_id!r}: {quantity} clipped: {clipped.runs} run(s) of {CLIP_MIN_RUN_SAMPLES} or more "
+                f"samples at one extreme value (up to {clipped.level / per_unit:.4g} {unit}, below the declared "
+                f"range), saturated or clipped in {lost} of {n_samples} samples ({lost / n_samples:.2%} > "
+                f"{limit:.0%} allowed); the device's range is lower than declared?"
+            )
+
+    unit = (gyr_unit_check(acc_m_s2, gyr_rad_s, sampling_rate_hz) if valid
+            else GyrUnitCheck("no verdict", None, {}, 0, "not checked (the sensor has another problem)"))
+    if unit.wrong:
+        otherwise = "reads 57.3 times too little" if unit.verdict == "x57.3" else "reads 57.3 times too much"
+        looks = {("deg/s", "x57.3"): "looks like rad/s", ("rad/s", "/57.3"): "looks like deg/s"}.get(
+            (gyr_unit, unit.verdict), otherwise)
+        gyr_problems.append(
+            f"{gyr_owner} ({gyr_group}): gyr_unit is {gyr_unit!r} but the data {looks}: between "
+            f"{unit.pairs} pair(s) of still moments the accelerometer's tilt changes by {UNIT_MIN_TILT_DEG:g} deg or "
+            f"more, and the gyroscope integrated as {gyr_unit} turns {unit.ratio:.3g} times as far (median tilt error "
+            f"{unit.errors_deg['declared']:.3g} deg; {unit.errors_deg[unit.verdict]:.3g} deg when scaled "
+            f"{unit.verdict})"
+        )
+
+    row = {
+        "sensor_id": sensor_id,
+        "acc_clipped_runs": acc_clipped.runs,
+        "acc_clipped_samples": int(acc_clipped.samples.sum()),
+        "gyr_clipped_runs": gyr_clipped.runs,
+        "gyr_clipped_samples": int(gyr_clipped.samples.sum()),
+        "gyr_unit_verdict": unit.verdict,
+        "gyr_unit_ratio": unit.ratio,
+        "gyr_unit_error_deg": unit.errors_deg.get("declared"),
+        "gyr_unit_pairs": unit.pairs,
+        "gyr_unit_note": unit.note,
+        "dropped_gaps": gaps.gaps,
+        "dropped_samples": gaps.missing_samples,
+        "longest_gap_s": gaps.longest_s,
+        "flagged": bool(acc_clipped.runs or gyr_clipped.runs or gaps.gaps),
+    }
+    return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
