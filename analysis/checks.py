@@ -16,8 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from analysis.errors import AnalysisError, InputError
+from analysis.frames import parse_axis
 
 __all__ = [
+    "axis",
     "imu_samples",
     "fixed_shape",
     "non_negative_int",
@@ -104,7 +106,38 @@ def _as_float_array(data: object, name: str, error: type[AnalysisError]) -> np.n
     try:
         return np.asarray(data, dtype=float)
     except (TypeError, ValueError) as exc:
+        if "inhomogeneous" in str(exc):
+            raise error(f"{name}: not an array: its rows have different lengths (a ragged nested sequence)") from None
         raise error(f"{name}: not a numeric array ({exc})") from None
+
+
+def axis(value: object, name: str, *, error: type[AnalysisError] = InputError) -> np.ndarray:
+    """A direction in the sensor frame: an axis as ``sensors.csv`` writes it, or a 3-vector.
+
+    Parameters
+    ----------
+    value : str or array_like
+        ``"+y"``, ``"-z"``, ``"x"`` ... (:func:`analysis.frames.parse_axis`), or a finite non-zero
+        3-vector.
+    name : str
+        The argument's name, used in the message.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    numpy.ndarray
+        The vector (3,), float64 (a unit vector for an axis name; a given vector is not normalised).
+    """
+    if isinstance(value, str):
+        try:
+            return parse_axis(value)
+        except ValueError:
+            raise error(f"{name}: {value!r} is neither an axis ('+x', '-y', 'z', ...) nor a 3-vector") from None
+    array = _as_float_array(value, name, error)
+    if array.shape != (3,) or not np.all(np.isfinite(array)) or not np.any(array):
+        raise error(f"{name} must be an axis ('+x', '-y', 'z', ...) or a finite non-zero 3-vector, got {value!r}")
+    return array
 
 
 def _enough_finite_samples(array: np.ndarray, name: str, min_samples: int, error: type[AnalysisError]) -> np.ndarray:

@@ -440,7 +440,11 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
     """One axis holding one value for a long run while another axis of the instrument moves.
 
     A held run at the channel's extreme that could be a range limit is clipping
-    (:func:`clipping`), not a flat line.
+    (:func:`clipping`), not a flat line.  A run of exact zeros is not judged: an axis exactly
+    perpendicular to a noise-free planar motion reads exactly 0 (synthetic data, e.g. a rigid
+    segment swinging about a sensor axis), while a real axis has noise and bias (no recording of
+    any data set holds an exact 0 while another axis moves); so a channel dead *at exactly 0* is
+    not caught here.
 
     Parameters
     ----------
@@ -466,7 +470,8 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
     moving = FLATLINE_MIN_OTHER_RANGE_M_S2 if quantity == "acc" else FLATLINE_MIN_OTHER_RANGE_RAD_S
     unit = "m/s^2" if quantity == "acc" else "rad/s"
     found, extreme = _held_runs(values, FLATLINE_MIN_SAMPLES, quantity) if held is None else held
-    long_enough = (found[:, 2] - found[:, 1] >= FLATLINE_MIN_SAMPLES) & ~extreme
+    exact_zero = values[found[:, 1], found[:, 0]] == 0.0
+    long_enough = (found[:, 2] - found[:, 1] >= FLATLINE_MIN_SAMPLES) & ~extreme & ~exact_zero
     longest: dict[int, tuple[int, int, float]] = {}
     for axis, start, stop in found[long_enough]:  # per run, not per sample
         others = [other for other in range(values.shape[1]) if other != axis]

@@ -26,7 +26,7 @@ def test_vectors_accepts_and_refuses():
     bad[4, 0] = np.inf
     with pytest.raises(CalibrationError, match=r"gyr: 2 samples with NaN or infinite values \(first at row 3\)"):
         checks.vectors(bad, "gyr", error=CalibrationError)
-    with pytest.raises(InputError, match="not a numeric array"):
+    with pytest.raises(InputError, match="ragged: not an array: its rows have different lengths"):
         checks.vectors([[1, 2, 3], [1, 2]], "ragged")
     with pytest.raises(InputError, match="not a numeric array"):
         checks.vectors([["a", "b", "c"]], "text")

@@ -55,7 +55,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from analysis import checks
+from analysis import checks, faults
 from analysis.errors import CalibrationError, InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
 
@@ -564,6 +564,8 @@ class CalibrationOptions:
         CalibrationOptions
             A new options object.
         """
+        if options is not None and not isinstance(options, cls):
+            raise InputError(f"options must be a {cls.__name__} or None, got {type(options).__name__}")
         base = cls() if options is None else options
         unknown = sorted(set(overrides) - {f.name for f in fields(cls)})
         if unknown:
@@ -572,7 +574,10 @@ class CalibrationOptions:
 
 
 def _unit_vertical(vertical) -> np.ndarray:
-    array = np.asarray(vertical, dtype=float)
+    try:
+        array = np.asarray(vertical, dtype=float)
+    except (TypeError, ValueError):
+        array = np.zeros(0)
     if array.shape != (3,) or not np.all(np.isfinite(array)) or np.linalg.norm(array) == 0:
         raise CalibrationError(f"vertical must be a finite non-zero 3-vector, got {vertical!r}")
     return _unit(array)
@@ -637,15 +642,14 @@ def _normal_vertical_angle_deg(normal: np.ndarray, vertical: np.ndarray) -> floa
 
 
 def _orient_by_hint(normal: np.ndarray, right_axis) -> np.ndarray:
-    """The sign of eq. 3 from a right-axis hint (a 3-vector pointing roughly right)."""
-    hint = np.asarray(right_axis, dtype=float)
-    if hint.shape != (3,) or not np.all(np.isfinite(hint)) or np.linalg.norm(hint) == 0:
-        raise CalibrationError(f"right_axis must be a finite non-zero 3-vector, got {right_axis!r}")
+    """The sign of eq. 3 from a right-axis hint (an axis such as ``"+y"`` or a 3-vector pointing roughly right)."""
+    hint = checks.axis(right_axis, "right_axis", error=CalibrationError)
     cos_hint = float(np.dot(normal, _unit(hint)))
     hint_angle = float(np.degrees(np.arccos(min(abs(cos_hint), 1.0))))
     if hint_angle > MAX_HINT_ANGLE_DEG:
         raise CalibrationError(
-            f"right_axis {hint.tolist()} is {hint_angle:.1f} deg from the plane normal "
+            f"right_axis {right_axis if isinstance(right_axis, str) else hint.tolist()} is {hint_angle:.1f} deg "
+            "from the plane normal "
             f"(at most {MAX_HINT_ANGLE_DEG:g} accepted); the sign of the medial-lateral "
             "axis is ambiguous"
         )
@@ -700,6 +704,19 @@ def _refuse_unless_requirements(calibration: Calibration) -> None:
     )
 
 
+def _check_finite_moments(moments: MotionMoments) -> None:
+    """Refuse moments with infinite or NaN sums (samples beyond any IMU's range overflow them)."""
+    parts = [("acc_second_moment", moments.acc_second_moment), ("gyr_second_moment", moments.gyr_second_moment),
+             ("acc_sum", moments.acc_sum), ("gyr_third_moment", moments.gyr_third_moment)]
+    bad = [name for name, value in parts if value is not None and not np.all(np.isfinite(value))]
+    if bad:
+        raise CalibrationError(
+            f"motion: the moments' {', '.join(bad)} hold infinite or NaN values (samples far beyond any IMU's range "
+            f"overflow them: |acc| over {faults.MAX_PHYSICAL_ACC_G:g} g or |gyr| over {faults.MAX_PHYSICAL_GYR_DPS:g} "
+            "deg/s is not a measurement)"
+        )
+
+
 def calibrate_from_moments(
     vertical,
     moments: MotionMoments | Sequence[MotionMoments],
@@ -745,7 +762,17 @@ def calibrate_from_moments(
     opts = CalibrationOptions.resolve(options, option_overrides)
     vertical = _unit_vertical(vertical)
     if not isinstance(moments, MotionMoments):
+        if isinstance(moments, (str, bytes)) or not isinstance(moments, Iterable):
+            raise CalibrationError(f"moments must be MotionMoments or a sequence of them, got {type(moments).__name__}")
+        moments = list(moments)
+        wrong = [index for index, item in enumerate(moments) if not isinstance(item, MotionMoments)]
+        if wrong:
+            raise CalibrationError(
+                f"moments[{wrong[0]}] is a {type(moments[wrong[0]]).__name__}, not MotionMoments "
+                "(reduce each repetition with reduce_repetition)"
+            )
         moments = combine(moments)
+    _check_finite_moments(moments)
     if moments.n_samples < opts.min_motion_samples:
         raise CalibrationError(
             f"motion: {moments.n_samples} samples, fewer than the {opts.min_motion_samples} needed"
@@ -821,14 +848,42 @@ def _apply_sign_rule(rule: str, normal: np.ndarray, vertical: np.ndarray, moment
     return normal, float(confidence)
 
 
-def _repetitions(data, name: str) -> list[np.ndarray]:
-    """One (M, 3) array, or a sequence of them, as a list of float arrays."""
+def _ndim(item) -> int | None:
+    """``np.ndim`` of an item, ``None`` when it is not an array (ragged, not numeric)."""
+    try:
+        return int(np.ndim(item))
+    except (TypeError, ValueError):
+        return None
+
+
+def _repetitions(data, name: str) -> list[tuple[str, np.ndarray]]:
+    """``motion_acc`` or ``motion_gyr`` as ``(label, (M, 3) array)`` per repetition, validated.
+
+    One (M, 3) array (or a list of M rows of 3 values) is one repetition; an (R, M, 3) array or a
+    list or tuple of (M, 3) arrays holds R repetitions.  Each is checked (:func:`analysis.checks.vectors`:
+    shape, numbers, finite) and named in messages: ``motion_acc`` alone, ``motion_acc[1]`` in a sequence.
+    """
     if isinstance(data, (list, tuple)):
         if not data:
             raise CalibrationError(f"{name}: no repetitions given")
-        if all(np.ndim(item) == 2 for item in data):
-            return [np.asarray(item, dtype=float) for item in data]
-    return [np.asarray(data, dtype=float)]
+        dims = [_ndim(item) for item in data]
+        if all(dim == 1 for dim in dims) or all(dim == 0 for dim in dims):  # rows of one repetition
+            return [(name, checks.vectors(data, name, error=CalibrationError))]
+        return [(f"{name}[{index}]", checks.vectors(item, f"{name}[{index}]", error=CalibrationError))
+                for index, item in enumerate(data)]
+    if _ndim(data) == 3:  # an (R, M, 3) array
+        return [(f"{name}[{index}]", checks.vectors(item, f"{name}[{index}]", error=CalibrationError))
+                for index, item in enumerate(data)]
+    return [(name, checks.vectors(data, name, error=CalibrationError))]
+
+
+def _fault_problems(static: np.ndarray, acc_reps: list, gyr_reps: list) -> list[str]:
+    """The signal checks of :func:`analysis.faults.array_problems` on every input of :func:`calibrate`."""
+    problems = faults.array_problems(static, None, "static_acc", "")
+    for (acc_label, acc), gyr in zip(acc_reps, gyr_reps):
+        gyr_label, gyr_array = gyr if gyr is not None else ("", None)
+        problems += faults.array_problems(acc, gyr_array, acc_label, gyr_label)
+    return problems
 
 
 def calibrate(
@@ -848,14 +903,17 @@ def calibrate(
     static_acc
         (N, 3) specific force in the sensor frame during quiet stance, m/s^2.
     motion_acc
-        (M, 3) specific force during the calibration motion, m/s^2, or a sequence of such
-        arrays, one per repetition (already trimmed, see :mod:`analysis.method.segmentation`).
+        (M, 3) specific force during the calibration motion, m/s^2, or the repetitions: a list or
+        tuple of (M_k, 3) arrays or an (R, M, 3) array (already trimmed, see
+        :mod:`analysis.method.segmentation`).
     right_axis
-        Optional 3-vector in the sensor frame that points roughly to the subject's right;
-        it fixes the sign of the medial-lateral axis.
+        Optional sensor axis that points roughly to the subject's right, as ``sensors.csv`` writes
+        it (``"+y"``, ``"-z"``, ``"x"``) or as a 3-vector; it fixes the sign of the medial-lateral
+        axis.
     motion_gyr
-        Optional angular velocity (rad/s) matching ``motion_acc`` (same structure), used
-        only to judge the pitch and range-of-motion requirements.
+        Optional angular velocity (rad/s) with the structure of ``motion_acc`` (one array, or one
+        (M'_k, 3) array per repetition), used to judge the pitch and range-of-motion requirements
+        and in the signal checks.
     sampling_rate_hz
         Sampling rate of ``motion_gyr``; needed to judge the range of motion from it.
     options : CalibrationOptions, optional
@@ -872,10 +930,22 @@ def calibrate(
     Raises
     ------
     CalibrationError
-        On degenerate or invalid input (see :func:`calibrate_from_moments`).
+        On invalid input, naming the argument and repetition (``motion_acc[1]``): not an (M, 3)
+        array of finite numbers, rows of different lengths, ``motion_gyr`` with another number of
+        repetitions than ``motion_acc``, a right axis that is neither an axis name nor a non-zero 3-vector, a
+        sampling rate that is not a positive number; on the signal checks of
+        :func:`analysis.faults.array_problems` ("before every calibration": magnitudes beyond any
+        IMU, a stuck accelerometer or gyroscope, a flat-lined axis); and on degenerate data (see
+        :func:`calibrate_from_moments`).
+    InputError
+        ``options`` that is not a :class:`CalibrationOptions`, or an unknown or invalid option.
     """
     opts = CalibrationOptions.resolve(options, option_overrides)
-    vertical = estimate_vertical(static_acc, estimator=opts.static_estimator, min_samples=opts.min_static_samples)
+    if sampling_rate_hz is not None:
+        sampling_rate_hz = checks.sampling_rate(sampling_rate_hz, error=CalibrationError)
+    if right_axis is not None:
+        checks.axis(right_axis, "right_axis", error=CalibrationError)  # before any work
+    static = checks.vectors(static_acc, "static_acc", min_samples=opts.min_static_samples, error=CalibrationError)
     acc_reps = _repetitions(motion_acc, "motion_acc")
     if motion_gyr is None:
         gyr_reps = [None] * len(acc_reps)
@@ -883,10 +953,15 @@ def calibrate(
         gyr_reps = _repetitions(motion_gyr, "motion_gyr")
         if len(gyr_reps) != len(acc_reps):
             raise CalibrationError(
-                f"motion_gyr has {len(gyr_reps)} repetitions, motion_acc {len(acc_reps)}"
+                f"motion_gyr has {len(gyr_reps)} repetition(s), motion_acc {len(acc_reps)}: the gyroscope must "
+                "have the accelerometer's structure (one array, or one per repetition)"
             )
+    problems = _fault_problems(static, acc_reps, gyr_reps)
+    if problems:
+        raise CalibrationError("; ".join(problems))
+    vertical = estimate_vertical(static, estimator=opts.static_estimator, min_samples=opts.min_static_samples)
     moments = [
-        reduce_repetition(acc, gyr, sampling_rate_hz=sampling_rate_hz)
-        for acc, gyr in zip(acc_reps, gyr_reps)
+        reduce_repetition(acc, None if gyr is None else gyr[1], sampling_rate_hz=sampling_rate_hz)
+        for (_, acc), gyr in zip(acc_reps, gyr_reps)
     ]
     return calibrate_from_moments(vertical, moments, right_axis=right_axis, options=opts)
