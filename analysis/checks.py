@@ -104,6 +104,12 @@ def non_negative_int(value: int, name: str, *, error: type[AnalysisError] = Inpu
 
 def _as_float_array(data: object, name: str, error: type[AnalysisError]) -> np.ndarray:
     try:
+        complex_values = bool(np.iscomplexobj(data))
+    except (TypeError, ValueError, AttributeError):  # not array-like: the conversion below says why
+        complex_values = False
+    if complex_values:
+        raise error(f"{name}: complex values; real numbers are expected")
+    try:
         return np.asarray(data, dtype=float)
     except (TypeError, ValueError) as exc:
         if "inhomogeneous" in str(exc):
@@ -134,7 +140,10 @@ def axis(value: object, name: str, *, error: type[AnalysisError] = InputError) -
             return parse_axis(value)
         except ValueError:
             raise error(f"{name}: {value!r} is neither an axis ('+x', '-y', 'z', ...) nor a 3-vector") from None
-    array = _as_float_array(value, name, error)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        array = np.zeros(0)
     if array.shape != (3,) or not np.all(np.isfinite(array)) or not np.any(array):
         raise error(f"{name} must be an axis ('+x', '-y', 'z', ...) or a finite non-zero 3-vector, got {value!r}")
     return array

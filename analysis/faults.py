@@ -405,7 +405,7 @@ def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str)
     value = ", ".join(f"{v:.6g}" for v in gyr[0])
     return [
         f"{owner} ({group}): gyroscope stuck: every one of the {gyr.shape[0]} samples is "
-        f"({value}) while the accelerometer's direction moves by {tilt:.3g} deg (more than "
+        f"({value}) while the accelerometer's direction moves up to {tilt:.3g} deg from its mean (more than "
         f"{STUCK_GYR_MIN_TILT_DEG:g}); the sensor turned, so this output is frozen, not a measurement"
     ]
 

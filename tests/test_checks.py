@@ -109,3 +109,23 @@ def test_imu_samples_pairs_two_sensors_of_equal_length():
         checks.imu_samples(np.zeros((4, 3)), np.zeros((5, 3)))
     with pytest.raises(InputError, match="acc: 1 samples, fewer than the 2 needed"):
         checks.imu_samples(np.zeros((1, 3)), np.zeros((1, 3)))
+
+
+def test_axis_accepts_sensors_csv_names_and_vectors():
+    np.testing.assert_array_equal(checks.axis("+y", "right_axis"), [0.0, 1.0, 0.0])
+    np.testing.assert_array_equal(checks.axis("-z", "right_axis"), [0.0, 0.0, -1.0])
+    np.testing.assert_array_equal(checks.axis(" X ", "right_axis"), [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(checks.axis(np.str_("-x"), "right_axis"), [-1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(checks.axis([0, 2, 0], "right_axis"), [0.0, 2.0, 0.0])  # not normalised
+    with pytest.raises(InputError, match=r"right_axis: '\+w' is neither an axis"):
+        checks.axis("+w", "right_axis")
+    for bad in ([0, 0, 0], [1, 0], [np.inf, 0, 0], None, {"y": 1}):
+        with pytest.raises(CalibrationError, match="right_axis must be an axis"):
+            checks.axis(bad, "right_axis", error=CalibrationError)
+
+
+def test_complex_and_ragged_arrays_are_named():
+    with pytest.raises(InputError, match="acc: complex values"):
+        checks.vectors(np.ones((4, 3)) * 1j, "acc")
+    with pytest.raises(InputError, match="acc: not an array: its rows have different lengths"):
+        checks.vectors([[1, 2, 3], [1, 2, 3], [4]], "acc")
