@@ -56,14 +56,18 @@ ascent; Mobilise-D 3 lower-back recordings).
 * ``time_s``: every data set steps by exactly one sample period (max step 1.000 periods).
 * Gyroscope unit (still moments of :data:`UNIT_STILL_BLOCK_S`, accelerometer SD at most
   :data:`UNIT_STILL_MAX_SD_G`, pairs of consecutive still moments whose tilt changed by
-  :data:`UNIT_MIN_TILT_DEG` or more within :data:`UNIT_MAX_GAP_S`): with the declared unit the
-  gyroscope predicts the accelerometer's tilt change to within a median 1.8 deg on every
-  simulated recording that has such pairs (227 of 2790 sensor recordings of the default study,
-  the box study's rotations to 2.2 deg) and 3.5 deg on the Mobilise-D recordings with
-  sit-to-stand (2 of 3); read 57.3 times larger or smaller the error is at least 3.7 deg
-  (noise-free sagittal) and typically 20-60 deg; the ratio of the gyroscope's tilt change to the
-  accelerometer's is 0.95-1.20.  OpenSense, gaitmap and the Mobilise-D straight walk have no
-  still moments at different tilts: no verdict.
+  :data:`UNIT_MIN_TILT_DEG` or more within :data:`UNIT_MAX_GAP_S`): judged on 227 of the default
+  study's 2790 sensor recordings (the bows T1, T2 and the shank lift T4), every box tilt (B1) and
+  the 2 Mobilise-D daily-activity recordings.  With the declared unit the gyroscope predicts the
+  accelerometer's tilt to a median 1.8 deg (simulations; box 2.2 deg, Mobilise-D 3.4 deg); scaled
+  by 57.3 either way the error is at least 3.7 deg (noise-free sagittal) and typically 20-60 deg,
+  and on every one of these recordings both mix-ups are refused.  The ratio of the gyroscope's
+  tilt change to the accelerometer's is 0.95-1.20.  OpenSense, gaitmap and the Mobilise-D straight
+  walk have no still moments at different tilts: no verdict.
+* The ratio alone, over windows where the low-passed norm is near 1 g (the first design), is
+  not enough: on the right unit it ranged from 0.007 to 10 (pendulum swings keep the
+  accelerometer's direction along the limb, gait initiation tilts it without rotation), which
+  overlaps 1/57.3 and 57.3; hence the comparison between still moments.
 """
 
 from __future__ import annotations

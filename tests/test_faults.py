@@ -367,3 +367,14 @@ def test_recording_copies_keep_their_flags(tmp_path, tilted):
     copy = recording._fresh_copy()
     copy.faults.loc[0, "flagged"] = True
     assert not recording.faults.loc[0, "flagged"]
+
+
+def test_the_automatic_pipeline_runs_the_array_checks(tilted):
+    from analysis.errors import CalibrationError
+    from analysis.method.auto import find_candidates
+
+    acc, gyr = (a.copy() for a in tilted)
+    assert find_candidates(acc, gyr, FS, recording="T1").recording == "T1"
+    acc[250:250 + faults.FLATLINE_MIN_SAMPLES, 1] = acc[250, 1]
+    with pytest.raises(CalibrationError, match=r"T1: acc \(axis y\): flat-lined"):
+        find_candidates(acc, gyr, FS, recording="T1")

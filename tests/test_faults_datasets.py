@@ -111,7 +111,12 @@ def sensor_figures(study_dir: Path) -> Iterator[dict]:
             acc_runs = _runs(acc, "acc", sensors.loc[sensor_id, "acc_range_g"])
             gyr_runs = _runs(gyr, "gyr", sensors.loc[sensor_id, "gyr_range_dps"])
             unit = faults.gyr_unit_check(acc, gyr, recording.sampling_rate_hz)
+            caught = 0  # how many of the two deg/s <-> rad/s mix-ups the check refuses on this recording
+            if unit.verdict == "consistent":
+                caught = sum(faults.gyr_unit_check(acc, gyr * scale, recording.sampling_rate_hz).wrong
+                             for scale in (np.pi / 180.0, 180.0 / np.pi))
             yield {
+                "test": recording.test, "mix_ups_refused": caught,
                 "recording": recording.file.name, "sensor_id": sensor_id,
                 "max_acc_g": float(np.abs(acc).max() / STANDARD_GRAVITY_M_S2),
                 "max_gyr_dps": float(np.rad2deg(np.abs(gyr)).max()),
@@ -141,6 +146,8 @@ def summary(studies: dict[str, Path]) -> pd.DataFrame:
             "longest extreme run": frame["longest_extreme_run_below_range"].max(),
             "clipping runs": frame["clip_runs"].sum(), "max step (periods)": frame["max_step_periods"].max(),
             "unit verdicts": f"{len(judged)} ({', '.join(sorted(set(judged['verdict'])))})" if len(judged) else "0",
+            "judged tests": " ".join(f"{t}:{n}" for t, n in judged["test"].value_counts().sort_index().items()),
+            "mix-ups refused": f"{int(judged['mix_ups_refused'].sum())}/{2 * len(judged)}",
             "max error declared (deg)": judged["error_declared_deg"].max(),
             "min error other (deg)": judged["error_other_deg"].min(),
             "ratio": (f"{judged['ratio'].min():.3f}-{judged['ratio'].max():.3f}" if len(judged) else ""),
@@ -156,6 +163,7 @@ def summary(studies: dict[str, Path]) -> pd.DataFrame:
 def _no_false_alarm(frame: pd.DataFrame) -> None:
     assert (frame["verdict"].isin(["consistent", "no verdict"])).all()
     judged = frame[frame["verdict"] == "consistent"]
+    assert (judged["mix_ups_refused"] == 2).all()  # and the check would catch both mix-ups there
     # the margins the thresholds rely on (module notes of analysis.faults)
     assert (faults.UNIT_CLEAR_FACTOR * judged["error_declared_deg"] <= judged["error_other_deg"]).all()
     assert (frame["longest_extreme_run_below_range"] < faults.CLIP_MIN_RUN_SAMPLES).all()

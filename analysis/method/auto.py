@@ -120,7 +120,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from analysis import checks
+from analysis import checks, faults
 from analysis.errors import CalibrationError, InputError
 from analysis.method.bouts import (
     QUIET_MAX_TILT_DEG,
@@ -499,9 +499,15 @@ def find_candidates(acc, gyr, sampling_rate_hz: float, *, recording: str = "reco
     ------
     InputError
         Bad arrays or sampling rate, a bout or stride outside the recording.
+    CalibrationError
+        The signal checks of :func:`analysis.faults.array_problems` (magnitudes beyond any IMU, a
+        stuck accelerometer or gyroscope, a flat-lined axis), as before every calibration.
     """
     acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
+    problems = faults.array_problems(acc, gyr, f"{recording}: acc", f"{recording}: gyr")
+    if problems:
+        raise CalibrationError("; ".join(problems))
     n = len(acc)
     windows = [] if strides is None else [(int(a), int(b)) for a, b in strides]
     for start, stop in windows:
