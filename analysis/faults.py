@@ -65,7 +65,7 @@ ascent; Mobilise-D 3 lower-back recordings).
   tilt change to the accelerometer's is 0.95-1.20.  OpenSense, gaitmap and the Mobilise-D straight
   walk have no still moments at different tilts: no verdict.
 * The ratio alone, over windows where the low-passed norm is near 1 g (the first design), is
-  not enough: on the right unit it ranged from 0.007 to 10 (pendulum swings keep the
+  not enough: on the right unit it ranged from 0.003 to 10 depending on the windowing (pendulum swings keep the
   accelerometer's direction along the limb, gait initiation tilts it without rotation), which
   overlaps 1/57.3 and 57.3; hence the comparison between still moments.
 """
@@ -881,11 +881,13 @@ def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float) ->
                             f"(largest {tilt.max():.3g} deg)")
     start, stop = centres[judged], centres[judged + 1]
     before, after = directions[judged], directions[judged + 1]
+    first, last = int(start.min()), int(stop.max()) + 1  # integrate only what the pairs span
+    scales = np.array(list(_UNIT_SCALES.values()))
+    attitudes = attitude_quaternions(gyr[first:last] * scales[:, None, None], sampling_rate_hz)  # all scales at once
     errors, predicted_tilt = {}, {}
-    for name, scale in _UNIT_SCALES.items():  # three hypotheses, each one vectorised pass
-        attitude = Rotation.from_quat(attitude_quaternions(gyr * scale, sampling_rate_hz))
-        relative = attitude[start].inv() * attitude[stop]
-        predicted = relative.inv().apply(before)
+    for name, attitude in zip(_UNIT_SCALES, attitudes):  # three hypotheses
+        rotations = Rotation.from_quat(attitude)
+        predicted = (rotations[start - first].inv() * rotations[stop - first]).inv().apply(before)
         errors[name] = float(np.median(_angles_deg(predicted, after)))
         predicted_tilt[name] = float(np.sum(_angles_deg(before, predicted)))
     ratio = predicted_tilt["declared"] / float(np.sum(tilt[judged]))

@@ -86,15 +86,15 @@ def format_axis(vector: np.ndarray) -> str:
 
 
 def _quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Row-wise Hamilton product ``p q`` of scalar-last quaternions (the rotation ``q``, then ``p``)."""
-    px, py, pz, pw = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
-    qx, qy, qz, qw = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.column_stack((
+    """Element-wise Hamilton product ``p q`` of scalar-last quaternions (the rotation ``q``, then ``p``)."""
+    px, py, pz, pw = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    qx, qy, qz, qw = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack((
         pw * qx + px * qw + py * qz - pz * qy,
         pw * qy - px * qz + py * qw + pz * qx,
         pw * qz + px * qy - py * qx + pz * qw,
         pw * qw - px * qx - py * qy - pz * qz,
-    ))
+    ), axis=-1)
 
 
 def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.ndarray:
@@ -110,27 +110,28 @@ def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.n
     Parameters
     ----------
     gyr_rad_s : numpy.ndarray
-        (N, 3) angular velocity, sensor frame, rad/s (finite; not checked here).
+        (N, 3) angular velocity, sensor frame, rad/s (finite; not checked here); or (..., N, 3),
+        several recordings of equal length integrated at once.
     sampling_rate_hz : float
         Sampling rate, Hz.
 
     Returns
     -------
     numpy.ndarray
-        (N, 4) unit quaternions ``(x, y, z, w)``, the order :class:`scipy.spatial.transform.Rotation`
-        uses.
+        (N, 4) (or (..., N, 4)) unit quaternions ``(x, y, z, w)``, the order
+        :class:`scipy.spatial.transform.Rotation` uses.
     """
-    n = gyr_rad_s.shape[0]
-    steps = np.zeros((n, 4))
-    steps[:, 3] = 1.0
+    n = gyr_rad_s.shape[-2]
+    steps = np.zeros(gyr_rad_s.shape[:-1] + (4,))
+    steps[..., 3] = 1.0
     if n > 1:
-        rotation = 0.5 * (gyr_rad_s[:-1] + gyr_rad_s[1:]) / sampling_rate_hz  # rotation vector per step
-        angle = np.linalg.norm(rotation, axis=1)
+        rotation = 0.5 * (gyr_rad_s[..., :-1, :] + gyr_rad_s[..., 1:, :]) / sampling_rate_hz  # per step
+        angle = np.linalg.norm(rotation, axis=-1)
         scale = 0.5 * np.sinc(angle / (2.0 * np.pi))  # sin(angle / 2) / angle, finite at 0
-        steps[1:, :3] = rotation * scale[:, None]
-        steps[1:, 3] = np.cos(0.5 * angle)
+        steps[..., 1:, :3] = rotation * scale[..., None]
+        steps[..., 1:, 3] = np.cos(0.5 * angle)
     offset = 1
     while offset < n:  # log2(N) passes: steps[i] becomes the product of steps[i - 2 offset + 1 .. i]
-        steps[offset:] = _quaternion_product(steps[:-offset], steps[offset:])
+        steps[..., offset:, :] = _quaternion_product(steps[..., :-offset, :], steps[..., offset:, :])
         offset *= 2
-    return steps / np.linalg.norm(steps, axis=1)[:, None]
+    return steps / np.linalg.norm(steps, axis=-1)[..., None]

@@ -79,7 +79,7 @@ def every_study(root: Path) -> dict[str, Path]:
 def _runs(values: np.ndarray, quantity: str, full_scale: float) -> dict[str, int]:
     """Longest runs of one repeated value of any channel of one instrument (SI units; range in g or deg/s).
 
-    ``any``: of all runs; ``moving``: not at an extreme, while another axis moves (what
+    ``any``: of all runs; ``moving``: of 3 samples or more, not at an extreme, while another axis moves (what
     :func:`analysis.faults.flatline_problems` judges, without its length limit); ``extreme``: at the
     channel's extreme with a magnitude that can be a range limit, below the declared range (what
     :func:`analysis.faults.clipping` counts beyond saturation).
@@ -87,8 +87,10 @@ def _runs(values: np.ndarray, quantity: str, full_scale: float) -> dict[str, int
     held, extreme = faults._held_runs(values, 2, quantity)
     lengths = held[:, 2] - held[:, 1]
     moving = (faults.FLATLINE_MIN_OTHER_RANGE_M_S2 if quantity == "acc" else faults.FLATLINE_MIN_OTHER_RANGE_RAD_S)
-    spreads = np.array([np.ptp(values[start:stop][:, [a for a in range(3) if a != axis]], axis=0).max()
-                        for axis, start, stop in held]) if len(held) else np.zeros(0)
+    spreads = np.zeros(len(held))
+    for index in np.flatnonzero(lengths >= 3):  # per run of 3 or more samples (few), not per sample
+        axis, start, stop = held[index]
+        spreads[index] = np.ptp(values[start:stop][:, [a for a in range(3) if a != axis]], axis=0).max()
     per_unit = STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.pi / 180.0
     level = np.abs(values[held[:, 1], held[:, 0]]) / per_unit if len(held) else np.zeros(0)
     below = extreme & (level < faults.SATURATION_LEVEL_FRACTION * full_scale)
