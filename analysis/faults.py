@@ -47,9 +47,10 @@ ascent; Mobilise-D 3 lower-back recordings).
 
 * Largest magnitudes anywhere: 16.1 g (gaitmap feet, heel strike) and 796 deg/s (gaitmap feet).
 * Longest run of one repeated value of any channel: 2 samples in the real data (OpenSense,
-  gaitmap acc) and 3 (Mobilise-D gyr), 6 in the noisy simulations (16-bit quantisation at rest).
-  In the noise-free simulations channels hold for whole still phases (up to 2000 samples), but
-  the other axes then vary by round-off only (at most 8e-15 m/s^2 or rad/s).
+  gaitmap acc) and 3 (Mobilise-D gyr), 6 in the noisy simulations (16-bit quantisation at rest;
+  runs at the 400 deg/s clipping level aside), at most 4 while another axis of the instrument
+  moves.  In the noise-free simulations channels hold for whole still phases (up to 2000
+  samples), but the other axes then vary by round-off only (at most 8e-15 m/s^2 or rad/s).
 * Runs at the channel's extreme with ``|value|`` of at least 2 g or 125 deg/s: at most 2 samples
   below the declared range (default simulation), none in the real data; the simulated gyroscopes
   clip at their 400 deg/s range for up to 16 samples (feet in walking), which is real clipping.
@@ -65,9 +66,11 @@ ascent; Mobilise-D 3 lower-back recordings).
   tilt change to the accelerometer's is 0.95-1.20.  OpenSense, gaitmap and the Mobilise-D straight
   walk have no still moments at different tilts: no verdict.
 * The ratio alone, over windows where the low-passed norm is near 1 g (the first design), is
-  not enough: on the right unit it ranged from 0.003 to 10 depending on the windowing (pendulum swings keep the
-  accelerometer's direction along the limb, gait initiation tilts it without rotation), which
-  overlaps 1/57.3 and 57.3; hence the comparison between still moments.
+  not enough: on the right unit it ranged from 0.003 to 10 depending on the windowing (pendulum
+  swings keep the accelerometer's direction along the limb, gait initiation tilts it without
+  rotation), which overlaps 1/57.3 and 57.3; hence the comparison between still moments.  Read
+  57.3 times too large, the integrated rotation wraps around, so the ratio is then not 57.3 (6.7
+  in the tests): the decision is the tilt error, the ratio is reported.
 """
 
 from __future__ import annotations
