@@ -708,6 +708,17 @@ def _check_finite_moments(moments: MotionMoments) -> None:
     """Refuse moments with infinite or NaN sums (samples beyond any IMU's range overflow them)."""
     parts = [("acc_second_moment", moments.acc_second_moment), ("gyr_second_moment", moments.gyr_second_moment),
              ("acc_sum", moments.acc_sum), ("gyr_third_moment", moments.gyr_third_moment)]
+    # fast path (this runs for every subset of the convergence analyses): an overflow or NaN shows on
+    # the diagonals, since |S_ij| <= sqrt(S_ii S_jj) for second moments and the largest component's
+    # cube is on the third moment's diagonal
+    total = moments.acc_second_moment.trace() + (0.0 if moments.acc_sum is None else moments.acc_sum.sum())
+    if moments.gyr_second_moment is not None:
+        total += moments.gyr_second_moment.trace()
+    if moments.gyr_third_moment is not None:
+        third = moments.gyr_third_moment
+        total += abs(third[0, 0, 0]) + abs(third[1, 1, 1]) + abs(third[2, 2, 2])
+    if np.isfinite(total):
+        return
     bad = [name for name, value in parts if value is not None and not np.all(np.isfinite(value))]
     if bad:
         raise CalibrationError(
