@@ -24,7 +24,9 @@ implementation.  Design decisions:
   rest reads about +9.81 m/s^2 pointing *up*) and rad/s (gyroscope), using the
   conversion factors of :mod:`analysis.frames`.  Implausible magnitudes (data that looks
   like it is in another unit than declared, or that exceeds the declared range) are
-  errors; the thresholds are the module constants below.
+  errors; these and the other per-sensor signal checks (impossible, stuck, flat-lined,
+  clipped, the gyroscope unit from the data, dropped samples) live in :mod:`analysis.faults`
+  with their thresholds (flags in :attr:`Recording.faults`).
 * Saturation: a sample of a sensor is saturated if any axis reaches
   :data:`SATURATION_LEVEL_FRACTION` of the declared range.  Saturated samples are
   counted and flagged per sensor and recording (:attr:`Recording.saturation`); more than
