@@ -100,14 +100,15 @@ def test_attitude_turns_gravity_by_v_cross_omega():
     up_then = np.array([0.0, 0.0, 1.0])
     up_now = (attitude[0].inv() * attitude[-1]).inv().apply(up_then)
     np.testing.assert_allclose(up_now, [0.0, 1.0, 0.0], atol=1e-12)
-    # the same as the bout finder's integration (analysis.method.bouts, which it duplicates)
-    from analysis.method.bouts import _attitude_quaternions
-
+    # against the step-by-step product of scipy rotations (the definition, one sample at a time)
     rng = np.random.default_rng(3)
     rates = rng.normal(0.0, 2.0, (777, 3))
+    steps = Rotation.from_rotvec(0.5 * (rates[:-1] + rates[1:]) / FS)
+    sequential = [Rotation.identity()]
+    for step in steps:  # the reference: a loop over samples, in the test only
+        sequential.append(sequential[-1] * step)
     mine = Rotation.from_quat(attitude_quaternions(rates, FS))
-    theirs = Rotation.from_quat(_attitude_quaternions(rates, FS))
-    assert (mine.inv() * theirs).magnitude().max() < 1e-12
+    assert (mine.inv() * Rotation.concatenate(sequential)).magnitude().max() < 1e-11
 
 
 def test_attitude_follows_a_simulated_segment(tilted):

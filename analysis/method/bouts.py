@@ -95,6 +95,7 @@ from scipy.spatial.transform import Rotation
 
 from analysis import checks
 from analysis.errors import InputError
+from analysis.frames import attitude_quaternions
 from analysis.method.calibration import (
     MIN_PITCH_FRACTION,
     MIN_RANGE_OF_MOTION_DEG,
@@ -394,25 +395,6 @@ def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
 # --------------------------------------------------------------------------- attitude
 
 
-def _attitude_quaternions(gyr: np.ndarray, rate: float) -> np.ndarray:
-    """(N, 4) quaternions of ``C(t)`` (sensor frame at sample t -> frame at sample 0)."""
-    n = gyr.shape[0]
-    midpoint = 0.5 * (gyr[:-1] + gyr[1:])
-    steps = np.empty((n, 4))
-    steps[0] = (0.0, 0.0, 0.0, 1.0)
-    steps[1:] = Rotation.from_rotvec(midpoint / rate).as_quat()
-    # Inclusive parallel-prefix (Hillis-Steele) product: after the pass with offset k,
-    # steps[i] = Δ_{i-2k+1} ... Δ_i; composition is associative, so log2(N) vectorised
-    # passes give C(t) = Δ_1 Δ_2 ... Δ_t (scipy's ``p * q`` applies q first; it
-    # returns unit quaternions).
-    offset = 1
-    while offset < n:
-        composed = Rotation.from_quat(steps[:-offset]) * Rotation.from_quat(steps[offset:])
-        steps[offset:] = composed.as_quat()
-        offset *= 2
-    return steps
-
-
 def _rotate(rotation: Rotation, vectors: np.ndarray) -> np.ndarray:
     """``rotation.apply(vectors)``, also for read-only arrays (e.g. a loaded recording's).
 
@@ -450,7 +432,7 @@ def _motion(acc, gyr, sampling_rate_hz, vertical_window_s: float = VERTICAL_WIND
     acc, gyr = checks.imu_samples(acc, gyr)
     rate = checks.sampling_rate(sampling_rate_hz)
     vertical_window_s = checks.positive(vertical_window_s, "vertical_window_s")
-    quaternions = _attitude_quaternions(gyr, rate)
+    quaternions = attitude_quaternions(gyr, rate)
     force_ref = _rotate(Rotation.from_quat(quaternions), acc)
     down_ref = -_unit_rows(_moving_mean(force_ref, _samples(vertical_window_s, rate)))
     return _Motion(rate, acc, gyr, quaternions, force_ref, down_ref, vertical_window_s)
@@ -475,7 +457,7 @@ def attitude(gyr, sampling_rate_hz: float) -> Rotation:
         times the elapsed time; use relative rotations ``C(t1).inv() * C(t2)``.
     """
     gyr = checks.vectors(gyr, "gyr", min_samples=2)
-    return Rotation.from_quat(_attitude_quaternions(gyr, checks.sampling_rate(sampling_rate_hz)))
+    return Rotation.from_quat(attitude_quaternions(gyr, checks.sampling_rate(sampling_rate_hz)))
 
 
 def gravity_direction(
