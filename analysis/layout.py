@@ -34,22 +34,34 @@ implementation.  Design decisions:
   arrays are new float64 arrays marked read-only, so data cached in a :class:`Study`
   cannot be corrupted by a caller.
 * Every problem raises :class:`StudyError` with a message naming the file, the row
-  and/or column or sensor, and what is wrong.
+  and/or column or sensor, and what is wrong.  Rows are counted one way in every message:
+  ``row N`` is the N-th data row, counting from 1 (the header is not a row; see
+  :func:`_row`).  :func:`check_study` lists every problem of a study (each a
+  :class:`Problem`) with the same checks :func:`load_study` raises the first file's problems of.
+* Files are read column by column from their Arrow table (Parquet, and CSV through
+  ``pyarrow.csv``), never through pandas' index handling: a CSV row with more or fewer fields
+  than the header (a trailing comma) is refused naming the row, and a saved pandas index of a
+  Parquet file is not data (see :func:`_parquet_table`).
 """
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterator, Mapping, Sequence
+import json
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from analysis import checks
 from analysis.atomic import atomic_write
 from analysis.errors import AnalysisError, StudyError
 from analysis.frames import (
@@ -72,7 +84,6 @@ __all__ = [
     "MAX_SATURATED_FRACTION",
     "STUCK_MIN_ROTATION_RAD_S",
     "STUCK_MIN_SAMPLES",
-    "MIN_SAMPLES",
     "RANGE_TOLERANCE_FRACTION",
     "RECORDINGS_FILE",
     "RECORDING_COLUMNS",
@@ -84,11 +95,15 @@ __all__ = [
     "SUBJECT_COLUMNS",
     "SUPPORTED_EXTENSIONS",
     "TIME_COLUMN",
+    "Problem",
     "Recording",
     "RecordingKey",
     "Study",
+    "StudyCheck",
     "StudyError",
+    "check_study",
     "load_study",
+    "min_recording_samples",
     "read_recording",
     "write_recording",
     "output_study_folder",
@@ -158,9 +173,6 @@ _SENSOR_ID_CHARS = r"^[A-Za-z0-9_-]+$"
 # --------------------------------------------------------------------------------------
 # Validation thresholds
 # --------------------------------------------------------------------------------------
-
-#: A recording needs at least this many samples (to check time and sampling rate).
-MIN_SAMPLES: int = 2
 
 #: Largest allowed relative difference between the median of ``diff(time_s)`` and
 #: ``1 / sampling_rate_hz`` (dimensionless; 0.02 = 2 %).
@@ -499,46 +511,256 @@ class Study:
 
 
 # --------------------------------------------------------------------------------------
+# Problems: what check_study lists and load_study raises
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem of a study folder: :func:`check_study` lists them, :func:`load_study` raises them.
+
+    Attributes
+    ----------
+    file
+        The file (or folder) the problem is in; ``"sensors table"`` for a table given to
+        :func:`read_recording` directly.
+    message
+        What is wrong, in full: it names the row, column or sensor itself.
+    row
+        The data row meant, counting from 1 (the header is not a row), or ``None``.
+    sensor
+        The sensor meant, or ``None``.
+    column
+        The column meant, or ``None``.
+    """
+
+    file: Path | str
+    message: str
+    row: int | None = None
+    sensor: str | None = None
+    column: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.file}: {self.message}"
+
+
+@dataclass(frozen=True)
+class StudyCheck:
+    """Every problem of a study folder, from :func:`check_study`.
+
+    Attributes
+    ----------
+    root
+        The study folder.
+    problems
+        In the order the files are checked: ``subjects.csv``, ``sensors.csv``,
+        ``recordings.csv``, then every recording file in table order.
+    recordings_listed
+        Rows of ``recordings.csv`` (0 when it cannot be read).
+    recordings_checked
+        Recording files read and validated.
+    not_checked
+        Why some or all listed recording files were not read (their row of
+        ``recordings.csv`` has problems, or ``sensors.csv`` does); empty when every one was.
+    """
+
+    root: Path
+    problems: tuple[Problem, ...]
+    recordings_listed: int
+    recordings_checked: int
+    not_checked: tuple[str, ...] = ()
+
+    @property
+    def ok(self) -> bool:
+        """True when the study has no problem (every listed recording was read)."""
+        return not self.problems and not self.not_checked
+
+    @property
+    def files(self) -> tuple[Path | str, ...]:
+        """The files with problems, in order, each once."""
+        return tuple(dict.fromkeys(problem.file for problem in self.problems))
+
+
+def _row(index: int) -> int:
+    """The row number every message gives for the 0-based data row ``index``.
+
+    The one convention of the layout (data/README.md): ``row N`` is the N-th data row,
+    counting from 1; the header is not a row (in a spreadsheet or ``sed -n`` it is on line N + 1).
+    """
+    return int(index) + 1
+
+
+def _refusal(problems: Sequence[Problem], where: object | None = None) -> StudyError:
+    """One :class:`StudyError` for the problems of one file, keeping them as ``error.problems``.
+
+    The message is ``"<where>: <problem>; <problem> ..."``, ``where`` defaulting to the file.
+    """
+    prefix = problems[0].file if where is None else where
+    error = StudyError(f"{prefix}: " + "; ".join(problem.message for problem in problems))
+    error.problems = tuple(problems)
+    return error
+
+
+def _raise_first(problems: Sequence[Problem]) -> None:
+    """Raise the problems of the first file that has any (what :func:`load_study` reports)."""
+    if problems:
+        first = problems[0].file
+        raise _refusal([problem for problem in problems if problem.file == first])
+
+
+def _problems_of(error: StudyError, file: Path, where: str) -> list[Problem]:
+    """The problems a :class:`StudyError` of ``file`` stands for (one, its message, if it kept none)."""
+    kept = getattr(error, "problems", None)
+    if kept:
+        return list(kept)
+    message = str(error)
+    return [Problem(file, message[len(where) + 2:] if message.startswith(f"{where}: ") else message)]
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+#: What reading a file can raise that is not ours: the OS, bad bytes, the csv module, Arrow
+#: (``ArrowInvalid`` is a ``ValueError``), numbers out of range.  Turned into :class:`StudyError`
+#: naming the file; :class:`StudyError` itself (a ``ValueError``) is always re-raised first.
+_READ_ERRORS: tuple[type[BaseException], ...] = (
+    OSError, UnicodeError, csv.Error, pa.ArrowException, ValueError, KeyError, IndexError, TypeError,
+    OverflowError, EOFError,
+)
+
+
+# --------------------------------------------------------------------------------------
+# CSV files (metadata tables and recordings): one reader
+# --------------------------------------------------------------------------------------
+
+
+def _csv_header(path: Path) -> list[str] | None:
+    """The first line's fields as written (``None`` for an empty file)."""
+    with path.open("r", encoding="utf-8-sig", newline="") as handle:
+        return next(csv.reader(handle), None)
+
+
+def _name_problems(path: Path, names: Sequence[str], *, csv_file: bool) -> list[Problem]:
+    """Columns without a name (a trailing comma, a saved CSV index) and duplicated names."""
+    problems = []
+    empty = [position for position, name in enumerate(names) if not name]  # per column
+    if empty and csv_file and empty == [len(names) - 1] and len(names) > 1:
+        problems.append(Problem(path, f"the header's last field (column {len(names)}) is empty: a trailing comma "
+                                      "at the end of the lines? Every line must have exactly the header's fields"))
+    elif empty and csv_file and empty == [0] and len(names) > 1:
+        problems.append(Problem(path, "the header's first field is empty: a saved index (pandas to_csv without "
+                                      "index=False)? Write the file without it"))
+    elif empty:
+        problems.append(Problem(path, f"column(s) {', '.join(str(p + 1) for p in empty)} of {len(names)} have no "
+                                      "name"))
+    duplicated = sorted({name for name in names if name and names.count(name) > 1})
+    if duplicated:
+        problems.append(Problem(path, f"duplicate column(s) {', '.join(map(repr, duplicated))}: every column name "
+                                      "must appear once", column=duplicated[0]))
+    return problems
+
+
+def _ragged_row_problem(path: Path, row: pacsv.InvalidRow) -> Problem:
+    """A CSV row with more or fewer fields than the header."""
+    expected, actual = row.expected_columns, row.actual_columns
+    data_row = None if row.number is None else int(row.number) - 1  # Arrow counts the header as row 1
+    which = "a row" if data_row is None else f"row {data_row}"
+    if actual == expected + 1 and row.text.rstrip().endswith(","):
+        why = "a trailing comma at the end of the line"
+    elif actual > expected:
+        why = "more fields than the header has names"
+    else:
+        why = "fewer fields than the header has names (a cut line?)"
+    return Problem(path, f"{which} has {actual} fields but the header has {expected}: {why}; every row must have "
+                         "exactly the header's fields", row=data_row)
+
+
+def _arrow_csv(path: Path, header: Sequence[str], value_type: pa.DataType, *, blanks_missing: bool) -> pa.Table:
+    """Every column of a CSV file as ``value_type``.
+
+    With ``blanks_missing``, blank fields and Arrow's null spellings (``NaN``, ``NA``, ...) are
+    missing values (NaN once numbers); without, every field is kept as written.  A row with a
+    field count other than the header's raises :class:`StudyError` naming it.
+    """
+    invalid: list[pacsv.InvalidRow] = []
+
+    def first_invalid(row: pacsv.InvalidRow) -> str:  # called once: "error" stops the read
+        invalid.append(row)
+        return "error"
+
+    try:
+        with path.open("rb") as handle:
+            return pacsv.read_csv(
+                handle,
+                read_options=pacsv.ReadOptions(use_threads=False),
+                parse_options=pacsv.ParseOptions(invalid_row_handler=first_invalid),
+                convert_options=pacsv.ConvertOptions(column_types={name: value_type for name in header},
+                                                     strings_can_be_null=blanks_missing,
+                                                     quoted_strings_can_be_null=blanks_missing),
+            )
+    except pa.ArrowInvalid:
+        if invalid:
+            raise _refusal([_ragged_row_problem(path, invalid[0])]) from None
+        raise
+
+
+def _csv_table(path: Path, value_type: pa.DataType, *, blanks_missing: bool) -> tuple[list[str], pa.Table]:
+    """A CSV file's stripped column names and its Arrow table (:func:`_arrow_csv`); its header checked first."""
+    with path.open("rb") as handle:
+        if handle.read(4) == b"PAR1":
+            raise _refusal([Problem(path, "this is a Parquet file (it starts with PAR1) but its name ends in .csv")])
+    header = _csv_header(path)
+    if header is None:
+        raise _refusal([Problem(path, "file is empty (no header line)")])
+    if not header:
+        raise _refusal([Problem(path, "the first line is empty: the header must be the first line")])
+    names = [name.strip() for name in header]
+    problems = _name_problems(path, names, csv_file=True)
+    if problems:
+        raise _refusal(problems)
+    table = _arrow_csv(path, header, value_type, blanks_missing=blanks_missing)
+    if len(table.column_names) != len(names):  # Arrow parsed another header than the csv module did
+        names = [name.strip() for name in table.column_names]
+        problems = _name_problems(path, names, csv_file=True)
+        if problems:
+            raise _refusal(problems)
+    return names, table
+
+
+# --------------------------------------------------------------------------------------
 # Metadata tables
 # --------------------------------------------------------------------------------------
 
 
-def _read_metadata_csv(path: Path, required: Sequence[str]) -> pd.DataFrame:
-    """Read a metadata CSV as stripped strings; check required columns and rows."""
+def _read_metadata_csv(path: Path, required: Sequence[str]) -> tuple[pd.DataFrame | None, list[Problem]]:
+    """A metadata CSV as stripped strings (``None`` if unreadable) and its problems so far."""
+    if path.is_dir():
+        return None, [Problem(path, "is a folder, not a file (a file of this name is required by the study layout)")]
     if not path.is_file():
-        raise StudyError(f"{path}: file not found (required by the study layout)")
+        return None, [Problem(path, "file not found (required by the study layout)")]
     try:
-        with path.open("r", encoding="utf-8-sig", newline="") as handle:
-            header = next(csv.reader(handle), None)
-            if header is None:
-                raise StudyError(f"{path}: file is empty (no header line)")
-            handle.seek(0)
-            frame = pd.read_csv(
-                handle, dtype=str, keep_default_na=False, na_filter=False, encoding="utf-8-sig"
-            )
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise StudyError(f"{path}: cannot be read as CSV: {exc}") from exc
-    names = [name.strip() for name in header]
-    duplicated = sorted({name for name in names if names.count(name) > 1})
-    if duplicated:
-        raise StudyError(f"{path}: duplicate column(s) {', '.join(map(repr, duplicated))}")
-    frame.columns = names
+        names, table = _csv_table(path, pa.string(), blanks_missing=False)
+    except StudyError as error:
+        return None, list(error.problems)
+    except _READ_ERRORS as exc:
+        return None, [Problem(path, f"cannot be read as CSV: {_one_line(exc)}")]
+    frame = pd.DataFrame({name: pd.Series(column.to_numpy(zero_copy_only=False), dtype=object).astype(str)
+                          for name, column in zip(names, table.columns)}, columns=names)
     missing = [name for name in required if name not in frame.columns]
     if missing:
-        raise StudyError(
-            f"{path}: missing required column(s) {', '.join(map(repr, missing))} "
-            f"(required: {', '.join(required)})"
-        )
+        return None, [Problem(path, f"missing required column(s) {', '.join(map(repr, missing))} "
+                                     f"(required: {', '.join(required)})", column=missing[0])]
     if frame.empty:
-        raise StudyError(f"{path}: has a header but no data rows")
-    return frame.apply(lambda column: column.str.strip())
+        return None, [Problem(path, "has a header but no data rows")]
+    return frame.apply(lambda column: column.str.strip()), []
 
 
 def _rows_text(frame: pd.DataFrame, positions: np.ndarray, id_column: str | None) -> str:
     """``"row 2 (sensor_id 'a'), row 5 (sensor_id 'b')"`` for 0-based row positions."""
     labels = []
     for position in positions[:5]:
-        label = f"row {int(position) + 1}"
+        label = f"row {_row(position)}"
         if id_column is not None and id_column in frame.columns:
             label += f" ({id_column} {frame[id_column].iloc[int(position)]!r})"
         labels.append(label)
@@ -547,78 +769,70 @@ def _rows_text(frame: pd.DataFrame, positions: np.ndarray, id_column: str | None
     return ", ".join(labels)
 
 
+def _cells_problem(source: Path | str, frame: pd.DataFrame, positions: np.ndarray, column: str,
+                   id_column: str | None, what: str) -> Problem:
+    """A problem of some cells of one column (``positions`` 0-based, the first one is ``row``)."""
+    first = int(positions[0])
+    sensor = str(frame["sensor_id"].iloc[first]).strip() or None if "sensor_id" in frame.columns else None
+    return Problem(source, f"{_rows_text(frame, positions, id_column)}, column {column!r}: {what}",
+                   row=_row(first), sensor=sensor, column=column)
+
+
 def _as_text(column: pd.Series) -> pd.Series:
     """A column as stripped strings, missing values as ``""``."""
     return column.astype(object).where(column.notna(), "").astype(str).str.strip()
 
 
-def _require_text(
-    frame: pd.DataFrame, column: str, source: object, id_column: str | None
-) -> pd.Series:
+def _require_text(frame: pd.DataFrame, column: str, source: Path | str, id_column: str | None,
+                  problems: list[Problem]) -> pd.Series:
     values = _as_text(frame[column])
     bad = np.flatnonzero((values == "").to_numpy())
     if bad.size:
-        raise StudyError(
-            f"{source}: {_rows_text(frame, bad, id_column)}, column {column!r}: "
-            "empty value (required)"
-        )
+        problems.append(_cells_problem(source, frame, bad, column, id_column, "empty value (required)"))
     return values
 
 
 def _require_number(
     frame: pd.DataFrame,
     column: str,
-    source: object,
+    source: Path | str,
     id_column: str | None,
+    problems: list[Problem],
     *,
     allow_missing: bool = False,
 ) -> pd.Series:
-    """A column as float64; values must be finite and > 0 (blank allowed if asked)."""
+    """A column as float64 (NaN where blank or bad); values must be finite and > 0 (blank allowed if asked)."""
     raw = frame[column]
     text = _as_text(raw)
-    numbers = pd.to_numeric(raw if pd.api.types.is_numeric_dtype(raw) else text, errors="coerce")
-    numbers = numbers.astype("float64")
+    with np.errstate(over="ignore"):  # "1e999" is inf: refused below as not finite
+        numbers = pd.to_numeric(raw if pd.api.types.is_numeric_dtype(raw) else text, errors="coerce")
+        numbers = pd.Series(np.asarray(numbers, dtype=np.float64), index=frame.index)
     blank = (text == "") | (text.str.lower() == "nan")
     if not allow_missing:
         bad = np.flatnonzero(blank.to_numpy())
         if bad.size:
-            raise StudyError(
-                f"{source}: {_rows_text(frame, bad, id_column)}, column {column!r}: "
-                "empty value (a positive number is required)"
-            )
-    not_number = (numbers.isna() & ~blank).to_numpy()
-    bad = np.flatnonzero(not_number)
+            problems.append(_cells_problem(source, frame, bad, column, id_column,
+                                           "empty value (a positive number is required)"))
+    bad = np.flatnonzero((numbers.isna() & ~blank).to_numpy())
     if bad.size:
-        raise StudyError(
-            f"{source}: {_rows_text(frame, bad, id_column)}, column {column!r}: "
-            f"{text.iloc[bad[0]]!r} is not a number"
-        )
-    present = numbers.notna().to_numpy()
+        problems.append(_cells_problem(source, frame, bad, column, id_column,
+                                       f"{text.iloc[bad[0]]!r} is not a number"))
     values = numbers.to_numpy()
-    bad = np.flatnonzero(present & ~(np.isfinite(values) & (values > 0)))
+    bad = np.flatnonzero(numbers.notna().to_numpy() & ~(np.isfinite(values) & (values > 0)))
     if bad.size:
-        raise StudyError(
-            f"{source}: {_rows_text(frame, bad, id_column)}, column {column!r}: "
-            f"{text.iloc[bad[0]]!r} is not a positive finite number"
-        )
+        problems.append(_cells_problem(source, frame, bad, column, id_column,
+                                       f"{text.iloc[bad[0]]!r} is not a positive finite number"))
+        numbers.iloc[bad] = np.nan
     return numbers
 
 
-def _require_allowed(
-    values: pd.Series,
-    frame: pd.DataFrame,
-    column: str,
-    allowed: Sequence[str],
-    source: object,
-    id_column: str | None,
-) -> None:
-    bad = np.flatnonzero((~values.isin(list(allowed))).to_numpy())
+def _require_allowed(values: pd.Series, frame: pd.DataFrame, column: str, allowed: Sequence[str],
+                     source: Path | str, id_column: str | None, problems: list[Problem]) -> None:
+    bad = np.flatnonzero((~values.isin(list(allowed)) & (values != "")).to_numpy())  # blanks: reported as empty
     if bad.size:
-        raise StudyError(
-            f"{source}: {_rows_text(frame, bad, id_column)}, column {column!r}: "
-            f"{values.iloc[bad[0]]!r} is not allowed (use one of "
-            f"{', '.join(map(repr, allowed))})"
-        )
+        problems.append(_cells_problem(source, frame, bad, column, id_column,
+                                       f"{values.iloc[bad[0]]!r} is not allowed (use one of "
+                                       f"{', '.join(map(repr, allowed))})"))
 
 
 def _scalar(value: object) -> object:
@@ -626,118 +840,184 @@ def _scalar(value: object) -> object:
     return value.item() if isinstance(value, np.generic) else value
 
 
-def _require_unique(frame: pd.DataFrame, columns: Sequence[str], source: object) -> None:
+def _require_unique(frame: pd.DataFrame, columns: Sequence[str], source: Path | str,
+                    problems: list[Problem]) -> None:
     duplicated = frame.duplicated(subset=list(columns), keep=False).to_numpy()
     bad = np.flatnonzero(duplicated)
     if bad.size:
         first = frame.iloc[bad[0]]
         value = ", ".join(f"{column} {_scalar(first[column])!r}" for column in columns)
-        raise StudyError(
-            f"{source}: rows {', '.join(str(int(i) + 1) for i in bad[:10])}: duplicate "
-            f"{'/'.join(columns)} ({value}); each must appear once"
-        )
+        problems.append(Problem(
+            source, f"rows {', '.join(str(_row(i)) for i in bad[:10])}: duplicate {'/'.join(columns)} ({value}); "
+                    "each must appear once", row=_row(bad[0]), column=columns[0],
+            sensor=str(first["sensor_id"]) if "sensor_id" in columns else None))
 
 
-def _validate_subjects(frame: pd.DataFrame, source: object) -> pd.DataFrame:
+def _missing_columns(frame: pd.DataFrame, columns: Sequence[str], source: Path | str) -> list[Problem]:
+    missing = [name for name in columns if name not in frame.columns]
+    if not missing:
+        return []
+    return [Problem(source, f"missing required column(s) {', '.join(map(repr, missing))}", column=missing[0])]
+
+
+def _validate_subjects(frame: pd.DataFrame, source: Path) -> tuple[pd.DataFrame, list[Problem]]:
+    problems = _missing_columns(frame, SUBJECT_COLUMNS, source)
+    if problems:
+        return frame, problems
     out = frame.copy()
-    out["subject_id"] = _require_text(frame, "subject_id", source, None)
-    _require_unique(out, ["subject_id"], source)
+    out["subject_id"] = _require_text(frame, "subject_id", source, None, problems)
+    _require_unique(out, ["subject_id"], source, problems)
     for column in ("age", "height_cm", "weight_kg"):
-        out[column] = _require_number(frame, column, source, "subject_id", allow_missing=True)
-    return out.reset_index(drop=True)
+        out[column] = _require_number(frame, column, source, "subject_id", problems, allow_missing=True)
+    return out.reset_index(drop=True), problems
 
 
 def _validate_sensors(
-    frame: pd.DataFrame, source: object, columns: Sequence[str] = SENSOR_COLUMNS
-) -> pd.DataFrame:
-    """Validate a sensors table (strings from CSV or already typed); return a new one."""
-    missing = [name for name in columns if name not in frame.columns]
-    if missing:
-        raise StudyError(
-            f"{source}: missing required column(s) {', '.join(map(repr, missing))}"
-        )
+    frame: pd.DataFrame, source: Path | str, columns: Sequence[str] = SENSOR_COLUMNS
+) -> tuple[pd.DataFrame, list[Problem]]:
+    """Validate a sensors table (strings from CSV or already typed); return a new one and its problems."""
+    problems = _missing_columns(frame, columns, source)
+    if problems:
+        return frame, problems
     if len(frame) == 0:
-        raise StudyError(f"{source}: no sensors")
+        return frame, [Problem(source, "no sensors")]
     out = frame.copy().reset_index(drop=True)
     frame = out.copy()
-    ids = _require_text(frame, "sensor_id", source, None)
-    bad = np.flatnonzero((~ids.str.match(_SENSOR_ID_CHARS)).to_numpy())
+    ids = _require_text(frame, "sensor_id", source, None, problems)
+    bad = np.flatnonzero((~ids.str.match(_SENSOR_ID_CHARS) & (ids != "")).to_numpy())
     if bad.size:
-        raise StudyError(
-            f"{source}: {_rows_text(frame, bad, 'sensor_id')}, column 'sensor_id': "
-            "use only letters, digits, '_' and '-' (the '.' separates sensor id and "
-            "channel in recording columns)"
-        )
+        problems.append(_cells_problem(source, frame, bad, "sensor_id", "sensor_id",
+                                       "use only letters, digits, '_' and '-' (the '.' separates sensor id and "
+                                       "channel in recording columns)"))
     out["sensor_id"] = ids
-    _require_unique(out, ["sensor_id"], source)
+    _require_unique(out, ["sensor_id"], source, problems)
     for column in ("set", "segment", "side", "right_axis"):
         if column in columns:
-            out[column] = _require_text(frame, column, source, "sensor_id")
+            out[column] = _require_text(frame, column, source, "sensor_id", problems)
     if "segment" in columns:
         out["segment"] = out["segment"].str.lower()
     if "side" in columns:
         out["side"] = out["side"].str.lower()
-        _require_allowed(out["side"], out, "side", ALLOWED_SIDES, source, "sensor_id")
+        _require_allowed(out["side"], out, "side", ALLOWED_SIDES, source, "sensor_id", problems)
     if "right_axis" in columns:
         for position, spec in enumerate(out["right_axis"]):  # one per sensor
+            if not spec:
+                continue  # reported as empty
             try:
                 parse_axis(spec)
             except ValueError as exc:
-                raise StudyError(
-                    f"{source}: {_rows_text(out, np.array([position]), 'sensor_id')}, "
-                    f"column 'right_axis': {exc}"
-                ) from exc
-    out["acc_unit"] = _require_text(frame, "acc_unit", source, "sensor_id")
-    _require_allowed(out["acc_unit"], out, "acc_unit", tuple(ACC_UNIT_TO_M_S2), source, "sensor_id")
-    out["gyr_unit"] = _require_text(frame, "gyr_unit", source, "sensor_id")
-    _require_allowed(out["gyr_unit"], out, "gyr_unit", tuple(GYR_UNIT_TO_RAD_S), source, "sensor_id")
-    out["acc_range_g"] = _require_number(frame, "acc_range_g", source, "sensor_id")
-    out["gyr_range_dps"] = _require_number(frame, "gyr_range_dps", source, "sensor_id")
-    return out
+                problems.append(_cells_problem(source, out, np.array([position]), "right_axis", "sensor_id",
+                                               str(exc)))
+    out["acc_unit"] = _require_text(frame, "acc_unit", source, "sensor_id", problems)
+    _require_allowed(out["acc_unit"], out, "acc_unit", tuple(ACC_UNIT_TO_M_S2), source, "sensor_id", problems)
+    out["gyr_unit"] = _require_text(frame, "gyr_unit", source, "sensor_id", problems)
+    _require_allowed(out["gyr_unit"], out, "gyr_unit", tuple(GYR_UNIT_TO_RAD_S), source, "sensor_id", problems)
+    out["acc_range_g"] = _require_number(frame, "acc_range_g", source, "sensor_id", problems)
+    out["gyr_range_dps"] = _require_number(frame, "gyr_range_dps", source, "sensor_id", problems)
+    return out, problems
+
+
+#: ``repetition`` is a positive integer written with digits only; at most 18 of them (int64).
+_REPETITION_PATTERN = r"\+?[0-9]{1,18}"
 
 
 def _validate_recordings(
-    frame: pd.DataFrame, source: Path, root: Path, subject_ids: pd.Series
-) -> pd.DataFrame:
+    frame: pd.DataFrame, source: Path, root: Path, subject_ids: pd.Series | None
+) -> tuple[pd.DataFrame, list[Problem], np.ndarray]:
+    """The recordings table, its problems, and which rows name a readable file with a valid sampling rate."""
+    problems = _missing_columns(frame, RECORDING_COLUMNS, source)
+    if problems:
+        return frame, problems, np.zeros(len(frame), dtype=bool)
     out = frame.copy()
     for column in ("subject_id", "test", "file"):
-        out[column] = _require_text(frame, column, source, None)
-    unknown = np.flatnonzero((~out["subject_id"].isin(subject_ids)).to_numpy())
-    if unknown.size:
-        raise StudyError(
-            f"{source}: {_rows_text(out, unknown, 'subject_id')}, column 'subject_id': "
-            f"unknown subject {out['subject_id'].iloc[unknown[0]]!r} (not in {SUBJECTS_FILE})"
-        )
-    repetition = _require_text(frame, "repetition", source, None)
-    not_integer = np.flatnonzero((~repetition.str.fullmatch(r"\+?[0-9]+")).to_numpy())
+        out[column] = _require_text(frame, column, source, None, problems)
+    if subject_ids is not None:
+        unknown = np.flatnonzero((~out["subject_id"].isin(subject_ids) & (out["subject_id"] != "")).to_numpy())
+        if unknown.size:
+            problems.append(_cells_problem(
+                source, out, unknown, "subject_id", "subject_id",
+                f"unknown subject {out['subject_id'].iloc[unknown[0]]!r} (not in {SUBJECTS_FILE})"))
+    repetition = _require_text(frame, "repetition", source, None, problems)
+    integer = repetition.str.fullmatch(_REPETITION_PATTERN).to_numpy(dtype=bool)
+    not_integer = np.flatnonzero(~integer & (repetition != "").to_numpy())
     if not_integer.size:
-        raise StudyError(
-            f"{source}: {_rows_text(out, not_integer, None)}, column 'repetition': "
-            f"{repetition.iloc[not_integer[0]]!r} is not a positive integer"
-        )
-    repetition = repetition.astype("int64")
-    not_positive = np.flatnonzero((repetition <= 0).to_numpy())
+        value = repetition.iloc[not_integer[0]]
+        too_long = " (at most 18 digits)" if value.lstrip("+").isdigit() else ""
+        problems.append(_cells_problem(source, out, not_integer, "repetition", None,
+                                       f"{value!r} is not a positive integer{too_long}"))
+    repetition = repetition.where(integer, "0").astype("int64")
+    not_positive = np.flatnonzero(integer & (repetition <= 0).to_numpy())
     if not_positive.size:
-        raise StudyError(
-            f"{source}: {_rows_text(out, not_positive, None)}, column 'repetition': "
-            f"{int(repetition.iloc[not_positive[0]])} is not a positive integer"
-        )
+        problems.append(_cells_problem(source, out, not_positive, "repetition", None,
+                                       f"{int(repetition.iloc[not_positive[0]])} is not a positive integer"))
     out["repetition"] = repetition
-    _require_unique(out, ["subject_id", "test", "repetition"], source)
-    out["sampling_rate_hz"] = _require_number(frame, "sampling_rate_hz", source, None)
+    _require_unique(out, ["subject_id", "test", "repetition"], source, problems)
+    rate_problems: list[Problem] = []
+    out["sampling_rate_hz"] = _require_number(frame, "sampling_rate_hz", source, None, rate_problems)
+    problems += rate_problems
+    usable = out["sampling_rate_hz"].notna().to_numpy() & (out["file"] != "").to_numpy()
     for position, name in enumerate(out["file"]):  # one per recording, not per sample
-        where = f"{source}: {_rows_text(out, np.array([position]), None)}, column 'file'"
+        if not name:
+            continue
+        where = f"{_rows_text(out, np.array([position]), None)}, column 'file'"
         relative = Path(name)
+        target = root / relative
         if relative.is_absolute():
-            raise StudyError(f"{where}: {name!r} must be relative to the study folder")
-        if relative.suffix.lower() not in SUPPORTED_EXTENSIONS:
-            raise StudyError(
-                f"{where}: {name!r} has unsupported extension {relative.suffix!r} "
-                f"(use {', '.join(SUPPORTED_EXTENSIONS)})"
-            )
-        if not (root / relative).is_file():
-            raise StudyError(f"{where}: recording file {root / relative} does not exist")
-    return out.reset_index(drop=True)
+            what = f"{name!r} must be relative to the study folder"
+        elif relative.suffix.lower() not in SUPPORTED_EXTENSIONS:
+            what = (f"{name!r} has unsupported extension {relative.suffix!r} "
+                    f"(use {', '.join(SUPPORTED_EXTENSIONS)})")
+        elif target.is_dir():
+            what = f"recording file {target} is a folder, not a file"
+        elif not target.is_file():
+            what = f"recording file {target} does not exist"
+        else:
+            continue
+        usable[position] = False
+        problems.append(Problem(source, f"{where}: {what}", row=_row(position), column="file"))
+    return out.reset_index(drop=True), problems, usable
+
+
+class _Metadata(NamedTuple):
+    """The three validated tables of a study folder and every problem found in them."""
+
+    subjects: pd.DataFrame | None
+    sensors: pd.DataFrame | None
+    recordings: pd.DataFrame | None
+    problems: list[Problem]
+    usable: np.ndarray  # rows of recordings.csv whose file can be read (a file, a valid rate)
+    sensors_readable: bool  # the sensors table has what read_recording needs, without problems
+
+
+def _metadata(root: Path) -> _Metadata:
+    """Read and validate the three metadata tables, collecting every problem (one file's never hides another's)."""
+    none = np.zeros(0, dtype=bool)
+    if not root.is_dir():
+        what = "is a file, not a study folder" if root.exists() else "study folder does not exist"
+        return _Metadata(None, None, None, [Problem(root, what)], none, False)
+    subjects_path, sensors_path, recordings_path = root / SUBJECTS_FILE, root / SENSORS_FILE, root / RECORDINGS_FILE
+    problems: list[Problem] = []
+    subjects = sensors = recordings = None
+    sensors_readable = False
+    usable = none
+    frame, found = _read_metadata_csv(subjects_path, SUBJECT_COLUMNS)
+    problems += found
+    if frame is not None and not found:
+        subjects, found = _validate_subjects(frame, subjects_path)
+        problems += found
+    frame, found = _read_metadata_csv(sensors_path, SENSOR_COLUMNS)
+    problems += found
+    if frame is not None and not found:
+        sensors, found = _validate_sensors(frame, sensors_path)
+        problems += found
+        sensors_readable = not _validate_sensors(frame, sensors_path, _READ_SENSOR_COLUMNS)[1]
+    frame, found = _read_metadata_csv(recordings_path, RECORDING_COLUMNS)
+    problems += found
+    if frame is not None and not found:
+        ids = None if subjects is None else subjects["subject_id"]
+        recordings, found, usable = _validate_recordings(frame, recordings_path, root, ids)
+        problems += found
+    return _Metadata(subjects, sensors, recordings, problems, usable, sensors_readable)
 
 
 # --------------------------------------------------------------------------------------
@@ -745,67 +1025,134 @@ def _validate_recordings(
 # --------------------------------------------------------------------------------------
 
 
-def _read_frame(path: Path, where: str) -> pd.DataFrame:
-    """Read a recording file, read-only, into a DataFrame; check header and rows."""
+def _min_samples(sampling_rate_hz: float) -> tuple[int, str]:
+    """:func:`min_recording_samples` and the reason, for the message."""
+    # The method's own constants, read where they are defined (the method layer sits below the
+    # layout, so they are imported when needed, not at import time).
+    from analysis.method.calibration import MIN_MOTION_SAMPLES, MIN_STATIC_SAMPLES
+    from analysis.method.segmentation import DEFAULT_WINDOW_S
+
+    window = max(1, round(DEFAULT_WINDOW_S * sampling_rate_hz))  # as segmentation.activity_curves rounds it
+    need = max(MIN_STATIC_SAMPLES, MIN_MOTION_SAMPLES, window)
+    why = (f"the calibration needs {MIN_STATIC_SAMPLES} samples of quiet stance and {MIN_MOTION_SAMPLES} of motion, "
+           f"the segmentation's {DEFAULT_WINDOW_S:g} s moving-std window is {window} samples")
+    return need, why
+
+
+def min_recording_samples(sampling_rate_hz: float) -> int:
+    """The fewest samples a recording at this rate needs for what the study does with it.
+
+    The largest of the calibration's minimum numbers of quiet-stance and motion samples
+    (``MIN_STATIC_SAMPLES``, ``MIN_MOTION_SAMPLES`` of :mod:`analysis.method.calibration`) and the
+    moving-std window of the Figure 5 segmentation (``DEFAULT_WINDOW_S`` of
+    :mod:`analysis.method.segmentation`, in samples at this rate): 10 samples at 50 Hz, 20 at
+    100 Hz.  :func:`read_recording` refuses shorter files.
+
+    Parameters
+    ----------
+    sampling_rate_hz : float
+        The recording's sampling rate, Hz (> 0).
+
+    Returns
+    -------
+    int
+        The minimum number of samples (data rows).
+    """
+    return _min_samples(checks.sampling_rate(sampling_rate_hz, error=StudyError))[0]
+
+
+class _FileTable(NamedTuple):
+    """A recording file read: its column names, the Arrow table, and the columns that are a saved pandas index."""
+
+    names: list[str]
+    table: pa.Table
+    index: frozenset[str]
+
+
+def _pandas_index_columns(schema: pa.Schema) -> frozenset[str]:
+    """The columns a Parquet file's pandas metadata declares as its saved index (none without metadata)."""
+    try:
+        meta = json.loads((schema.metadata or {}).get(b"pandas", b"{}"))
+        return frozenset(name for name in meta.get("index_columns", []) if isinstance(name, str))
+    except (ValueError, TypeError, AttributeError):  # no or broken pandas metadata: no index known
+        return frozenset()
+
+
+def _parquet_table(path: Path) -> _FileTable:
+    """A Parquet file read whole, its names checked.
+
+    A column the file's pandas metadata declares as its saved index (``df.to_parquet(path)`` of
+    a frame with another index than 0..N-1 writes ``__index_level_0__``) is not data: it is left
+    out unless it carries the name of a layout column (``df.set_index("time_s")`` saves
+    ``time_s`` as the index), which is then read as that column (see :func:`_check_columns`).
+    """
+    with path.open("rb") as handle:
+        parquet = pq.ParquetFile(handle)
+        schema = parquet.schema_arrow
+        names = list(schema.names)
+        problems = _name_problems(path, names, csv_file=False)  # before reading: Arrow cannot select duplicates
+        if problems:
+            raise _refusal(problems)
+        table = parquet.read(use_pandas_metadata=False)
+    return _FileTable(names, table, _pandas_index_columns(schema) & set(names))
+
+
+def _csv_recording(path: Path) -> _FileTable:
+    """A CSV recording read as numbers; values that are no number are named (column, row, value)."""
+    try:
+        names, table = _csv_table(path, pa.float64(), blanks_missing=True)
+    except pa.ArrowInvalid as exc:
+        if "conversion error" not in str(exc).lower():
+            raise
+        names, text = _csv_table(path, pa.string(), blanks_missing=True)  # again, as written, to find them
+        problems = [_non_numeric_problem(path, name, column, "text") for name, column in zip(names, text.columns)
+                    if _first_non_numeric(column) is not None]  # per column
+        raise _refusal(problems or [Problem(path, f"values that are not numbers: {_one_line(exc)}")]) from None
+    return _FileTable(names, table, frozenset())
+
+
+def _recording_table(path: Path, where: str) -> _FileTable:
+    """Read a recording file, read-only, into an Arrow table; anything unreadable is a StudyError naming it."""
     suffix = path.suffix.lower()
     try:
-        if suffix == ".csv":
-            with path.open("r", encoding="utf-8-sig", newline="") as handle:
-                header = next(csv.reader(handle), None)
-                if header is None:
-                    raise StudyError(f"{where}: file is empty (no header line)")
-                handle.seek(0)
-                frame = pd.read_csv(handle)
-            names = [name.strip() for name in header]
-        else:
-            with path.open("rb") as handle:
-                table = pq.read_table(handle)
-            names = list(table.column_names)
-            frame = table.to_pandas()
-    except StudyError:
-        raise
-    except (
-        pd.errors.ParserError,
-        pd.errors.EmptyDataError,
-        UnicodeDecodeError,
-        pa.ArrowException,
-        OSError,
-    ) as exc:
-        raise StudyError(f"{where}: cannot be read as {suffix[1:].upper()}: {exc}") from exc
-    duplicated = sorted({name for name in names if names.count(name) > 1})
-    if duplicated:
-        raise StudyError(f"{where}: duplicate column(s) {', '.join(map(repr, duplicated))}")
-    frame.columns = names
-    if len(frame) == 0:
-        raise StudyError(f"{where}: file has no data rows (zero samples)")
-    if len(frame) < MIN_SAMPLES:
-        raise StudyError(
-            f"{where}: file has {len(frame)} data row(s); at least {MIN_SAMPLES} are needed"
-        )
-    return frame
+        return _csv_recording(path) if suffix == ".csv" else _parquet_table(path)
+    except StudyError as error:
+        raise _refusal(_problems_of(error, path, where), where) from None
+    except _READ_ERRORS as exc:
+        raise _refusal([Problem(path, f"cannot be read as {suffix[1:].upper()}: {_one_line(exc)}")], where) from exc
 
 
-def _check_columns(frame: pd.DataFrame, sensor_ids: Sequence[str], where: str) -> list[str]:
-    """Return the expected columns in order; raise on missing or extra columns."""
-    present = set(frame.columns)
+def _check_length(path: Path, n_rows: int, sampling_rate_hz: float, where: str) -> None:
+    """At least :func:`min_recording_samples` data rows."""
+    if n_rows == 0:
+        raise _refusal([Problem(path, "file has no data rows (zero samples)")], where)
+    need, why = _min_samples(sampling_rate_hz)
+    if n_rows < need:
+        raise _refusal([Problem(path, f"file has {n_rows} data row(s) (samples), fewer than the {need} a recording "
+                                      f"at {sampling_rate_hz:g} Hz needs ({why})")], where)
+
+
+def _check_columns(file: _FileTable, sensor_ids: Sequence[str], path: Path, where: str) -> tuple[list[str], list[int]]:
+    """The expected columns in order and their positions in the table; raise on missing or extra columns."""
+    expected = [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+    wanted = set(expected)
+    present = {name: position for position, name in enumerate(file.names)
+               if name not in file.index or name in wanted}  # a saved pandas index is data only by its name
     problems = []
     if TIME_COLUMN not in present:
-        problems.append(f"missing column {TIME_COLUMN!r}")
+        problems.append(Problem(path, f"missing column {TIME_COLUMN!r}", column=TIME_COLUMN))
     missing_by_sensor = []
     for sensor_id in sensor_ids:  # per sensor, not per sample
         missing = [ch for ch in CHANNELS if f"{sensor_id}.{ch}" not in present]
         if missing:
             missing_by_sensor.append(f"sensor {sensor_id!r}: {', '.join(missing)}")
     if missing_by_sensor:
-        problems.append(
-            "missing columns (every file must contain every sensor of sensors.csv) - "
-            + "; ".join(missing_by_sensor)
-        )
-    expected = [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+        problems.append(Problem(path, "missing columns (every file must contain every sensor of sensors.csv) - "
+                                      + "; ".join(missing_by_sensor)))
     known_sensors = set(sensor_ids)
     extra = []
-    for name in frame.columns:
-        if name in expected:
+    for name in present:
+        if name in wanted:
             continue
         prefix, dot, channel = str(name).rpartition(".")
         if dot and channel in CHANNELS and prefix not in known_sensors:
@@ -813,34 +1160,66 @@ def _check_columns(frame: pd.DataFrame, sensor_ids: Sequence[str], where: str) -
         else:
             extra.append(f"unknown column {name!r}")
     if extra:
-        problems.append("; ".join(extra))
+        problems.append(Problem(path, "; ".join(extra)))
     if problems:
-        raise StudyError(f"{where}: " + "; ".join(problems))
-    return expected
+        raise _refusal(problems, where)
+    return expected, [present[name] for name in expected]
 
 
-def _check_numeric(frame: pd.DataFrame, columns: Sequence[str], where: str) -> np.ndarray:
-    """The columns as one (N, M) float64 array; raise on non-numeric columns."""
+def _first_non_numeric(column: pa.ChunkedArray) -> tuple[int, object] | None:
+    """The first value of a column that is no number (0-based row, value), if one is found."""
+    values = pd.Series(column.to_numpy(zero_copy_only=False), dtype=object)
+    if pa.types.is_boolean(column.type):
+        bad = values.notna().to_numpy()
+    else:
+        bad = (pd.to_numeric(values, errors="coerce").isna() & values.notna()).to_numpy()
+    rows = np.flatnonzero(bad)
+    return (int(rows[0]), values.iloc[rows[0]]) if rows.size else None
+
+
+def _non_numeric_problem(path: Path, name: str, column: pa.ChunkedArray, kind: str) -> Problem:
+    found = _first_non_numeric(column)
+    detail = "" if found is None else f" (row {_row(found[0])}: {found[1]!r})"
+    return Problem(path, f"column {name!r} is not numeric, {kind}{detail}", column=name,
+                   row=None if found is None else _row(found[0]))
+
+
+def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positions: Sequence[int],
+                   where: str) -> np.ndarray:
+    """The columns as one (N, M) float64 array (missing values NaN); raise on non-numeric columns."""
+    table = file.table
+    values = np.empty((table.num_rows, len(columns)), dtype=np.float64)
     problems = []
-    for name in columns:  # per column
-        column = frame[name]
-        if pd.api.types.is_bool_dtype(column) or not pd.api.types.is_numeric_dtype(column):
-            converted = pd.to_numeric(column.astype(object), errors="coerce")
-            bad = np.flatnonzero((converted.isna() & column.notna()).to_numpy())
-            detail = f" (row {int(bad[0])}: {column.iloc[bad[0]]!r})" if bad.size else ""
-            problems.append(f"column {name!r} is not numeric, dtype {column.dtype}{detail}")
+    for index, (name, position) in enumerate(zip(columns, positions)):  # per column
+        column = table.column(position)
+        kind = column.type
+        if pa.types.is_null(kind):
+            values[:, index] = np.nan
+        elif pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_decimal(kind):
+            try:
+                cast = pc.cast(column, pa.float64(), safe=False)
+            except pa.ArrowException as exc:
+                problems.append(Problem(path, f"column {name!r} cannot be read as numbers ({kind}): "
+                                              f"{_one_line(exc)}", column=name))
+                continue
+            values[:, index] = cast.to_numpy(zero_copy_only=False)
+        else:
+            problems.append(_non_numeric_problem(path, name, column, f"type {kind}"))
     if problems:
-        raise StudyError(f"{where}: " + "; ".join(problems))
-    return frame[list(columns)].to_numpy(dtype=np.float64, copy=True)
+        raise _refusal(problems, where)
+    return values
 
 
-def _check_complete(values: np.ndarray, columns: Sequence[str], where: str) -> None:
+def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, where: str) -> None:
     """Raise if any value is NaN or infinite, describing the first gap per column."""
     nan = np.isnan(values)
     inf = np.isinf(values)
     if not (nan.any() or inf.any()):
         return
     time = values[:, 0]
+    bad = nan | inf
+    first_column = int(np.argmax(bad.any(axis=0)))
+    first_row = int(np.argmax(bad[:, first_column]))
     problems = []
     for index in np.flatnonzero(nan.any(axis=0)):  # per column
         mask = nan[:, index]
@@ -849,41 +1228,35 @@ def _check_complete(values: np.ndarray, columns: Sequence[str], where: str) -> N
         length = int(ends[0]) if ends.size else int(mask.size - start)
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} NaN value(s), first gap "
-            f"starts at row {start} (time_s={time[start]:.6g}) and lasts {length} sample(s)"
+            f"starts at row {_row(start)} (time_s={time[start]:.6g}) and lasts {length} sample(s)"
         )
     for index in np.flatnonzero(inf.any(axis=0)):
         mask = inf[:, index]
         start = int(np.argmax(mask))
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} infinite value(s), first at "
-            f"row {start} (time_s={time[start]:.6g})"
+            f"row {_row(start)} (time_s={time[start]:.6g})"
         )
-    raise StudyError(
-        f"{where}: incomplete data (the layout requires complete data, no NaN): "
-        + "; ".join(problems)
-    )
+    message = "incomplete data (the layout requires complete data, no NaN): " + "; ".join(problems)
+    raise _refusal([Problem(path, message, row=_row(first_row), column=columns[first_column])], where)
 
 
-def _check_time(time_s: np.ndarray, sampling_rate_hz: float, where: str) -> None:
+def _check_time(time_s: np.ndarray, sampling_rate_hz: float, path: Path, where: str) -> None:
     steps = np.diff(time_s)
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
         row = int(bad[0]) + 1
-        raise StudyError(
-            f"{where}: column {TIME_COLUMN!r} is not strictly increasing: row {row} "
-            f"(time_s={time_s[row]:.6g}) is not after row {row - 1} "
-            f"(time_s={time_s[row - 1]:.6g})"
-        )
+        message = (f"column {TIME_COLUMN!r} is not strictly increasing: row {_row(row)} (time_s={time_s[row]:.6g}) "
+                   f"is not after row {_row(row - 1)} (time_s={time_s[row - 1]:.6g})")
+        raise _refusal([Problem(path, message, row=_row(row), column=TIME_COLUMN)], where)
     median_step_s = float(np.median(steps))
     expected_step_s = 1.0 / sampling_rate_hz
     relative = abs(median_step_s - expected_step_s) / expected_step_s
     if relative > SAMPLING_RATE_TOLERANCE_FRACTION:
-        raise StudyError(
-            f"{where}: column {TIME_COLUMN!r}: median time step {median_step_s:.6g} s "
-            f"({1.0 / median_step_s:.6g} Hz) disagrees with the declared sampling_rate_hz "
-            f"{sampling_rate_hz:.6g} (step {expected_step_s:.6g} s) by {relative:.1%} "
-            f"(> {SAMPLING_RATE_TOLERANCE_FRACTION:.0%})"
-        )
+        message = (f"column {TIME_COLUMN!r}: median time step {median_step_s:.6g} s ({1.0 / median_step_s:.6g} Hz) "
+                   f"disagrees with the declared sampling_rate_hz {sampling_rate_hz:.6g} (step {expected_step_s:.6g} "
+                   f"s) by {relative:.1%} (> {SAMPLING_RATE_TOLERANCE_FRACTION:.0%})")
+        raise _refusal([Problem(path, message, column=TIME_COLUMN)], where)
 
 
 def _acc_problems(sensor_id: str, unit: str, raw: np.ndarray, acc_g: np.ndarray) -> list[str]:
@@ -972,6 +1345,13 @@ def _saturated_rows(values: np.ndarray, full_scale: float) -> int:
     return int(np.count_nonzero(saturated.any(axis=1)))
 
 
+def _where(path: Path, subject_id: str | None, test: str | None, repetition: int | None) -> str:
+    """How messages name a recording file: its path, and its key when it has one."""
+    if subject_id is None and test is None and repetition is None:
+        return str(path)
+    return f"{path} (subject_id {subject_id!r}, test {test!r}, repetition {repetition!r})"
+
+
 def read_recording(
     path: str | Path,
     sensors: pd.DataFrame,
@@ -1020,32 +1400,34 @@ def read_recording(
         :data:`MAX_GYR_SATURATED_FRACTION` of its gyroscope samples, saturated.
     """
     path = Path(path)
-    where = str(path)
-    if subject_id is not None or test is not None or repetition is not None:
-        where += f" (subject_id {subject_id!r}, test {test!r}, repetition {repetition!r})"
+    where = _where(path, subject_id, test, repetition)
     try:
         rate = float(sampling_rate_hz)
     except (TypeError, ValueError) as exc:
         raise StudyError(f"{where}: sampling_rate_hz {sampling_rate_hz!r} is not a number") from exc
     if not (np.isfinite(rate) and rate > 0):
         raise StudyError(f"{where}: sampling_rate_hz {sampling_rate_hz!r} must be positive")
-    table = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
+    table, sensor_problems = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
+    _raise_first(sensor_problems)
     if path.suffix.lower() not in SUPPORTED_EXTENSIONS:
         raise StudyError(
             f"{where}: unsupported extension {path.suffix!r} "
             f"(use {', '.join(SUPPORTED_EXTENSIONS)})"
         )
+    if path.is_dir():
+        raise StudyError(f"{where}: is a folder, not a recording file")
     if not path.is_file():
         raise StudyError(f"{where}: recording file does not exist")
 
-    frame = _read_frame(path, where)
+    file = _recording_table(path, where)
+    _check_length(path, file.table.num_rows, rate, where)
     sensor_ids = list(table["sensor_id"])
-    columns = _check_columns(frame, sensor_ids, where)
-    values = _check_numeric(frame, columns, where)
-    del frame
-    _check_complete(values, columns, where)
+    columns, positions = _check_columns(file, sensor_ids, path, where)
+    values = _check_numeric(file, path, columns, positions, where)
+    del file
+    _check_complete(values, columns, path, where)
     time_s = np.ascontiguousarray(values[:, 0])
-    _check_time(time_s, rate, where)
+    _check_time(time_s, rate, path, where)
 
     n_samples = values.shape[0]
     acc: dict[str, np.ndarray] = {}
@@ -1151,42 +1533,84 @@ def load_study(path: str | Path, *, load_recordings: bool = True) -> Study:
     Raises
     ------
     StudyError
-        For the first problem found, naming the file and the row/column or sensor.
-        Metadata checks: required columns present; ids non-empty and unique
-        (``subject_id``; ``sensor_id``; ``(subject_id, test, repetition)``); numbers
+        For the first file with problems (every problem of that file), naming the file and
+        the row/column or sensor; :func:`check_study` lists every file's.  Metadata checks
+        (every table is checked before the first problem is raised): required columns present
+        and named once, every row with as many fields as the header; ids non-empty and
+        unique (``subject_id``; ``sensor_id``; ``(subject_id, test, repetition)``); numbers
         positive (``age``, ``height_cm``, ``weight_kg`` may be left blank);
         ``acc_unit`` in ``m/s^2``, ``g``; ``gyr_unit`` in ``rad/s``, ``deg/s``;
         ``side`` in ``left``, ``right``, ``none``; ``right_axis`` parseable by
         :func:`analysis.frames.parse_axis`; ``repetition`` a positive integer;
         ``subject_id`` of every recording in ``subjects.csv``; every ``file``
-        relative, with a supported extension, and existing.  Recording checks: see
-        :func:`read_recording`.
+        relative, with a supported extension, and an existing file (not a folder).
+        Recording checks: see :func:`read_recording`.
     """
     root = Path(path)
-    if not root.is_dir():
-        raise StudyError(f"{root}: study folder does not exist (or is not a folder)")
-    subjects_path = root / SUBJECTS_FILE
-    sensors_path = root / SENSORS_FILE
-    recordings_path = root / RECORDINGS_FILE
-    subjects = _validate_subjects(_read_metadata_csv(subjects_path, SUBJECT_COLUMNS), subjects_path)
-    sensors = _validate_sensors(_read_metadata_csv(sensors_path, SENSOR_COLUMNS), sensors_path)
-    recordings = _validate_recordings(
-        _read_metadata_csv(recordings_path, RECORDING_COLUMNS),
-        recordings_path,
-        root,
-        subjects["subject_id"],
-    )
+    tables = _metadata(root)
+    _raise_first(tables.problems)
     study = Study(
         root=root,
         name=root.name or root.resolve().name,
-        subjects=subjects,
-        sensors=sensors,
-        recordings=recordings,
+        subjects=tables.subjects,
+        sensors=tables.sensors,
+        recordings=tables.recordings,
     )
     if not load_recordings:
         return study
     loaded = {key: study.load_recording(*key) for key in study.recording_keys}
     return replace(study, loaded_recordings=MappingProxyType(loaded))
+
+
+def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] | None = None) -> StudyCheck:
+    """Every problem of a study folder at once: every metadata table, every recording file.
+
+    The checks are those of :func:`load_study` (the metadata tables) and :func:`read_recording`
+    (each file): :func:`load_study` raises the first file's problems, this lists them all.  A
+    recording file is read when its row of ``recordings.csv`` names an existing file with a
+    valid ``sampling_rate_hz`` and ``sensors.csv`` has valid ``sensor_id``, units and ranges;
+    :attr:`StudyCheck.not_checked` says which were not.  Nothing in the folder is modified.
+
+    Parameters
+    ----------
+    path : str or Path
+        The study folder.
+    progress : callable, optional
+        Called as ``progress(number, total, description)`` before each recording file is read.
+
+    Returns
+    -------
+    StudyCheck
+        The problems (each a :class:`Problem`: file, message, and the row, sensor and column
+        where one is meant) and how many recording files were read.
+    """
+    root = Path(path)
+    tables = _metadata(root)
+    problems = list(tables.problems)
+    recordings = tables.recordings
+    if recordings is None:
+        return StudyCheck(root, tuple(problems), 0, 0, () if not root.is_dir() else
+                          (f"no recording file was read: {RECORDINGS_FILE} cannot be used",))
+    if tables.sensors is None or not tables.sensors_readable:
+        return StudyCheck(root, tuple(problems), len(recordings), 0,
+                          (f"no recording file was read: {SENSORS_FILE} has problems in the columns the recordings "
+                           f"are read with ({', '.join(_READ_SENSOR_COLUMNS)})",))
+    rows = np.flatnonzero(tables.usable)
+    for number, position in enumerate(rows, start=1):  # per recording file
+        row = recordings.iloc[int(position)]
+        file = root / row["file"]
+        key = (row["subject_id"], row["test"], int(row["repetition"]))
+        if progress is not None:
+            progress(number, len(rows), f"{key[0]} {key[1]} repetition {key[2]} ({row['file']})")
+        try:
+            read_recording(file, tables.sensors, float(row["sampling_rate_hz"]),
+                           subject_id=key[0], test=key[1], repetition=key[2])
+        except StudyError as error:
+            problems.extend(_problems_of(error, file, _where(file, *key)))
+    skipped = len(recordings) - len(rows)
+    not_checked = (f"{skipped} recording file(s) not read: their row of {RECORDINGS_FILE} has problems "
+                   "(file or sampling_rate_hz)",) if skipped else ()
+    return StudyCheck(root, tuple(problems), len(recordings), len(rows), not_checked)
 
 
 # --------------------------------------------------------------------------------------

@@ -322,11 +322,11 @@ ERROR_CASES = {
     ),
     "non-numeric column": (
         edit_recording(T0, non_numeric),
-        r"S1_T0_r1\.csv.*column 'chest_b\.acc_y' is not numeric.*row 5: 'abc'",
+        r"S1_T0_r1\.csv.*column 'chest_b\.acc_y' is not numeric.*row 6: 'abc'",  # iloc[5]: the 6th data row
     ),
     "time not increasing": (
         edit_recording(T1_CSV, swap_times),
-        r"S1_T1_r2\.csv.*'time_s' is not strictly increasing: row 11 \(time_s=0\.2\)",
+        r"S1_T1_r2\.csv.*'time_s' is not strictly increasing: row 12 \(time_s=0\.2\)",
     ),
     "wrong sampling rate": (
         set_cell("recordings.csv", 0, "sampling_rate_hz", "100"),
@@ -334,7 +334,7 @@ ERROR_CASES = {
     ),
     "NaN gap": (
         set_values(T1_PARQUET, "shank_l.gyr_x", slice(20, 25), np.nan),
-        r"S1_T1_r1\.parquet.*'shank_l\.gyr_x' has 5 NaN.*row 20 \(time_s=0\.4\).*5 sample",
+        r"S1_T1_r1\.parquet.*'shank_l\.gyr_x' has 5 NaN.*row 21 \(time_s=0\.4\).*5 sample",
     ),
     "infinite value": (
         set_values(T0, "chest_b.gyr_y", [3], np.inf),
@@ -506,8 +506,8 @@ def test_nan_gap_report(study_dir: Path, start: int, length: int) -> None:
     with pytest.raises(
         StudyError,
         match=rf"S1_T0_r1\.csv.*'shank_l\.acc_z' has {length} NaN value\(s\), first gap "
-        rf"starts at row {start} \(time_s={start / 50:g}\) and lasts {length} sample"
-        r".*'shank_l\.gyr_y' has 2 NaN value\(s\), first gap starts at row 60",
+        rf"starts at row {start + 1} \(time_s={start / 50:g}\) and lasts {length} sample"
+        r".*'shank_l\.gyr_y' has 2 NaN value\(s\), first gap starts at row 61",
     ):
         load_study(study_dir)
 
