@@ -74,27 +74,25 @@ def _checked_output(out: Path, inputs: Sequence[Path], *, force: bool) -> Path:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from analysis.layout import load_study
+    """Every problem of the study, one per line on stdout, then a summary line (:func:`analysis.layout.check_study`)."""
+    from analysis.layout import check_study
 
-    try:
-        study = load_study(args.study, load_recordings=False)
-    except StudyError as error:
-        print(f"problem: {_one_line(error)}")
-        print(f"{args.study}: 1 problem in the metadata; the recordings were not checked")
-        return EXIT_PROBLEM
-    keys = study.recording_keys
-    problems = []
-    for number, key in enumerate(keys, start=1):
-        if not args.quiet:
-            _say(f"check {number}/{len(keys)}: {key[0]} {key[1]} repetition {key[2]}")
-        try:
-            study.load_recording(*key)  # analysis.layout.read_recording: every rule of data/README.md
-        except StudyError as error:
-            problems.append(_one_line(error))
-    for problem in problems:
-        print(f"problem: {problem}")
-    print(f"{study.name}: metadata valid, {len(keys)} recording(s) checked, {len(problems)} with problems")
-    return EXIT_PROBLEM if problems else EXIT_OK
+    def progress(number: int, total: int, what: str) -> None:
+        _say(f"check {number}/{total}: {what}")
+
+    result = check_study(args.study, progress=None if args.quiet else progress)
+    for problem in result.problems:
+        print(f"problem: {_one_line(problem)}")
+    for note in result.not_checked:
+        print(f"not checked: {note}")
+    name = Path(args.study).resolve().name or str(args.study)
+    read = f"{result.recordings_checked} of {result.recordings_listed} recording file(s) read"
+    if result.ok:
+        print(f"{name}: no problems (3 metadata tables, {read})")
+        return EXIT_OK
+    count = len(result.problems)
+    print(f"{name}: {count} problem(s) in {len(result.files)} file(s); {read}")
+    return EXIT_PROBLEM
 
 
 # --------------------------------------------------------------------------------------

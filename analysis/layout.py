@@ -672,8 +672,8 @@ def _ragged_row_problem(path: Path, row: pacsv.InvalidRow) -> Problem:
         why = "more fields than the header has names"
     else:
         why = "fewer fields than the header has names (a cut line?)"
-    return Problem(path, f"{which} has {actual} fields but the header has {expected}: {why}; every row must have "
-                         "exactly the header's fields", row=data_row)
+    return Problem(path, f"{which} has {actual} field{'s' * (actual != 1)} but the header has {expected}: {why}; "
+                         "every row must have exactly the header's fields", row=data_row)
 
 
 def _arrow_csv(path: Path, header: Sequence[str], value_type: pa.DataType, *, blanks_missing: bool) -> pa.Table:
@@ -1178,7 +1178,8 @@ def _first_non_numeric(column: pa.ChunkedArray) -> tuple[int, object] | None:
 
 
 def _non_numeric_problem(path: Path, name: str, column: pa.ChunkedArray, kind: str) -> Problem:
-    found = _first_non_numeric(column)
+    kind_of_values = pa.types.is_string(column.type) or pa.types.is_large_string(column.type)
+    found = _first_non_numeric(column) if kind_of_values or pa.types.is_boolean(column.type) else None
     detail = "" if found is None else f" (row {_row(found[0])}: {found[1]!r})"
     return Problem(path, f"column {name!r} is not numeric, {kind}{detail}", column=name,
                    row=None if found is None else _row(found[0]))
