@@ -46,6 +46,7 @@ implementation.  Design decisions:
 
 from __future__ import annotations
 
+import codecs
 import csv
 import json
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -705,11 +706,31 @@ def _arrow_csv(path: Path, header: Sequence[str], value_type: pa.DataType, *, bl
         raise
 
 
-def _csv_table(path: Path, value_type: pa.DataType, *, blanks_missing: bool) -> tuple[list[str], pa.Table]:
-    """A CSV file's stripped column names and its Arrow table (:func:`_arrow_csv`); its header checked first."""
+def _check_utf8(path: Path) -> None:
+    """Refuse a CSV file that is not UTF-8 text, naming the first bad byte (read in 1 MiB blocks)."""
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    offset = 0
     with path.open("rb") as handle:
         if handle.read(4) == b"PAR1":
             raise _refusal([Problem(path, "this is a Parquet file (it starts with PAR1) but its name ends in .csv")])
+        handle.seek(0)
+        for block in iter(lambda: handle.read(1 << 20), b""):  # per block, not per sample
+            try:
+                decoder.decode(block)
+            except UnicodeDecodeError as exc:
+                raise _refusal([Problem(path, f"cannot be read as CSV: not UTF-8 text (byte {block[exc.start]:#04x} "
+                                              f"at offset {offset + exc.start})")]) from None
+            offset += len(block)
+        try:
+            decoder.decode(b"", final=True)
+        except UnicodeDecodeError:
+            raise _refusal([Problem(path, "cannot be read as CSV: not UTF-8 text (it ends inside a character)")]) \
+                from None
+
+
+def _csv_table(path: Path, value_type: pa.DataType, *, blanks_missing: bool) -> tuple[list[str], pa.Table]:
+    """A CSV file's stripped column names and Arrow table (:func:`_arrow_csv`); its text and header checked first."""
+    _check_utf8(path)
     header = _csv_header(path)
     if header is None:
         raise _refusal([Problem(path, "file is empty (no header line)")])

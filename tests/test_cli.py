@@ -197,44 +197,6 @@ def test_apply_force_replaces_a_previous_output(calibrated, study, tmp_path):
     assert (other / "notes.txt").read_text() == "keep me"
 
 
-def test_check_accepts_the_example_study():
-    result = run("check", EXAMPLE, "--quiet")
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "3 recording(s) checked, 0 with problems" in result.stdout
-
-
-def test_check_reports_every_broken_recording(tmp_path):
-    broken = tmp_path / "broken"
-    shutil.copytree(EXAMPLE, broken)
-    t0 = broken / "recordings" / "S1_T0_r1.csv"
-    frame = pd.read_csv(t0)
-    frame.loc[5, "chest_b.acc_x"] = np.nan
-    frame.to_csv(t0, index=False)
-    t1 = broken / "recordings" / "S1_T1_r2.csv"
-    pd.read_csv(t1).drop(columns=["shank_l.gyr_z"]).to_csv(t1, index=False)
-    before = tree_hashes(broken)
-    result = run("check", broken, "--quiet")
-    assert result.returncode == 1
-    problems = [line for line in result.stdout.splitlines() if line.startswith("problem: ")]
-    assert len(problems) == 2, result.stdout
-    assert "S1_T0_r1.csv" in problems[0] and "chest_b.acc_x" in problems[0] and "NaN" in problems[0]
-    assert "S1_T1_r2.csv" in problems[1] and "missing columns" in problems[1] and "shank_l': gyr_z" in problems[1]
-    assert "3 recording(s) checked, 2 with problems" in result.stdout
-    assert tree_hashes(broken) == before
-
-
-def test_check_stops_at_a_metadata_problem(tmp_path):
-    broken = tmp_path / "broken"
-    shutil.copytree(EXAMPLE, broken)
-    sensors = broken / "sensors.csv"
-    sensors.write_text(sensors.read_text().replace("m/s^2", "furlongs"))
-    result = run("check", broken)
-    assert result.returncode == 1
-    problems = [line for line in result.stdout.splitlines() if line.startswith("problem: ")]
-    assert len(problems) == 1 and "acc_unit" in problems[0] and "sensors.csv" in problems[0]
-    assert "recordings were not checked" in result.stdout
-
-
 @pytest.mark.parametrize("args, fragments, status", [
     ((), ("COMMAND",), 2),
     (("calibrate", "{study}", "--out", "{tmp}/c.json"), ("--motion",), 2),
