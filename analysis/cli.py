@@ -85,6 +85,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print(f"problem: {_one_line(problem)}")
     for note in result.not_checked:
         print(f"not checked: {note}")
+    for note in result.notes:
+        print(f"note: {_one_line(note)}")
     name = Path(args.study).resolve().name or str(args.study)
     read = f"{result.recordings_checked} of {result.recordings_listed} recording file(s) read"
     if result.ok:

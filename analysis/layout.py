@@ -72,6 +72,7 @@ from analysis.frames import (
     STANDARD_GRAVITY_M_S2,
     parse_axis,
 )
+from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
 
 __all__ = [
     "ACC_MEDIAN_NORM_MAX_G",
@@ -563,6 +564,11 @@ class StudyCheck:
     not_checked
         Why some or all listed recording files were not read (their row of
         ``recordings.csv`` has problems, or ``sensors.csv`` does); empty when every one was.
+    notes
+        What is valid but worth knowing, naming the file and rows: recordings of a test the
+        protocol cannot segment (not ``T0`` and without a rule in
+        :data:`analysis.protocol.DEFAULT_SEGMENTATION_DRIVERS`), which only the automatic
+        pipeline (``imu-calib calibrate --auto``) uses.
     """
 
     root: Path
@@ -570,6 +576,7 @@ class StudyCheck:
     recordings_listed: int
     recordings_checked: int
     not_checked: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -1617,6 +1624,7 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
         return StudyCheck(root, tuple(problems), len(recordings), 0,
                           (f"no recording file was read: {SENSORS_FILE} has problems in the columns the recordings "
                            f"are read with ({', '.join(_READ_SENSOR_COLUMNS)})",))
+    notes = _unlabelled_tests(recordings, root / RECORDINGS_FILE)
     rows = np.flatnonzero(tables.usable)
     for number, position in enumerate(rows, start=1):  # per recording file
         row = recordings.iloc[int(position)]
@@ -1632,7 +1640,20 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
     skipped = len(recordings) - len(rows)
     not_checked = (f"{skipped} recording file(s) not read: their row of {RECORDINGS_FILE} has problems "
                    "(file or sampling_rate_hz)",) if skipped else ()
-    return StudyCheck(root, tuple(problems), len(recordings), len(rows), not_checked)
+    return StudyCheck(root, tuple(problems), len(recordings), len(rows), not_checked, notes)
+
+
+def _unlabelled_tests(recordings: pd.DataFrame, source: Path) -> tuple[str, ...]:
+    """One note per test name the protocol cannot segment, naming its rows of ``recordings.csv``."""
+    labelled = (STATIC_TEST, *DEFAULT_SEGMENTATION_DRIVERS)
+    notes = []
+    for test in dict.fromkeys(recordings["test"]):  # per test name
+        if test and test not in labelled:
+            rows = np.flatnonzero((recordings["test"] == test).to_numpy())
+            notes.append(f"{source}: {_rows_text(recordings, rows, None)}, column 'test': {test!r} is not a test of "
+                         f"the protocol ({', '.join(labelled)}): calibrate --static/--motion cannot segment it, only "
+                         "calibrate --auto uses these recordings")
+    return tuple(notes)
 
 
 # --------------------------------------------------------------------------------------

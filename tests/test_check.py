@@ -137,3 +137,15 @@ def test_check_study_and_load_study_use_the_same_checks(study_dir, corrupt):
     assert first, str(raised.value)
     assert str(first[0].file) in str(raised.value)
     assert str(raised.value).endswith("; ".join(p.message for p in first))
+
+
+def test_a_test_the_protocol_cannot_segment_is_noted_with_its_file_and_rows(study_dir):
+    """Valid (the automatic pipeline uses any name), but a labelled calibration cannot: say where it is."""
+    set_cell(study_dir, "recordings.csv", 1, "test", "T9")
+    set_cell(study_dir, "recordings.csv", 2, "test", "T9")
+    result = check_study(study_dir)
+    assert result.ok and result.recordings_checked == 3
+    assert len(result.notes) == 1
+    assert result.notes[0].startswith(f"{study_dir / 'recordings.csv'}: row 2, row 3, column 'test': 'T9' is not a "
+                                      "test of the protocol (T0, T1, T2, T3, T4, T5, T6, B1, B2)")
+    assert check_study(EXAMPLE).notes == ()

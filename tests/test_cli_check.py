@@ -65,3 +65,15 @@ def test_check_of_a_missing_folder(tmp_path):
     assert result.returncode == 1
     assert problem_lines(result.stdout) == [f"problem: {tmp_path / 'nowhere'}: study folder does not exist"]
     assert "Traceback" not in result.stderr
+
+
+def test_check_notes_a_test_without_segmentation_rule_and_stays_clean(tmp_path):
+    study = tmp_path / "study"
+    shutil.copytree(EXAMPLE, study)
+    table = study / "recordings.csv"
+    table.write_text(table.read_text().replace("S1,T1,2,", "S1,walk,2,"))
+    result = run("check", study, "--quiet")
+    assert result.returncode == 0, result.stdout
+    notes = [line for line in result.stdout.splitlines() if line.startswith("note: ")]
+    assert len(notes) == 1 and "recordings.csv: row 3, column 'test': 'walk' is not a test of the protocol" in notes[0]
+    assert "only calibrate --auto uses these recordings" in notes[0]
