@@ -598,6 +598,13 @@ def _row(index: int) -> int:
     return int(index) + 1
 
 
+def _where(path: Path, subject_id: str | None, test: str | None, repetition: int | None) -> str:
+    """How messages name a recording file: its path, and its key when it has one."""
+    if subject_id is None and test is None and repetition is None:
+        return str(path)
+    return f"{path} (subject_id {subject_id!r}, test {test!r}, repetition {repetition!r})"
+
+
 def _refusal(problems: Sequence[Problem], where: object | None = None) -> StudyError:
     """One :class:`StudyError` for the problems of one file, keeping them as ``error.problems``.
 
@@ -1374,13 +1381,6 @@ def _saturated_rows(values: np.ndarray, full_scale: float) -> int:
     return int(np.count_nonzero(saturated.any(axis=1)))
 
 
-def _where(path: Path, subject_id: str | None, test: str | None, repetition: int | None) -> str:
-    """How messages name a recording file: its path, and its key when it has one."""
-    if subject_id is None and test is None and repetition is None:
-        return str(path)
-    return f"{path} (subject_id {subject_id!r}, test {test!r}, repetition {repetition!r})"
-
-
 def read_recording(
     path: str | Path,
     sensors: pd.DataFrame,
@@ -1417,8 +1417,11 @@ def read_recording(
     ------
     StudyError
         Naming the file and the column or sensor, for: an unsupported extension; a
-        missing, unreadable or empty file (zero rows); missing ``time_s``; missing
-        sensor columns; columns of unknown sensors or other unknown columns;
+        missing file or a folder; an unreadable file (not Parquet; not UTF-8 CSV, a row
+        with other fields than the header, e.g. a trailing comma; an unnamed or duplicated
+        column); fewer rows than :func:`min_recording_samples`; missing ``time_s``; missing
+        sensor columns; columns of unknown sensors or other unknown columns (a saved pandas
+        index of a Parquet file is not a column, see :func:`_parquet_table`);
         non-numeric columns; NaN or infinite values; ``time_s`` not strictly
         increasing; a sampling rate disagreeing with ``time_s``; accelerometer or
         gyroscope magnitudes implausible for the declared unit
