@@ -24,6 +24,7 @@ __all__ = [
     "fixed_shape",
     "non_negative_int",
     "positive",
+    "row_number",
     "runs",
     "sampling_rate",
     "signal",
@@ -280,3 +281,22 @@ def runs(mask: object) -> np.ndarray:
     starts = np.flatnonzero(edges == 1)
     stops = np.flatnonzero(edges == -1)
     return np.column_stack((starts, stops)).astype(np.intp, copy=False).reshape(-1, 2)
+
+
+def row_number(index: int) -> int:
+    """The row number every message gives for the 0-based data row ``index`` of a file or array.
+
+    The one convention of the package (data/README.md): ``row N`` is the N-th data row, counting
+    from 1; a file's header is not a row (in a spreadsheet or ``sed -n`` it is on line N + 1).
+
+    Parameters
+    ----------
+    index : int
+        The 0-based position of the row.
+
+    Returns
+    -------
+    int
+        ``index + 1``.
+    """
+    return int(index) + 1

@@ -81,6 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.checks import runs
 from analysis.frames import STANDARD_GRAVITY_M_S2, attitude_quaternions
 
@@ -274,23 +275,23 @@ _AXES = ("x", "y", "z")
 
 
 def row_text(index: int, time_s: np.ndarray | None = None) -> str:
-    """How a sample is named in a message: ``row <index>`` (0-based sample index), with its time.
+    """How a sample is named in a message: ``row <N>`` (:func:`analysis.checks.row_number`), with its time.
 
-    The one place the row convention of the signal checks lives.
+    The signal checks' messages name samples through this function only.
 
     Parameters
     ----------
     index : int
-        Sample index.
+        0-based sample index.
     time_s : numpy.ndarray, optional
         The sample times; with them, ``(time_s=...)`` is added.
 
     Returns
     -------
     str
-        E.g. ``"row 12 (time_s=0.24)"``.
+        E.g. ``"row 13 (time_s=0.24)"`` for index 12.
     """
-    text = f"row {int(index)}"
+    text = f"row {checks.row_number(index)}"
     if time_s is not None:
         text += f" (time_s={float(time_s[index]):.6g})"
     return text

@@ -207,11 +207,11 @@ def test_impossible_magnitudes_at_the_limit():
     assert faults.impossible_problems(values, "acc", "a", ("x", "y", "z")) == []
     values[3, 1] = 1.001 * faults.MAX_PHYSICAL_ACC_G * G
     (problem,) = faults.impossible_problems(values, "acc", "sensor 'a'", ("col x", "col y", "col z"))
-    assert problem.startswith("sensor 'a' (col y): |value| reaches 1001 g at row 3")
+    assert problem.startswith("sensor 'a' (col y): |value| reaches 1001 g at row 4")
     assert "beyond the full scale" in problem
     gyr = np.zeros((5, 3))
     gyr[0, 2] = -np.deg2rad(1.001 * faults.MAX_PHYSICAL_GYR_DPS)
-    assert "1.001e+04 deg/s at row 0" in faults.impossible_problems(gyr, "gyr", "g", ("x", "y", "z"))[0]
+    assert "1.001e+04 deg/s at row 1" in faults.impossible_problems(gyr, "gyr", "g", ("x", "y", "z"))[0]
 
 
 def test_loader_refuses_1e200_without_overflow(tmp_path, tilted):
@@ -220,7 +220,7 @@ def test_loader_refuses_1e200_without_overflow(tmp_path, tilted):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no overflow warning on the way
         with pytest.raises(StudyError, match=r"rec\.parquet: sensor 'imu' \(column imu\.acc_z\): \|value\| reaches "
-                                             r"1\.02e\+199 g at row 123 \(time_s=1\.23\).*beyond the full scale "
+                                             r"1\.02e\+199 g at row 124 \(time_s=1\.23\).*beyond the full scale "
                                              r"of any IMU"):
             load(tmp_path, acc, gyr)
 
@@ -254,7 +254,8 @@ def test_flat_lined_axis_while_the_others_move(tmp_path, tilted):
     start = 250  # during the ramp to 30 deg
     acc[start:start + faults.FLATLINE_MIN_SAMPLES, 0] = acc[start, 0]
     with pytest.raises(StudyError, match=rf"sensor 'imu' \(column imu\.acc_x\): flat-lined: holds .* for "
-                                         rf"{faults.FLATLINE_MIN_SAMPLES} samples from row {start} \(time_s=2\.5\)"):
+                                         rf"{faults.FLATLINE_MIN_SAMPLES} samples from row {start + 1} "
+                                         r"\(time_s=2\.5\)"):
         load(tmp_path, acc, gyr)
     # one sample shorter passes; so does a gyroscope axis, flat-lined the same way, one shorter
     acc[start + faults.FLATLINE_MIN_SAMPLES - 1, 0] += 0.01
@@ -271,7 +272,7 @@ def test_flat_line_needs_another_axis_moving_and_spares_exact_zeros():
     assert faults.flatline_problems(values, "acc", "a", ("x", "y", "z")) == []
     values[:, 1] += np.linspace(0.0, 5.0, 300)  # now another axis moves
     (problem,) = faults.flatline_problems(values, "acc", "a", ("x", "y", "z"))
-    assert problem.startswith("a (x): flat-lined: holds 1 for 300 samples from row 0")
+    assert problem.startswith("a (x): flat-lined: holds 1 for 300 samples from row 1")
     values[:, 0] = 0.0  # an axis exactly perpendicular to a noise-free planar motion reads exactly 0
     assert faults.flatline_problems(values, "acc", "a", ("x", "y", "z")) == []
 
@@ -359,7 +360,7 @@ def test_loader_flags_gaps_and_refuses_too_many(tmp_path, tilted):
     assert (row["dropped_gaps"], row["dropped_samples"], row["flagged"]) == (1, 5, True)
     keep[600:620] = False  # 25 of 900 (2.8 %): an error
     with pytest.raises(StudyError, match=r"column 'time_s': 25 of 900 samples missing \(2\.78% > 1% allowed\) in 2 "
-                                         r"gap\(s\).* the first before row 300 \(time_s=3\.05\)"):
+                                         r"gap\(s\).* the first before row 301 \(time_s=3\.05\)"):
         load(tmp_path, acc[keep], gyr[keep], time_s=time_s[keep], name="gaps.parquet")
 
 

@@ -132,7 +132,7 @@ def test_values_near_1e200_are_refused_without_overflow():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(CalibrationError, match=r"motion_acc\[1\] \(axis y\): \|value\| reaches 1\.02e\+199 g at "
-                                                   r"row 40 .*beyond the full scale of any IMU"):
+                                                   r"row 41 .*beyond the full scale of any IMU"):
             calibrate(STATIC, motion, right_axis=RIGHT)
         static = STATIC.copy()
         static[3, 0] = -1e200
@@ -171,7 +171,7 @@ def test_stuck_and_flat_lined_inputs_are_refused():
     flat = [acc.copy() for acc in ACCS]
     flat[0][100:100 + faults.FLATLINE_MIN_SAMPLES, 2] = flat[0][100, 2]
     with pytest.raises(CalibrationError, match=rf"motion_acc\[0\] \(axis z\): flat-lined: holds .* for "
-                                               rf"{faults.FLATLINE_MIN_SAMPLES} samples from row 100"):
+                                               rf"{faults.FLATLINE_MIN_SAMPLES} samples from row 101"):
         calibrate(STATIC, flat, right_axis=RIGHT)
     # without its gyroscope a frozen accelerometer cannot be told from a still one (all three axes
     # hold, none moves): the repetition only adds its one direction to the plane fit
