@@ -32,7 +32,8 @@ lock: ## Re-resolve requirements.in into environment.lock (pinned, hashed) with 
 # into a temporary file, strips it with nbstripout and renames it; make orders them by their metadata.
 NOTEBOOKS  := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 # the real-data notebook's stored outputs need ../shared/datasets; without it nbval and make paper skip it
-ifeq ($(wildcard ../shared/datasets/opensense_example),)
+SHARED_DIR := $(or $(KONG_SHARED_DIR),../shared)
+ifeq ($(wildcard $(SHARED_DIR)/datasets/opensense_example),)
 NOTEBOOKS  := $(filter-out notebooks/10_real_data_validation.ipynb,$(NOTEBOOKS))
 endif
 NBVAL_ARGS ?=
@@ -43,12 +44,21 @@ NAMES      := $(notdir $(NOTEBOOKS:.ipynb=))
 DEFAULT_STUDY := data/kong2016-sim
 STUDY      := $(DEFAULT_STUDY)
 BOX_STUDY  := $(STUDY)-box
+# a path as the notebooks get it: relative to the repository when inside it, else absolute (make paper's
+# sub-make runs in a mirror of the repository elsewhere, so a path with .. would lead somewhere else)
+in_repo     = $(patsubst $(CURDIR)/%,%,$(abspath $(1)))
+STUDY_DIR  := $(call in_repo,$(STUDY))
+BOX_STUDY_DIR := $(call in_repo,$(BOX_STUDY))
 NB_OUT     := build/notebooks
-ifneq ($(STUDY),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 reads no study
-NB_STUDY   := build/studies/$(notdir $(STUDY:/=))
+# what make paper writes: each folder replaced whole, all of them only when every notebook succeeded
+PAPER_FOLDERS := figures build/results $(NB_OUT)
+ifneq ($(STUDY_DIR),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 reads no study
+NB_STUDY   := build/studies/$(notdir $(STUDY_DIR))
 NB_OUT     := $(NB_STUDY)/notebooks
-NB_PARAMS  := study_dir=$(STUDY) box_study_dir=$(BOX_STUDY) figures_dir=$(NB_STUDY)/figures results_dir=$(NB_STUDY)/results
+NB_PARAMS  := study_dir=$(STUDY_DIR) box_study_dir=$(BOX_STUDY_DIR) figures_dir=$(NB_STUDY)/figures \
+	results_dir=$(NB_STUDY)/results
 NAMES      := $(filter-out 10_%,$(NAMES))
+PAPER_FOLDERS := $(NB_STUDY)/figures $(NB_STUDY)/results $(NB_OUT)
 endif
 
 lint: $(STAMP) ## Lint the package, tests and notebooks with ruff (rules in pyproject.toml)
@@ -62,13 +72,20 @@ else
 	$(NBVAL)
 endif
 
-# a sub-make runs the notebooks, $(JOBS) at a time unless make got -jN, each one's output in one piece
-paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY)),data,$(STUDY)) ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/)
-	@$(MAKE) --no-print-directory -Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) $(NAMES:%=$(NB_OUT)/%.ipynb)
+# a sub-make runs the notebooks, $(JOBS) at a time unless make got -jN, each one's output in one piece; it runs
+# under `analysis.notebooks paper` (notebooks/README.md): in a mirror of the repository whose PAPER_FOLDERS are
+# staging copies, swapped in only when every notebook succeeded; a stop signal ends every process of the run.
+# One simple command per line (no shell), so that make passes SIGTERM straight on to it.
+paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY_DIR)),data,$(STUDY_DIR)) build/notebooks.mk ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/); all or nothing
+	@$(PY) -m analysis.notebooks paper --root $(CURDIR) $(PAPER_FOLDERS:%=--folder %) -- $(MAKE) --no-print-directory \
+		-Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) STUDY=$(STUDY_DIR) BOX_STUDY=$(BOX_STUDY_DIR) \
+		$(NAMES:%=$(NB_OUT)/%.ipynb)
 
 notebooks: ## Re-execute the notebooks on the default study and store them in notebooks/ (what nbval compares)
-	@test "$(STUDY)" = "$(DEFAULT_STUDY)" || { echo "make notebooks: the stored outputs are the default study's" >&2; exit 2; }
-	@mkdir -p build && touch build/notebooks.started && $(MAKE) --no-print-directory paper
+	@test "$(STUDY_DIR)" = "$(DEFAULT_STUDY)" || { echo "make notebooks: the stored outputs are the default study's" >&2; exit 2; }
+	@mkdir -p build
+	@touch build/notebooks.started
+	@$(MAKE) --no-print-directory paper
 	@! find $(NOTEBOOKS) -newer build/notebooks.started | grep . || { echo "saved during the run: nothing stored" >&2; exit 1; }
 	@for n in $(NAMES); do cmp -s $(NB_OUT)/$$n.ipynb notebooks/$$n.ipynb || { cp $(NB_OUT)/$$n.ipynb \
 		notebooks/.$$n.tmp && mv notebooks/.$$n.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
@@ -79,7 +96,7 @@ include build/notebooks.mk
 $(foreach n,$(NAMES),$(eval $(NB_OUT)/$(n).ipynb: $(DEPS_$(n):%=$(NB_OUT)/%.ipynb)))
 endif
 build/notebooks.mk: $(NOTEBOOKS) analysis/notebooks.py | $(STAMP)
-	@mkdir -p $(@D) && $(PY) -m analysis.notebooks deps $(NOTEBOOKS) > $@.tmp && mv $@.tmp $@
+	@mkdir -p $(@D) && $(PY) -m analysis.notebooks deps $(NOTEBOOKS) > $@.$$$$.tmp && mv $@.$$$$.tmp $@
 
 $(NB_OUT)/%.ipynb: notebooks/%.ipynb FORCE | $(STAMP)
 	@$(PY) -m analysis.notebooks run $< $@ $(NB_PARAMS)
