@@ -281,15 +281,19 @@ def _run_command(args: list[str]) -> int:
     """``run SOURCE TARGET [NAME=VALUE...]``, stoppable (module docstring)."""
     source, target = Path(args[0]), Path(args[1])
     parameters = {k: yaml.safe_load(v) for k, v in (arg.split("=", 1) for arg in args[2:])}
-    before = _identity(target)
-    try:
-        with _adopting_orphans(), _on_stop_signals(_stop_runner):
+    before, tempdir = _identity(target), tempfile.tempdir
+    try:  # a temporary folder of its own: the kernel's connection file (its keys) goes too when it is stopped
+        with (_adopting_orphans(), _on_stop_signals(_stop_runner),
+              tempfile.TemporaryDirectory(prefix="kong-run-") as tmp):
+            tempfile.tempdir = tmp
             run(source, target, parameters)
     except Stopped as stop:
         kept = "left as it was" if _identity(target) == before else "already replaced"
         print(f"analysis.notebooks: {source.stem} stopped by {stop.name}: its kernel and every process it "
               f"started have ended; {target} {kept}", file=sys.stderr)
         return stop.exit_status
+    finally:
+        tempfile.tempdir = tempdir
     print(f"{source} -> {target}")
     return 0
 

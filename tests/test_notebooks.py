@@ -1,14 +1,20 @@
 """``analysis.notebooks``: dependency extraction, parameter check and the papermill wrapper.
 
-The notebooks are tiny ones written in tmp_path; the two tests that start a kernel take a
-few seconds each.
+The notebooks are tiny ones written in tmp_path; the tests that start a kernel take a few
+seconds each.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import nbformat
+import psutil
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
@@ -168,3 +174,59 @@ def test_failure_names_notebook_cell_and_error_and_keeps_the_target(tmp_path, ca
     assert "table['S7']" in capsys.readouterr().err  # papermill's traceback of the cell
     assert target.read_bytes() == before
     assert sorted(p.name for p in target.parent.iterdir()) == ["02_b.ipynb"]  # no temporary file left
+
+
+# --- stopping (starts a kernel) -----------------------------------------------------------
+
+#: A notebook cell that starts a helper process in a session of its own (as a kernel is started),
+#: then writes into figures_dir until it is stopped; the pids go to files for the test.
+LOOP = r'''
+import os, subprocess, sys, time
+from pathlib import Path
+out = Path(figures_dir)
+out.mkdir(parents=True, exist_ok=True)
+code = "import sys, time\nwhile True:\n    open(sys.argv[1], 'a').write('h\\n')\n    time.sleep(0.05)"
+helper = subprocess.Popen([sys.executable, "-c", code, str(out.parent / "helper.beats")], start_new_session=True)
+(out.parent / "pids").write_text(f"{os.getpid()} {helper.pid}")
+for i in range(600):
+    (out / f"table{i:03d}.csv").write_text("x")
+    time.sleep(0.05)
+'''
+
+
+def wait_for(path, timeout_s=60.0):
+    deadline = time.monotonic() + timeout_s
+    while not (path.exists() and path.read_text()):
+        assert time.monotonic() < deadline, f"{path} never written"
+        time.sleep(0.05)
+    return path.read_text()
+
+
+def ended(pid):
+    try:
+        return psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_stop_signal_ends_kernel_and_its_processes_and_nothing_is_written_after(tmp_path, sig):
+    out = tmp_path / "figures"
+    source = make_notebook(tmp_path, "03_sleep", LOOP, parameters=f'figures_dir = "{out}"')
+    target = tmp_path / "build" / "03_sleep.ipynb"
+    runner = subprocess.Popen([sys.executable, "-m", "analysis.notebooks", "run", str(source), str(target)],
+                              stderr=subprocess.PIPE, text=True, env={**os.environ, "TMPDIR": str(tmp_path)},
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    kernel, helper = map(int, wait_for(tmp_path / "pids").split())
+    wait_for(tmp_path / "helper.beats")
+    assert psutil.Process(kernel).ppid() == runner.pid and os.getsid(kernel) != os.getsid(runner.pid)
+    runner.send_signal(sig)
+    _, err = runner.communicate(timeout=60)
+    assert runner.returncode == 128 + sig
+    assert ended(kernel) and ended(helper)
+    written = sorted(p.name for p in out.iterdir()), (tmp_path / "helper.beats").read_text()
+    time.sleep(0.5)
+    assert (sorted(p.name for p in out.iterdir()), (tmp_path / "helper.beats").read_text()) == written
+    assert not target.parent.exists() or list(target.parent.iterdir()) == []  # no notebook, no temporary file
+    assert f"03_sleep stopped by {sig.name}: its kernel and every process it started have ended" in err
