@@ -135,12 +135,15 @@ def staged_folder(target: str | Path, *, copy_target: bool = False) -> Iterator[
     Path
         A folder beside ``target`` with a unique name, and the mode of ``target`` (a new one:
         the mode the umask gives); write everything into it.  On success it replaces
-        ``target``; on an exception (or a signal's ``BaseException``) it is deleted and
-        ``target`` is left as it was.
+        ``target``; on an exception (or a signal's ``BaseException``) it is deleted,
+        ``target`` is left as it was and the folders created to hold it are removed again
+        (if still empty).
     """
     target = Path(target).resolve() if Path(target).is_symlink() else Path(target)
+    created = [folder for folder in (target.parent, *target.parent.parents) if not folder.exists()]
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"))
+    succeeded = False
     try:
         if target.is_dir():
             if copy_target:
@@ -150,6 +153,10 @@ def staged_folder(target: str | Path, *, copy_target: bool = False) -> Iterator[
             staging.chmod(0o777 & ~_umask())
         yield staging
         replace_folder(staging, target)
+        succeeded = True
     finally:
         if staging.exists():
             shutil.rmtree(staging)
+        for folder in created if not succeeded else ():  # the folders made for it, deepest first, if still empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()

@@ -37,7 +37,7 @@ from analysis.atomic import atomic_write, staged_folder
 from analysis.errors import AnalysisError
 from analysis.paths import ROOT
 
-__all__ = ["NotebookError", "Stopped", "check_parameters", "end_processes", "main", "mirror_root",
+__all__ = ["NotebookError", "Stopped", "check_parameters", "end_processes", "in_repository", "main", "mirror_root",
            "read_dependencies", "run", "run_paper"]
 
 #: Stripped from executed notebooks: papermill's run records and nbstripout's command-line defaults.
@@ -120,6 +120,21 @@ def check_parameters(path, names) -> None:
         raise NotebookError(f"{name} has no parameter {', '.join(unknown)} (its parameters: {', '.join(declared)})")
 
 
+#: Set by ``paper`` for the processes it runs: the repository that :data:`analysis.paths.ROOT` (the mirror) stands for.
+MIRROR_OF_VARIABLE = "KONG_MIRROR_OF"
+
+
+def in_repository(text: str) -> str:
+    """``text`` with the mirror's paths (:func:`mirror_root`) written as the repository's, for messages.
+
+    A file under the mirror is the repository's file of the same relative path (the staged folders'
+    files are about to become it), so a failure inside ``make paper`` names the file the user knows,
+    not a temporary folder gone when the message is read.  Outside ``paper``: ``text`` unchanged.
+    """
+    repository = os.environ.get(MIRROR_OF_VARIABLE)
+    return text.replace(str(ROOT), repository) if repository and str(ROOT) != repository else text
+
+
 #: Longest a cell may run, s: a stuck cell fails with papermill's timeout error instead of hanging
 #: make (the slowest cell of the default study takes about 40 s).
 CELL_TIMEOUT_S: int = 900
@@ -158,7 +173,7 @@ def run(source, target, parameters: dict | None = None) -> None:
     try:
         atomic_write(target, execute, suffix=".ipynb")
     except papermill.PapermillExecutionError as exc:
-        print(str(exc).strip(), file=sys.stderr)  # the cell's traceback, as papermill formats it
+        print(in_repository(str(exc).strip()), file=sys.stderr)  # the cell's traceback, as papermill formats it
         first = next((line for line in exc.source.splitlines() if line.strip()), "")
         where = f"{source.stem} failed at In [{exc.exec_count}] {first!r}"
         raise NotebookError(f"{where}: {exc.ename}: {exc.evalue}") from None
@@ -438,14 +453,15 @@ def run_paper(command: Sequence[str], folders: Sequence[str | Path], *, root: st
     """Run ``command`` so that ``folders`` change together when it succeeds and not at all otherwise.
 
     Each folder (relative to ``root``) is copied into a staging folder beside it
-    (:func:`analysis.atomic.staged_folder`: outputs the run does not regenerate survive);
-    ``command`` runs in :func:`mirror_root` (its working directory, and ``KONG_ROOT`` for every
-    kernel, so the notebooks' relative paths lead into the staging copies; ``KONG_SHARED_DIR``
-    keeps ``root``'s ``../shared``), in a process group of its own, with the stop signals passed
-    on.  When it has ended every process of the run left is ended too; then, only if it
+    (:func:`analysis.atomic.staged_folder`: outputs the run does not regenerate survive).
+    ``command`` runs in :func:`mirror_root`, its working directory and every kernel's ``KONG_ROOT``,
+    so the notebooks' relative paths lead into the staging copies (``KONG_SHARED_DIR`` keeps
+    ``root``'s ``../shared``; ``KONG_MIRROR_OF`` names ``root`` for :func:`in_repository`), in a
+    process group of its own, with the stop signals passed on.  When it has ended, whatever is left
+    of the run is ended too (the group, its descendants, orphans adopted here); then, only if it
     succeeded and was not stopped, the staging folders replace the folders one after the other
-    (:func:`analysis.atomic.replace_folder`, each atomic; the stop signals wait meanwhile), else
-    they are removed and stderr says the folders are unchanged.
+    (:func:`analysis.atomic.replace_folder`, each atomic; stop signals are held back meanwhile), else
+    they are removed and stderr says that the folders are unchanged.
 
     Parameters
     ----------
@@ -469,7 +485,7 @@ def run_paper(command: Sequence[str], folders: Sequence[str | Path], *, root: st
             with contextlib.ExitStack() as stack:
                 staged = {rel: stack.enter_context(staged_folder(root / rel, copy_target=True)) for rel in relative}
                 mirror = stack.enter_context(mirror_root(root, staged))
-                env = {**os.environ, "KONG_ROOT": str(mirror)}
+                env = {**os.environ, "KONG_ROOT": str(mirror), MIRROR_OF_VARIABLE: str(root)}
                 env.setdefault("KONG_SHARED_DIR", str(root.parent / "shared"))
                 status = supervision.run(command, cwd=mirror, env=env)
                 if status != 0 or supervision.signum is not None:
@@ -514,7 +530,7 @@ def main(argv=None) -> int:
         else:
             raise SystemExit(__doc__)
     except NotebookError as exc:
-        print(f"analysis.notebooks: {exc}", file=sys.stderr)
+        print(in_repository(f"analysis.notebooks: {exc}"), file=sys.stderr)
         return 1
     return 0
 

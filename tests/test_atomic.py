@@ -140,3 +140,11 @@ def test_new_files_and_folders_get_the_umask_mode_not_0600(tmp_path):
         os.umask(old)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
     assert stat.S_IMODE((tmp_path / "study").stat().st_mode) == 0o755
+
+
+def test_failed_staging_removes_the_folders_it_created(tmp_path):
+    (tmp_path / "build").mkdir()
+    with pytest.raises(RuntimeError), staged_folder(tmp_path / "build" / "studies" / "s" / "figures") as staging:
+        assert staging.parent == tmp_path / "build" / "studies" / "s"
+        raise RuntimeError("the study lacks a recording")
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["build"]

@@ -29,7 +29,7 @@ SETUP = ("import os, time\nfrom pathlib import Path\nfrom analysis import paths\
 WRITE_A = SETUP + ("(figures / 'table02_resettable_by_test.csv').write_text('new a\\n')\n"
                    "(results / 'r.csv').write_text('r')")
 WRITE_B = SETUP + "(figures / 'table03.md').write_text(f'new b from {Path(study_dir).name}\\n')"
-FAIL = SETUP + "(figures / 'half_new.csv').write_text('half')\nraise KeyError('S7')"
+FAIL = SETUP + "(figures / 'half_new.csv').write_text('half')\nraise KeyError(f\"S7 in {paths.ROOT / 'data'}\")"
 LOOP = SETUP + ("open(os.environ['BEATS'], 'w').write(f'{os.getpid()}\\n')\nfor i in range(600):\n"
                 "    (figures / f'late{i:03d}.csv').write_text('x')\n"
                 "    open(os.environ['BEATS'], 'a').write('b\\n')\n    time.sleep(0.05)")
@@ -89,7 +89,8 @@ def test_failure_keeps_everything_then_success_replaces_it_whole(repo):
     _, err = failed.communicate(timeout=300)
     assert failed.returncode != 0
     assert outputs(repo) == before  # the 00_a and 01_b that succeeded were not kept either
-    assert "02_fail failed at In [" in err and "KeyError: 'S7'" in err
+    assert "02_fail failed at In [" in err and f"KeyError: 'S7 in {repo / 'data'}'" in err
+    assert "kong-paper" not in err  # the repository's paths, not the mirror's
     assert "figures/, build/results/ and build/notebooks/ unchanged" in err
     (repo / "notebooks" / "02_fail.ipynb").unlink()
     done = make(repo, "notebooks")  # make paper, then the executed notebooks stored in notebooks/

@@ -212,3 +212,12 @@ def test_command_line_usage(capsys):
         notebooks.main(["paper", "--bogus", "x", "--", "true"])
     assert notebooks.main(["paper", "--root", "/", "--folder", "..", "--", "true"]) == 1
     assert "without '..'" in capsys.readouterr().err
+
+
+def test_messages_name_the_repository_not_the_mirror(monkeypatch, tmp_path):
+    mirror = tmp_path / "kong-paper-x"
+    monkeypatch.setattr(notebooks, "ROOT", mirror)
+    text = f"StudyError: {mirror}/data/s/recordings.csv: no recording"
+    assert notebooks.in_repository(text) == text  # outside make paper: as it is
+    monkeypatch.setenv("KONG_MIRROR_OF", "/home/u/repo")
+    assert notebooks.in_repository(text) == "StudyError: /home/u/repo/data/s/recordings.csv: no recording"
