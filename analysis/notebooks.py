@@ -245,8 +245,10 @@ def _adopting_orphans() -> Iterator[None]:
         yield
         return
     before = ctypes.c_int(0)
-    if prctl(_PR_GET_CHILD_SUBREAPER, ctypes.byref(before), 0, 0, 0) != 0 or prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0,
-                                                                                   0) != 0:
+    if prctl(_PR_GET_CHILD_SUBREAPER, ctypes.byref(before), 0, 0, 0) != 0:
+        yield
+        return
+    if prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) != 0:
         yield
         return
     try:

@@ -61,7 +61,8 @@ def make(repo: Path, *args: str, **popen) -> subprocess.Popen:
     """``make -C repo ARGS`` (the data and the environment taken as they are), in a process group of its own."""
     env = {**os.environ, "TMPDIR": str(repo.parent / "tmp"), "BEATS": str(repo.parent / "beats"),
            "KONG_SHARED_DIR": str(repo.parent / "no-shared")}
-    env.pop("MAKEFLAGS", None)
+    for name in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL"):  # not a sub-make of a make running the tests
+        env.pop(name, None)
     return subprocess.Popen(["make", "-C", str(repo), "--no-print-directory", "-o", "data", "-o", ".venv/.installed",
                              *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, **popen)
