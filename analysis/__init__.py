@@ -41,6 +41,9 @@ _PUBLIC: dict[str, str] = {
     "CalibrationError": "analysis.errors",
     "ReaderError": "analysis.errors",
     # the study layout
+    "check_study": "analysis.layout",
+    "StudyCheck": "analysis.layout",
+    "Problem": "analysis.layout",
     "load_study": "analysis.layout",
     "read_recording": "analysis.layout",
     "Study": "analysis.layout",

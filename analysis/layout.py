@@ -90,7 +90,14 @@ from analysis.frames import (
     SENSOR_AXES,
     parse_axis,
 )
-from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
+from analysis.protocol import (
+    DEFAULT_SEGMENTATION_DRIVERS,
+    MIN_MOTION_SAMPLES,
+    MIN_STATIC_SAMPLES,
+    SEGMENTATION_WINDOW_S,
+    STATIC_TEST,
+    segmentation_window_samples,
+)
 
 __all__ = [
     "ACC_MEDIAN_NORM_MAX_G",
@@ -1040,15 +1047,10 @@ def _metadata(root: Path) -> _Metadata:
 
 def _min_samples(sampling_rate_hz: float) -> tuple[int, str]:
     """:func:`min_recording_samples` and the reason, for the message."""
-    # The method's own constants, read where they are defined (the method layer sits below the
-    # layout, so they are imported when needed, not at import time).
-    from analysis.method.calibration import MIN_MOTION_SAMPLES, MIN_STATIC_SAMPLES
-    from analysis.method.segmentation import DEFAULT_WINDOW_S
-
-    window = max(1, round(DEFAULT_WINDOW_S * sampling_rate_hz))  # as segmentation.activity_curves rounds it
+    window = segmentation_window_samples(SEGMENTATION_WINDOW_S, sampling_rate_hz)
     need = max(MIN_STATIC_SAMPLES, MIN_MOTION_SAMPLES, window)
     why = (f"the calibration needs {MIN_STATIC_SAMPLES} samples of quiet stance and {MIN_MOTION_SAMPLES} of motion, "
-           f"the segmentation's {DEFAULT_WINDOW_S:g} s moving-std window is {window} samples")
+           f"the segmentation's {SEGMENTATION_WINDOW_S:g} s moving-std window is {window} samples")
     return need, why
 
 
@@ -1056,10 +1058,9 @@ def min_recording_samples(sampling_rate_hz: float) -> int:
     """The fewest samples a recording at this rate needs for what the study does with it.
 
     The largest of the calibration's minimum numbers of quiet-stance and motion samples
-    (``MIN_STATIC_SAMPLES``, ``MIN_MOTION_SAMPLES`` of :mod:`analysis.method.calibration`) and the
-    moving-std window of the Figure 5 segmentation (``DEFAULT_WINDOW_S`` of
-    :mod:`analysis.method.segmentation`, in samples at this rate): 10 samples at 50 Hz, 20 at
-    100 Hz.  :func:`read_recording` refuses shorter files.
+    (``MIN_STATIC_SAMPLES``, ``MIN_MOTION_SAMPLES`` of :mod:`analysis.protocol`) and the
+    moving-std window of the Figure 5 segmentation (``SEGMENTATION_WINDOW_S``, in samples at this
+    rate): 10 samples at 50 Hz, 20 at 100 Hz.  :func:`read_recording` refuses shorter files.
 
     Parameters
     ----------

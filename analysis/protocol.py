@@ -23,6 +23,10 @@ from functools import lru_cache
 from types import MappingProxyType
 
 __all__ = [
+    "MIN_MOTION_SAMPLES",
+    "MIN_STATIC_SAMPLES",
+    "SEGMENTATION_WINDOW_S",
+    "segmentation_window_samples",
     "BOX_SEGMENTATION_DRIVERS",
     "BOX_SEGMENT",
     "BOX_TESTS",
@@ -42,6 +46,34 @@ __all__ = [
     "UPPER_BODY",
     "paper_extraction",
 ]
+
+# What the paper's method needs from a recording (the method imports these; the layout refuses
+# shorter recordings with them, so they sit here, below both).
+#: Fewest samples accepted for the quiet-stance vertical.
+MIN_STATIC_SAMPLES = 10
+#: Fewest samples accepted for the plane fit.
+MIN_MOTION_SAMPLES = 10
+#: Window of the moving standard deviation of the segmentation, s (paper, Figure 5).
+SEGMENTATION_WINDOW_S: float = 0.2
+
+
+def segmentation_window_samples(window_s: float, sampling_rate_hz: float) -> int:
+    """A moving-std window in samples: ``max(1, round(window_s * sampling_rate_hz))``.
+
+    Parameters
+    ----------
+    window_s : float
+        The window, s (:data:`SEGMENTATION_WINDOW_S` for the paper's segmentation).
+    sampling_rate_hz : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    int
+        At least one sample.
+    """
+    return max(1, round(window_s * sampling_rate_hz))
+
 
 #: Quiet standing: gives the vertical only (eq. 2).
 STATIC_TEST: str = "T0"

@@ -58,6 +58,7 @@ import numpy as np
 from analysis import checks, faults
 from analysis.errors import CalibrationError, InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
+from analysis.protocol import MIN_MOTION_SAMPLES, MIN_STATIC_SAMPLES
 
 #: Requirement 1 of the paper: at least this share of the motion in the sagittal plane.
 MIN_SAGITTAL_FRACTION = 0.8
@@ -66,10 +67,6 @@ MIN_PITCH_FRACTION = 0.8
 #: Requirement 3 of the paper: range of motion over this many degrees.
 MIN_RANGE_OF_MOTION_DEG = 30.0
 
-#: Fewest samples accepted for the quiet-stance vertical.
-MIN_STATIC_SAMPLES = 10
-#: Fewest samples accepted for the plane fit.
-MIN_MOTION_SAMPLES = 10
 #: The quiet-stance median must have a norm within this band (m/s^2), else it is not gravity.
 STATIC_NORM_BAND_M_S2 = (0.5 * STANDARD_GRAVITY_M_S2, 1.5 * STANDARD_GRAVITY_M_S2)
 #: Below this ratio λ2/λ1 the accelerations all point one way: there is no motion to fit a plane to.

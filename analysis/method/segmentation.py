@@ -42,7 +42,7 @@ import numpy as np
 from scipy import ndimage
 
 from analysis import checks
-from analysis.protocol import PAPER_SEGMENTATION_DRIVERS
+from analysis.protocol import PAPER_SEGMENTATION_DRIVERS, SEGMENTATION_WINDOW_S, segmentation_window_samples
 
 __all__ = [
     "DEFAULT_WINDOW_S",
@@ -59,8 +59,8 @@ __all__ = [
     "segmentation_drivers",
 ]
 
-#: Window of the moving standard deviation, s (paper, Figure 5).
-DEFAULT_WINDOW_S: float = 0.2
+#: Window of the moving standard deviation, s (paper, Figure 5; :data:`analysis.protocol.SEGMENTATION_WINDOW_S`).
+DEFAULT_WINDOW_S: float = SEGMENTATION_WINDOW_S
 
 #: Threshold on the normalised curves (paper, Figure 5).
 DEFAULT_THRESHOLD: float = 0.1
@@ -245,7 +245,7 @@ def activity_curves(
     rate = checks.sampling_rate(sampling_rate_hz)
     window_s = checks.positive(window_s, "window_s", allow_zero=False)
     n_samples = sensors[0].shape[0]
-    window = max(1, round(window_s * rate))
+    window = segmentation_window_samples(window_s, rate)
     if n_samples < window:
         raise ValueError(
             f"gyr has {n_samples} samples, fewer than the moving-std window of {window} samples "
