@@ -79,6 +79,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from analysis import checks
@@ -130,6 +131,7 @@ __all__ = [
     "impossible_problems",
     "range_problems",
     "row_text",
+    "flag_notes",
     "saturated_rows",
     "sensor_checks",
     "stuck_acc_problems",
@@ -1050,3 +1052,32 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
         "flagged": bool(acc_clipped.runs or gyr_clipped.runs or gaps.gaps),
     }
     return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
+
+
+def flag_notes(faults: pd.DataFrame) -> list[str]:
+    """One line per flagged sensor of a recording's fault table, in the user's terms.
+
+    The faults below the error thresholds (:data:`FAULT_COLUMNS`: clipping runs, dropped-sample
+    gaps) that a recording loads with; the text ``imu-calib check`` prints as notes.
+
+    Parameters
+    ----------
+    faults : pandas.DataFrame
+        :attr:`analysis.layout.Recording.faults` (columns :data:`FAULT_COLUMNS`).
+
+    Returns
+    -------
+    list of str
+        E.g. ``"sensor 'foot_r': gyroscope clipped in 4 run(s) (14 samples)"``; empty when no
+        sensor is flagged.
+    """
+    notes = []
+    for row in faults[faults["flagged"]].itertuples(index=False):  # per flagged sensor
+        parts = [f"{name} clipped in {runs} run(s) ({samples} samples) at one extreme value"
+                 for name, runs, samples in (("accelerometer", row.acc_clipped_runs, row.acc_clipped_samples),
+                                             ("gyroscope", row.gyr_clipped_runs, row.gyr_clipped_samples)) if runs]
+        if row.dropped_gaps:
+            parts.append(f"{row.dropped_gaps} dropped-sample gap(s) ({row.dropped_samples} samples missing, the "
+                         f"longest {row.longest_gap_s:.3g} s)")
+        notes.append(f"sensor {row.sensor_id!r}: " + "; ".join(parts))
+    return notes

@@ -560,7 +560,9 @@ class StudyCheck:
         What is valid but worth knowing, naming the file and rows: recordings of a test the
         protocol cannot segment (not ``T0`` and without a rule in
         :data:`analysis.protocol.DEFAULT_SEGMENTATION_DRIVERS`), which only the automatic
-        pipeline (``imu-calib calibrate --auto``) uses.
+        pipeline (``imu-calib calibrate --auto``) uses; and each recording's flagged sensors
+        (clipping runs, dropped-sample gaps below the error thresholds:
+        :func:`analysis.faults.flag_notes`).
     """
 
     root: Path
@@ -1503,7 +1505,7 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
         return StudyCheck(root, tuple(problems), len(recordings), 0,
                           (f"no recording file was read: {SENSORS_FILE} has problems in the columns the recordings "
                            f"are read with ({', '.join(_READ_SENSOR_COLUMNS)})",))
-    notes = _unlabelled_tests(recordings, root / RECORDINGS_FILE)
+    notes = list(_unlabelled_tests(recordings, root / RECORDINGS_FILE))
     rows = np.flatnonzero(tables.usable)
     for number, position in enumerate(rows, start=1):  # per recording file
         row = recordings.iloc[int(position)]
@@ -1512,14 +1514,17 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
         if progress is not None:
             progress(number, len(rows), f"{key[0]} {key[1]} repetition {key[2]} ({row['file']})")
         try:
-            read_recording(file, tables.sensors, float(row["sampling_rate_hz"]),
-                           subject_id=key[0], test=key[1], repetition=key[2])
+            recording = read_recording(file, tables.sensors, float(row["sampling_rate_hz"]),
+                                       subject_id=key[0], test=key[1], repetition=key[2])
         except StudyError as error:
             problems.extend(_problems_of(error, file, _where(file, *key)))
+        else:
+            if flagged := faults.flag_notes(recording.faults):
+                notes.append(f"{_where(file, *key)}: " + "; ".join(flagged))
     skipped = len(recordings) - len(rows)
     not_checked = (f"{skipped} recording file(s) not read: their row of {RECORDINGS_FILE} has problems "
                    "(file or sampling_rate_hz)",) if skipped else ()
-    return StudyCheck(root, tuple(problems), len(recordings), len(rows), not_checked, notes)
+    return StudyCheck(root, tuple(problems), len(recordings), len(rows), not_checked, tuple(notes))
 
 
 def _unlabelled_tests(recordings: pd.DataFrame, source: Path) -> tuple[str, ...]:

@@ -149,3 +149,13 @@ def test_a_test_the_protocol_cannot_segment_is_noted_with_its_file_and_rows(stud
     assert result.notes[0].startswith(f"{study_dir / 'recordings.csv'}: row 2, row 3, column 'test': 'T9' is not a "
                                       "test of the protocol (T0, T1, T2, T3, T4, T5, T6, B1, B2)")
     assert check_study(EXAMPLE).notes == ()
+
+
+def test_flagged_sensors_of_a_loadable_recording_are_notes_not_problems(study_dir):
+    frame = pd.read_parquet(study_dir / T1_PARQUET)
+    frame.drop(index=frame.index[50:51]).to_parquet(study_dir / T1_PARQUET, index=False)  # 1 of 101 dropped
+    result = check_study(study_dir)
+    assert result.ok and result.problems == ()
+    (note,) = [n for n in result.notes if "S1_T1_r1.parquet" in n]
+    assert "dropped-sample gap(s) (1 samples missing" in note and "sensor '" in note
+    load_study(study_dir)  # it loads: a flag, not a refusal

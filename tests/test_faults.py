@@ -364,6 +364,18 @@ def test_loader_flags_gaps_and_refuses_too_many(tmp_path, tilted):
         load(tmp_path, acc[keep], gyr[keep], time_s=time_s[keep], name="gaps.parquet")
 
 
+def test_flag_notes_name_each_flagged_sensor_in_the_users_terms(tmp_path, tilted):
+    acc, gyr = tilted
+    time_s = np.arange(acc.shape[0]) / FS
+    keep = np.ones(acc.shape[0], dtype=bool)
+    clean = load(tmp_path, acc, gyr, name="clean.parquet")
+    assert faults.flag_notes(clean.faults) == []  # nothing flagged, nothing said
+    keep[300:305] = False
+    gapped = load(tmp_path, acc[keep], gyr[keep], time_s=time_s[keep], name="gapped.parquet")
+    (note,) = faults.flag_notes(gapped.faults)
+    assert note.startswith("sensor 'imu': 1 dropped-sample gap(s) (5 samples missing, the longest 0.06 s)")
+
+
 def test_recording_copies_keep_their_flags(tmp_path, tilted):
     recording = load(tmp_path, *tilted)
     copy = recording._fresh_copy()
