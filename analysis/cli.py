@@ -14,7 +14,9 @@ Usage (``imu-calib`` is installed by the package; ``python -m analysis`` is the 
 
 Exit status: 0 when the run completed (refused calibrations are results, not failures);
 1 when the input is bad (a one-line reason on stderr, no traceback) or ``check`` found
-problems; 2 for bad command-line arguments (argparse) and for what is not yet available.
+problems; 2 for bad command-line arguments (argparse) and for what is not yet available;
+130 when stopped with Ctrl-C (nothing half written); 70 for an internal error, a bug of this
+package: a one-line summary and where to look (``IMU_CALIB_TRACEBACK=1`` shows the traceback).
 Nothing in an input folder is ever written; every output appears whole or not at all
 (:mod:`analysis.atomic`).
 """
@@ -40,6 +42,10 @@ EXIT_OK = 0
 EXIT_PROBLEM = 1
 #: Exit status for bad arguments and for a feature that is not yet available.
 EXIT_USAGE = 2
+#: Exit status when stopped by Ctrl-C (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+#: Exit status for an internal error (a bug, not the input; sysexits' EX_SOFTWARE).
+EXIT_INTERNAL = 70
 
 _APPLIED_FILE = "applied_calibration.json"
 #: A body-frame component of a vector within a per-axis range r is within sqrt(3) r.
@@ -661,3 +667,13 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "imu-calib") -> int:
     except OSError as error:
         print(f"{prog} {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return EXIT_PROBLEM
+    except KeyboardInterrupt:
+        print(f"{prog} {args.command}: stopped; every output is whole or was not written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as error:  # a bug of the package, not of the input: said so, in one line
+        if os.environ.get("IMU_CALIB_TRACEBACK"):
+            raise
+        print(f"{prog} {args.command}: internal error (a bug of this package, please report it with the "
+              f"command): {type(error).__name__}: {_one_line(error)}; IMU_CALIB_TRACEBACK=1 shows the traceback",
+              file=sys.stderr)
+        return EXIT_INTERNAL

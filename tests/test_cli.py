@@ -300,3 +300,26 @@ def test_report_into_a_closed_pipe_is_not_an_error(calibrated, tmp_path):
         status = process.wait()
     assert first.startswith(b"calibration file")
     assert status == 0 and "Broken pipe" not in stderr and "Traceback" not in stderr
+
+
+@pytest.mark.parametrize("raised, status, fragment", [
+    (KeyError("tex"), 70, "internal error (a bug of this package"),
+    (KeyboardInterrupt(), 130, "stopped; every output is whole or was not written"),
+])
+def test_a_bug_or_a_stop_is_one_line_not_a_traceback(monkeypatch, capsys, tmp_path, raised, status, fragment):
+    from analysis import cli
+
+    def handler(args):
+        raise raised
+
+    parser = cli.build_parser("imu-calib")
+    monkeypatch.setattr(cli, "build_parser", lambda prog: parser)
+    parser._subparsers._group_actions[0].choices["report"].set_defaults(handler=handler)
+    monkeypatch.delenv("IMU_CALIB_TRACEBACK", raising=False)
+    assert cli.main(["report", str(tmp_path / "c.json")]) == status
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err and "Traceback" not in err
+    if isinstance(raised, KeyError):
+        monkeypatch.setenv("IMU_CALIB_TRACEBACK", "1")
+        with pytest.raises(KeyError):
+            cli.main(["report", str(tmp_path / "c.json")])
