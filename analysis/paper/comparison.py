@@ -42,7 +42,7 @@ from analysis import protocol
 from analysis.paper import findings as paper_findings
 from analysis.paper import published as paper
 from analysis.study.objectives import set_comparison
-from analysis.study.stats import summarise
+from analysis.study.stats import NOTES, summarise
 
 __all__ = ["compare_all", "findings_check", "reproduced_tables", "reproduction_summary"]
 
@@ -193,7 +193,9 @@ def compare_all(figures_dir: str | Path) -> pd.DataFrame:
     -------
     pandas.DataFrame
         table, row, column, statistic (mean, sd, share, correlation, ...), published,
-        reproduced, difference (reproduced - published), abs_difference.
+        reproduced, difference (reproduced - published), abs_difference.  Only the cells the
+        reproduction has (a smaller study lacks tests, sites or sets); how many published cells
+        of each table it lacks is said in ``attrs["notes"]``.
     """
     figures_dir = Path(figures_dir)
     rows: list[dict] = []
@@ -217,8 +219,12 @@ def compare_all(figures_dir: str | Path) -> pd.DataFrame:
             rows += _rows(label, merged, keys, f"{value}_pub", f"{value}_rep", statistic)
 
     frame = pd.DataFrame(rows, columns=["table", "row", "column", "statistic", "published", "reproduced"])
+    lacking = frame[frame["reproduced"].isna()].groupby("table", sort=False).size()
+    frame = frame[frame["reproduced"].notna()].reset_index(drop=True)
     frame["difference"] = frame["reproduced"] - frame["published"]
     frame["abs_difference"] = frame["difference"].abs()
+    frame.attrs[NOTES] = [f"Table {table}: {n} published cell(s) not reproduced (the study lacks their test, site "
+                          f"or set, or the statistic is not computable on it)" for table, n in lacking.items()]
     return frame
 
 

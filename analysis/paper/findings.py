@@ -43,6 +43,7 @@ import pandas as pd
 
 from analysis import protocol
 from analysis.paper import published as paper
+from analysis.study.stats import NOTES
 
 __all__ = [
     "DESIGNED_TEX",
@@ -311,9 +312,15 @@ def recommendation_table(table11: pd.DataFrame) -> pd.DataFrame:
         segment, recommended (test), compared with (the Table 11 pairs of the recommended
         test with the designed tests, :data:`DESIGNED_TEX`), worst mean angle (deg), and
         whether it is around or below 5 deg (:data:`RECOMMENDED_LIMIT_DEG`; None when the
-        table has no such cell).
+        table has no such cell, and then ``attrs["notes"]`` says which cells are missing).
     """
-    return pd.DataFrame(_recommendation_rows({"table11": table11}))
+    table = pd.DataFrame(_recommendation_rows({"table11": table11}))
+    missing = [f"{segment}: Table 11 has no cell of {RECOMMENDED_TEX[segment]} against "
+               f"{' or '.join(DESIGNED_TEX[segment])}: not judged"
+               for segment, compared in zip(table["segment"], table["compared with"]) if not compared]
+    if missing:
+        table.attrs[NOTES] = missing
+    return table
 
 
 def _recommended_cells(tables, segments) -> tuple[list[dict], float]:

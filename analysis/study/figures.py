@@ -133,6 +133,23 @@ def figure02_plane_fit(samples: np.ndarray, *, title: str = "", true_axis=None) 
     return figure
 
 
+def figure02_plane_fit_example(example) -> plt.Figure:
+    """Figure 2 of a :class:`analysis.study.plane_fit.PlaneFitExample`, titled by it (true axis when known).
+
+    Parameters
+    ----------
+    example : analysis.study.plane_fit.PlaneFitExample
+        The recording shown (:func:`analysis.study.plane_fit.figure02_example`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        :func:`figure02_plane_fit`.
+    """
+    true_axis = None if example.true_calibration is None else example.true_calibration[1]
+    return figure02_plane_fit(example.samples, title=example.title, true_axis=true_axis)
+
+
 def figure02_plane_fit_sweep(sweep: pd.DataFrame, *, title: str = "") -> plt.Figure:
     """The Figure 2 sweep: error of fit (b) minus error of fit (a), per kind and lever arm.
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from analysis.errors import StudyError
 from analysis.layout import Study
 from analysis.method.calibration import Calibration, CalibrationError
 from analysis.method.correlation import CorrelationResult, correlate_calibrated
@@ -47,6 +48,20 @@ _UNDEFINED = CorrelationResult(pooled=float("nan"), per_axis=np.full(3, np.nan),
 
 #: Largest clock offset searched when aligning two sensors, s.
 MAX_LAG_S = 0.1
+
+#: Objective 4 compares calibrations from subsets of this many repetitions (the paper's 3 of 5).
+RETEST_SUBSET_SIZE = 3
+#: The repetitions of one test a sensor needs for Objective 4 (two different subsets of
+#: :data:`RETEST_SUBSET_SIZE`) and for Objective 3 (a subset and one more repetition).
+MIN_REPETITIONS: dict[str, int] = {"retest": RETEST_SUBSET_SIZE + 1, "incremental": 2, "to_last": 2}
+#: The comparison's own columns of each kind of :func:`convergence_table` (those of
+#: :mod:`analysis.method.rotations`).
+ANGLE_COLUMNS: dict[str, tuple[str, ...]] = {
+    "incremental": ("k", "subset", "superset", "added", "angle_deg"),
+    "to_last": ("k", "subset", "angle_deg"),
+    "retest": ("subset_a", "subset_b", "shared", "angle_deg"),
+}
+_SENSOR_COLUMNS = ["subject_id", "sensor_id", "set", "segment", "side"]
 
 @dataclass
 class StudyCalibrations:
@@ -100,6 +115,7 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
         ``(segment, side) -> tests``; default the paper's Table 2 (:func:`analysis.protocol.paper_extraction`).
     """
     extraction = {k: tuple(v) for k, v in (paper_extraction() if extraction is None else extraction).items()}
+    require_quiet_stance(study, reduced)
     result = StudyCalibrations(study=study, reduced=reduced, extraction=extraction)
     tests_present = set(study.recordings["test"])
     for subject in study.subjects["subject_id"]:
@@ -121,12 +137,62 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
     return result
 
 
+def require_quiet_stance(study: Study, reduced: ReducedStudy, static_test: str = STATIC_TEST) -> None:
+    """Refuse a study in which a recorded subject has no quiet-stance vertical (the paper's calibration needs one).
+
+    The paper's eq. 2 takes every sensor's vertical from its subject's quiet stance
+    (``T0``); the loader accepts a study without it (the automatic pipeline finds quiet
+    stance in the other recordings), so this is checked where the paper's pipeline first
+    needs it (:func:`calibrate_study`, :func:`quality_table`).
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    reduced : ReducedStudy
+        Its reduction (:func:`analysis.study.reduce.reduce_study`).
+    static_test : str
+        The quiet-stance test.
+
+    Raises
+    ------
+    StudyError
+        Naming the study, the subjects with recordings but without a vertical and the sensor
+        sets concerned, and pointing to ``imu-calib calibrate --auto``.
+    """
+    recorded = list(dict.fromkeys(study.recordings["subject_id"]))
+    missing: dict[str, list[str]] = {}
+    for subject in recorded:
+        sets = [name for name, group in study.sensors.groupby("set", sort=True)
+                if any((subject, sensor) not in reduced.verticals for sensor in group["sensor_id"])]
+        if sets:
+            missing[subject] = sets
+    if not missing:
+        return
+    listed = "; ".join(f"{subject} (set{'s' if len(sets) > 1 else ''} {', '.join(sets)})"
+                       for subject, sets in missing.items())
+    raise StudyError(
+        f"{study.root}: no quiet stance ({static_test}) for {len(missing)} of {len(recorded)} subject(s): {listed}. "
+        f"The paper's calibration takes every sensor's vertical from its subject's {static_test} recording "
+        f"(recordings.csv has no {static_test} row for them). Record {static_test}, or calibrate these recordings "
+        f"with the automatic pipeline (imu-calib calibrate --auto), which finds quiet stance in the other recordings."
+    )
+
+
 def quality_table(study: Study, reduced: ReducedStudy, tests: Iterable[str] | None = None) -> pd.DataFrame:
     """Quality figures of every (subject, sensor, test) calibration from all repetitions.
 
     Every sensor is tried on every motion test (not only the allowed ones), so the table
-    says which test can reset which sensor on these data (the measured Table 2).
+    says which test can reset which sensor on these data (the measured Table 2).  Without
+    a motion test the table has no row (but its identifying columns, ``calibrated``,
+    ``meets_requirements`` and ``reason``).
+
+    Raises
+    ------
+    StudyError
+        A recorded subject has no quiet stance (:func:`require_quiet_stance`).
     """
+    require_quiet_stance(study, reduced)
     tests = sorted(set(study.recordings["test"]) - {STATIC_TEST}) if tests is None else list(tests)
     rows = []
     for subject in study.subjects["subject_id"]:
@@ -145,6 +211,8 @@ def quality_table(study: Study, reduced: ReducedStudy, tests: Iterable[str] | No
                     rows.append({**base, "calibrated": False, "meets_requirements": False, "reason": str(error)})
                     continue
                 rows.append({**base, "calibrated": True, **calibration.quality(), "reason": ""})
+    if not rows:
+        return pd.DataFrame(columns=[*_SENSOR_COLUMNS, "test", "calibrated", "meets_requirements", "reason"])
     return pd.DataFrame(rows)
 
 
@@ -219,6 +287,27 @@ def _pairs(study: Study, kind: str, pair_key: tuple[str, ...] = ("segment", "sid
     else:
         raise ValueError(f"kind must be 'sets' or 'segments', got {kind!r}")
     return pairs
+
+
+def sensor_pairs(study: Study, kind: str) -> list[dict]:
+    """The sensor pairs the correlation objectives compare on a study.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    kind : str
+        ``"sets"`` (Objective 1: one sensor of each of two sets on one site) or ``"segments"``
+        (Objective 2: head-chest and thigh-shank of one set and side,
+        :data:`analysis.protocol.SEGMENT_PAIRS`).
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``segment``, ``side``, ``set``, ``a``, ``b`` (sensor ids) and ``taps`` (the
+        tests applied, ``None``: every test), as :func:`correlation_table` uses them.
+    """
+    return _pairs(study, kind)
 
 
 def _sensor_meta(study: Study) -> dict[str, dict]:
@@ -319,23 +408,27 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
     kind
         ``"incremental"`` (eq. 11, every ``A_k`` vs ``A_k ∪ {a}``), ``"to_last"`` (eq. 13,
         every subset vs all repetitions) or ``"retest"`` (eq. 15, every pair of distinct
-        3-subsets).
+        :data:`RETEST_SUBSET_SIZE`-subsets).  A calibration with fewer than
+        :data:`MIN_REPETITIONS` repetitions of its test gives no row.
 
     Returns
     -------
     pandas.DataFrame
         subject_id, sensor_id, set, segment, side, tex, then the comparison's own columns
-        (``k``, ``subset``, ...) and ``angle_deg``.
+        (:data:`ANGLE_COLUMNS`: ``k``, ``subset``, ... and ``angle_deg``); these columns and no
+        row when nothing compares.
     """
-    functions = {"incremental": incremental_angles, "to_last": to_last_angles, "retest": retest_angles}
+    functions = {"incremental": incremental_angles, "to_last": to_last_angles,
+                 "retest": lambda subsets: retest_angles(subsets, RETEST_SUBSET_SIZE)}
     if kind not in functions:
         raise ValueError(f"kind must be one of {sorted(functions)}, got {kind!r}")
+    lead = [*_SENSOR_COLUMNS, "tex"]
     frames = []
     sensor_meta = _sensor_meta(calibrations.study)
     for (subject, sensor_id, tex), subsets in sorted(calibrations.subsets.items()):
         if calibrations.full(subject, sensor_id, tex) is None:
             continue
-        if kind == "retest" and len(subsets.labels) < 4:
+        if len(subsets.labels) < MIN_REPETITIONS[kind]:
             continue
         try:
             angles = functions[kind](subsets)
@@ -345,9 +438,8 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
         meta = {"subject_id": subject, **sensor_meta[sensor_id], "tex": tex}
         frames.append(angles.assign(**meta))
     if not frames:
-        return pd.DataFrame()
+        return pd.DataFrame(columns=[*lead, *ANGLE_COLUMNS[kind]])
     frame = pd.concat(frames, ignore_index=True)
-    lead = ["subject_id", "sensor_id", "set", "segment", "side", "tex"]
     return frame[lead + [c for c in frame.columns if c not in lead]]
 
 
@@ -379,12 +471,16 @@ def set_comparison(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str],
 
     Rows are paired when equal on ``pair_on`` (e.g. subject, side, tex, subset).
     """
+    by, pair_on = list(by), list(pair_on)
     rows = []
-    for key, group in frame.groupby(list(by), sort=True):
+    for key, group in frame.groupby(by, sort=True):
         key = key if isinstance(key, tuple) else (key,)
-        result = paired_t_test(group, pair_on=list(pair_on), condition="set", value=value, first=first,
+        result = paired_t_test(group, pair_on=pair_on, condition="set", value=value, first=first,
                                second=second)
         rows.append({**dict(zip(by, key)), **result})
+    if not rows:  # no group: the columns of one, no row
+        empty = paired_t_test(frame, pair_on=pair_on, condition="set", value=value, first=first, second=second)
+        return pd.DataFrame(columns=[*by, *empty])
     return pd.DataFrame(rows)
 
 
@@ -405,8 +501,9 @@ def set_comparison_models(frame: pd.DataFrame, *, value: str, pair_on: Iterable[
         (``t_n``, ``t_effect`` = mean difference first - second, ``t_ci_low``, ``t_ci_high``,
         ``t_p_value``, ...), ``mixed_``-prefixed columns of the mixed model (``mixed_effect``,
         ``mixed_ci_low``, ``mixed_ci_high``, ``mixed_p_value``, ``mixed_n_subjects``,
-        ``mixed_components``, ``mixed_converged``, ``mixed_warnings``, ...) and
-        ``conclusion_differs`` (significant at 0.05 in one and not the other).
+        ``mixed_components``, ``mixed_converged``, ``mixed_warnings``, ``mixed_reason``, ...) and
+        ``conclusion_differs`` (significant at 0.05 in one and not the other; False when either
+        is not computable).
     """
     by, pair_on = list(by), list(pair_on)
     rows = []
@@ -418,14 +515,24 @@ def set_comparison_models(frame: pd.DataFrame, *, value: str, pair_on: Iterable[
                                    second=second, nested=nested)
         rows.append({**dict(zip(by, key)), **{f"t_{k}": v for k, v in t_test.items()},
                      **{f"mixed_{k}": v for k, v in mixed.items()}})
+    if not rows:  # no group: the columns of one, no row
+        t_test = paired_t_test(frame, pair_on=pair_on, condition="set", value=value, first=first, second=second)
+        t_test["effect"] = t_test.pop("mean_difference")
+        mixed = mixed_model_effect(frame, pair_on=pair_on, condition="set", value=value, first=first,
+                                   second=second, nested=nested)
+        return pd.DataFrame(columns=[*by, *(f"t_{k}" for k in t_test), *(f"mixed_{k}" for k in mixed),
+                                     "conclusion_differs"])
     table = pd.DataFrame(rows)
-    if len(table):
-        table["conclusion_differs"] = (table["t_p_value"] < ALPHA) != (table["mixed_p_value"] < ALPHA)
+    both = table["t_p_value"].notna() & table["mixed_p_value"].notna()  # a test not computable concludes nothing
+    table["conclusion_differs"] = both & ((table["t_p_value"] < ALPHA) != (table["mixed_p_value"] < ALPHA))
     return table
 
 
 __all__ = [
+    "ANGLE_COLUMNS",
     "MAX_LAG_S",
+    "MIN_REPETITIONS",
+    "RETEST_SUBSET_SIZE",
     "StudyCalibrations",
     "calibrate_study",
     "convergence_table",
@@ -433,7 +540,9 @@ __all__ = [
     "cross_test_table",
     "measured_extraction",
     "quality_table",
+    "require_quiet_stance",
     "resettable_table",
+    "sensor_pairs",
     "set_comparison",
     "set_comparison_models",
 ]

@@ -20,7 +20,7 @@ CSV_DECIMALS = 6
 
 def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, markdown: pd.DataFrame | None = None,
                 title: str | None = None, decimals: int = CSV_DECIMALS,
-                with_markdown: bool = True) -> tuple[Path, Path | None]:
+                with_markdown: bool = True, notes=()) -> tuple[Path, Path | None]:
     """Write ``<figures_dir>/<name>.csv`` (values) and ``<name>.md`` (formatted for reading).
 
     Parameters
@@ -34,6 +34,9 @@ def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, mark
         A heading for the Markdown file.
     with_markdown
         Also write the Markdown file (not for large tidy result tables).
+    notes
+        Sentences appended to the Markdown file under the table (a "Notes" list), e.g. why a
+        cell is not computable; none by default.
     """
     figures_dir = Path(figures_dir)
     rounded = frame.copy()
@@ -45,6 +48,8 @@ def write_table(frame: pd.DataFrame, name: str, figures_dir: str | Path, *, mark
     if not with_markdown:
         return csv_path, None
     text = (f"# {title}\n\n" if title else "") + to_markdown(rounded if markdown is None else markdown)
+    if notes:
+        text += "\nNotes:\n\n" + "".join(f"- {note}\n" for note in notes)
     md_path = atomic_write(figures_dir / f"{name}.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return csv_path, md_path
 

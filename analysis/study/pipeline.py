@@ -13,10 +13,15 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+import pandas as pd
+
 from analysis import paths
 from analysis.layout import Study, load_study
-from analysis.study.objectives import StudyCalibrations, calibrate_study
+from analysis.study.objectives import StudyCalibrations, calibrate_study, correlation_table
 from analysis.study.reduce import ReducedStudy, reduce_study
+
+#: The box experiment's extraction: every IMU on the box calibrated from B1 (around one edge).
+BOX_EXTRACTION: dict[tuple[str, str], tuple[str, ...]] = {("box", "none"): ("B1",)}
 
 
 def resolve(path: str | Path) -> Path:
@@ -51,3 +56,30 @@ def prepare(study_dir: str | Path, *, extraction: Mapping[tuple[str, str], Itera
     study = load_study(resolve(study_dir), load_recordings=False)
     reduced = reduce_study(study, progress=progress)
     return Prepared(study, reduced, calibrate_study(study, reduced, extraction=extraction))
+
+
+def box_correlation_table(box_study_dir: str | Path) -> pd.DataFrame | None:
+    """Objective 1 on the box experiment (Tables 4 and 5): every box IMU pair, acc and gyr.
+
+    Parameters
+    ----------
+    box_study_dir : str or Path
+        The box experiment's study folder (relative to the repository root or absolute).
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        :func:`analysis.study.objectives.correlation_table` of the pairs of IMUs (``imu``
+        column) across the two sets, calibrated from :data:`BOX_EXTRACTION`; ``None`` when
+        there is no folder ``box_study_dir`` (a study without a box experiment).
+
+    Raises
+    ------
+    StudyError
+        The folder exists but is not a valid study.
+    """
+    path = resolve(box_study_dir)
+    if not path.is_dir():
+        return None
+    box = prepare(path, extraction=BOX_EXTRACTION)
+    return correlation_table(box.calibrations, kind="sets", quantities=("acc", "gyr"), pair_key=("imu",))

@@ -52,6 +52,84 @@ def motion_samples(study: Study, subject_id: str, sensor_id: str, test: str, rep
     return np.asarray(recording.acc[sensor_id])[mask]
 
 
+#: Figure 2's example, the paper's: a shank in walking, the first subject with one, repetition 1;
+#: sides, sets and tests in order of preference (any other set after these, sorted).
+FIGURE02_SEGMENT = "shank"
+FIGURE02_SIDES: tuple[str, ...] = ("right", "left")
+FIGURE02_SETS: tuple[str, ...] = ("frontal", "lateral")
+FIGURE02_TESTS: tuple[str, ...] = ("T4", "T5", "T6")
+
+
+@dataclass(frozen=True)
+class PlaneFitExample:
+    """The recording Figure 2 shows: one sensor's samples kept by the Figure 5 segmentation.
+
+    Attributes
+    ----------
+    subject_id, sensor_id, test, repetition
+        Which recording and sensor.
+    samples
+        (N, 3) specific force, sensor frame, m/s^2 (:func:`motion_samples`).
+    true_calibration
+        The true ``0_iR`` of the sensor on a simulated study, else ``None``.
+    """
+
+    subject_id: str
+    sensor_id: str
+    test: str
+    repetition: int
+    samples: np.ndarray
+    true_calibration: np.ndarray | None = None
+
+    @property
+    def title(self) -> str:
+        """``"<sensor>, <subject> <test> repetition <n>"``."""
+        return f"{self.sensor_id}, {self.subject_id} {self.test} repetition {self.repetition}"
+
+
+def figure02_example(study: Study, truth=None, *, repetition: int = 1,
+                     settings: SegmentationSettings = SegmentationSettings()) -> PlaneFitExample | None:
+    """Figure 2's example on a study: a :data:`FIGURE02_SEGMENT` sensor in a walking test.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    truth : dict, optional
+        ``(subject_id, sensor_id) -> 0_iR`` (:func:`analysis.study.truth.read_true_calibrations`).
+    repetition : int
+        The repetition shown.
+    settings : SegmentationSettings
+        The segmentation.
+
+    Returns
+    -------
+    PlaneFitExample or None
+        The first subject (in ``subjects.csv`` order) with a recording of one of
+        :data:`FIGURE02_TESTS` (in that order) and a shank sensor (sides
+        :data:`FIGURE02_SIDES`, sets :data:`FIGURE02_SETS` first); ``None`` when the study has
+        none.
+    """
+    sensors = study.sensors[study.sensors["segment"] == FIGURE02_SEGMENT]
+    sets = [*FIGURE02_SETS, *sorted(set(sensors["set"]) - set(FIGURE02_SETS))]
+    ranked = sorted(sensors.itertuples(index=False),
+                    key=lambda row: (FIGURE02_SIDES.index(row.side) if row.side in FIGURE02_SIDES
+                                     else len(FIGURE02_SIDES), sets.index(row.set)))
+    if not ranked:
+        return None
+    recorded = set(zip(study.recordings["subject_id"], study.recordings["test"],
+                       study.recordings["repetition"].astype(int)))
+    for subject in study.subjects["subject_id"]:
+        for test in FIGURE02_TESTS:
+            if (subject, test, int(repetition)) in recorded:
+                sensor_id = ranked[0].sensor_id
+                true = None if truth is None else truth.get((subject, sensor_id))
+                return PlaneFitExample(str(subject), sensor_id, test, int(repetition),
+                                       motion_samples(study, subject, sensor_id, test, repetition, settings=settings),
+                                       None if true is None else np.asarray(true, dtype=float))
+    return None
+
+
 def plane_normals(samples) -> dict[str, np.ndarray]:
     """Unit normals of the plane fitted to ``samples`` through their centroid and through 0.
 
@@ -375,6 +453,7 @@ def fits_verdict(errors: pd.DataFrame) -> str:
             f"the true medial-lateral axis: {verdict}.")
 
 
-__all__ = ["ERROR_COLUMN", "FITS", "OUT_OF_PLANE_KINDS", "SWEEP_DIFFERENCE", "SWEEP_ERRORS", "TIE_DEG",
-           "SweepOptions", "axis_angle_deg", "fits_verdict", "motion_samples", "plane_fit_sweep",
+__all__ = ["ERROR_COLUMN", "FIGURE02_SEGMENT", "FIGURE02_SETS", "FIGURE02_SIDES", "FIGURE02_TESTS", "FITS",
+           "OUT_OF_PLANE_KINDS", "SWEEP_DIFFERENCE", "SWEEP_ERRORS", "TIE_DEG", "PlaneFitExample",
+           "SweepOptions", "axis_angle_deg", "figure02_example", "fits_verdict", "motion_samples", "plane_fit_sweep",
            "plane_normal_errors", "plane_normals", "sample_position", "sweep_regimes", "swing_specific_force"]

@@ -254,6 +254,54 @@ def reduce_study(
     )
 
 
+#: Figure 5's panels, in the paper's order: ``(test, side of the sensors it segments)``.
+FIGURE5_PANELS: tuple[tuple[str, str], ...] = (("T1", "none"), ("T2", "none"), ("T3", "none"), ("T4", "right"),
+                                               ("T4", "left"), ("T5", "right"), ("T5", "left"), ("T6", "none"))
+
+
+def segmentation_panels(study: Study, panels=FIGURE5_PANELS, *, repetition: int = 1,
+                        settings: SegmentationSettings = SegmentationSettings()) -> tuple[list[dict], list[str]]:
+    """The Figure 5 panels a study can show, for its first subject, and why the others are left out.
+
+    A panel ``(test, side)`` needs that subject's recording of ``test`` (``repetition``) and
+    at least one of the test's driver sensors for ``side`` (:func:`segmentation_drivers`).
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    panels : sequence of (str, str)
+        ``(test, side)`` pairs; default :data:`FIGURE5_PANELS`.
+    repetition : int
+        The repetition shown.
+    settings : SegmentationSettings
+        The segmentation's parameters and drivers.
+
+    Returns
+    -------
+    examples : list of dict
+        :func:`segmentation_example` of each panel shown, in order.
+    left_out : list of str
+        One sentence per panel left out, e.g. ``"T3: no recording of S1 T3 repetition 1"``.
+    """
+    subject = str(study.subjects["subject_id"].iloc[0])
+    recorded = set(zip(study.recordings["subject_id"], study.recordings["test"],
+                       study.recordings["repetition"].astype(int)))
+    sites = set(zip(study.sensors["segment"], study.sensors["side"]))
+    examples, left_out = [], []
+    for test, side in panels:
+        name = f"Figure 5 panel {test}" + ("" if side == "none" else f" ({side})")
+        if (subject, test, int(repetition)) not in recorded:
+            left_out.append(f"{name}: no recording of {subject} {test} repetition {repetition}")
+            continue
+        drivers = segmentation_drivers(test, side, rules=settings.rules)
+        if not sites & set(drivers):
+            left_out.append(f"{name}: no driver sensor ({', '.join(f'{g} {d}' for g, d in drivers)})")
+            continue
+        examples.append(segmentation_example(study, subject, test, repetition, side, settings=settings))
+    return examples, left_out
+
+
 def segmentation_example(study: Study, subject_id: str, test: str, repetition: int, side: str, *,
                          settings: SegmentationSettings = SegmentationSettings()) -> dict:
     """What Figure 5 shows for one recording: the driver gyroscopes of a side and its mask."""

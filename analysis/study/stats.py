@@ -29,10 +29,18 @@ unit per subject this is the paired t-test itself; in a balanced design the effe
 mean of the subjects' mean differences and its SE their SD over ``sqrt(n_subjects)`` (both
 tested in ``tests/study/test_stats.py``).  Warnings of the fit are caught and reported in a
 ``warnings`` column, never printed.
+
+Too few units, stated once here: a paired t-test needs at least :data:`MIN_PAIRS` pairs from at
+least :data:`MIN_SUBJECTS_T_TEST` subjects (with one subject it tests that person's sensors,
+not the sets), a mixed model at least :data:`MIN_SUBJECTS_MIXED` subjects (with two, the
+subject variance rests on two levels and the t reference has one degree of freedom: a 95 %
+interval of +-12.7 SE).  Below that the result is *not computable*: its numbers are NaN, its
+``label`` is :data:`NOT_COMPUTABLE` and its ``reason`` says why; never a NaN without one.
 """
 
 from __future__ import annotations
 
+import re
 import warnings
 from collections.abc import Sequence
 
@@ -45,6 +53,20 @@ from analysis.errors import InputError
 
 #: Significance level of every "significant" judgement (the paper's p < 0.05).
 ALPHA = 0.05
+
+#: The least number of pairs of a paired t-test.
+MIN_PAIRS = 2
+#: The least number of subjects the pairs of a paired t-test come from (when ``pair_on`` names the subject).
+MIN_SUBJECTS_T_TEST = 2
+#: The least number of subjects of a mixed model (:func:`mixed_model_effect`, :func:`mixed_model_terms`).
+MIN_SUBJECTS_MIXED = 3
+#: The ``label`` of a test that could not be computed (its ``reason`` says why).
+NOT_COMPUTABLE = "not computable"
+
+#: ``DataFrame.attrs`` keys a table carries to its writer (:func:`analysis.study.needs.publish`):
+#: ``NOTES`` what some cells cannot show (a list of sentences), ``REASON`` why the table has no row.
+NOTES = "notes"
+REASON = "reason"
 
 
 def mean_sd(values) -> tuple[float, float, int]:
@@ -90,40 +112,110 @@ def significance_label(p_value: float) -> str:
     return f"{p_value:.3f}"
 
 
+def _subjects_text(subjects) -> str:
+    subjects = sorted(map(str, subjects))
+    shown = ", ".join(subjects[:5]) + (", ..." if len(subjects) > 5 else "")
+    return f"{len(subjects)} subject{'s' if len(subjects) != 1 else ''}" + (f" ({shown})" if subjects else "")
+
+
+def t_test_reason(n_pairs: int, subjects=None, *, first: str = "first", second: str = "second") -> str:
+    """Why a paired t-test cannot be computed ("" when it can): the rule of this module, once.
+
+    Parameters
+    ----------
+    n_pairs : int
+        Pairs with both conditions.
+    subjects : iterable, optional
+        The subjects the pairs come from (``None``: not known, not checked).
+    first, second : str
+        The two conditions (for the message).
+
+    Returns
+    -------
+    str
+        ``""``, or e.g. ``"pairs from 1 subject (S1): a paired t-test needs pairs from at least 2
+        subjects"``.
+    """
+    if n_pairs == 0:
+        return f"no unit measured in both {first!r} and {second!r}"
+    if n_pairs < MIN_PAIRS:
+        return f"{n_pairs} pair: a paired t-test needs at least {MIN_PAIRS}"
+    if subjects is not None:
+        subjects = set(subjects)
+        if len(subjects) < MIN_SUBJECTS_T_TEST:
+            return (f"pairs from {_subjects_text(subjects)}: a paired t-test needs pairs from at least "
+                    f"{MIN_SUBJECTS_T_TEST} subjects (with one it tests that subject's sensors, not the sets)")
+    return ""
+
+
+def mixed_model_reason(subjects) -> str:
+    """Why a mixed model with a subject random effect cannot be fitted ("" when it can).
+
+    Parameters
+    ----------
+    subjects : iterable
+        The subjects with data.
+
+    Returns
+    -------
+    str
+        ``""``, or e.g. ``"2 subjects (S1, S2): a mixed model needs at least 3 (...)"``.
+    """
+    subjects = set(subjects)
+    if len(subjects) >= MIN_SUBJECTS_MIXED:
+        return ""
+    return (f"{_subjects_text(subjects)}: a mixed model needs at least {MIN_SUBJECTS_MIXED} subjects (its subject "
+            f"variance from fewer levels, its t reference with {max(len(subjects) - 1, 0)} degree(s) of freedom)")
+
+
 def paired_t_test(frame: pd.DataFrame, *, pair_on: Sequence[str], condition: str, value: str,
-                  first: str, second: str) -> dict:
+                  first: str, second: str, subject: str = "subject_id") -> dict:
     """Paired t-test of ``value`` between two conditions, pairing rows equal on ``pair_on``.
 
     Rows equal on ``pair_on`` and ``condition`` are averaged first; pairs missing either
-    condition are dropped.
+    condition are dropped.  Not computable (:func:`t_test_reason`) with fewer than
+    :data:`MIN_PAIRS` pairs or, when ``subject`` is one of ``pair_on``, with pairs from fewer
+    than :data:`MIN_SUBJECTS_T_TEST` subjects.
 
     Returns
     -------
     dict
         ``n`` pairs, the means of each condition, ``mean_difference`` (first - second) with
         its 95 % confidence interval ``ci_low``, ``ci_high``, ``df`` (``n - 1``), ``t``,
-        ``p_value`` (two-sided, ``scipy.stats.ttest_rel``) and its ``label``.
+        ``p_value`` (two-sided, ``scipy.stats.ttest_rel``), its ``label`` and ``reason``
+        (``""``; when not computable the reason, ``label`` :data:`NOT_COMPUTABLE` and NaN
+        ``t``, ``p_value``, ``df`` and interval; the means and the mean difference are kept
+        when there is a pair).
     """
     _require_columns(frame, [*pair_on, condition, value], "paired_t_test")
     wide = frame.pivot_table(index=list(pair_on), columns=condition, values=value, aggfunc="mean")
-    empty = {"n": 0, f"mean_{first}": np.nan, f"mean_{second}": np.nan, "mean_difference": np.nan,
-             "ci_low": np.nan, "ci_high": np.nan, "df": np.nan, "t": np.nan, "p_value": np.nan, "label": ""}
+    result = {"n": 0, f"mean_{first}": np.nan, f"mean_{second}": np.nan, "mean_difference": np.nan,
+              "ci_low": np.nan, "ci_high": np.nan, "df": np.nan, "t": np.nan, "p_value": np.nan,
+              "label": NOT_COMPUTABLE, "reason": ""}
     if first not in wide or second not in wide:
-        return empty
+        result["reason"] = t_test_reason(0, first=first, second=second)
+        return result
     wide = wide[[first, second]].dropna()
     n = int(len(wide))
+    subjects = wide.index.get_level_values(subject) if subject in pair_on else None
+    reason = t_test_reason(n, subjects, first=first, second=second)
+    result["reason"] = reason
     if n == 0:
-        return empty
+        return result
     difference = (wide[first] - wide[second]).to_numpy(float)
-    t, p, low, high = np.nan, np.nan, np.nan, np.nan
-    if n >= 2:
-        result = sps.ttest_rel(wide[first], wide[second])
-        t, p = float(result.statistic), float(result.pvalue)
-        interval = result.confidence_interval(1.0 - ALPHA)
-        low, high = float(interval.low), float(interval.high)
-    return {"n": n, f"mean_{first}": float(wide[first].mean()), f"mean_{second}": float(wide[second].mean()),
-            "mean_difference": float(difference.mean()), "ci_low": low, "ci_high": high,
-            "df": float(n - 1) if n >= 2 else np.nan, "t": t, "p_value": p, "label": significance_label(p)}
+    result.update({"n": n, f"mean_{first}": float(wide[first].mean()), f"mean_{second}": float(wide[second].mean()),
+                   "mean_difference": float(difference.mean())})
+    if reason:
+        return result
+    test = sps.ttest_rel(wide[first], wide[second])
+    t, p = float(test.statistic), float(test.pvalue)
+    if not np.isfinite(p):  # every difference equal: no spread, t undefined
+        result["reason"] = f"the {n} differences {first} - {second} are all equal: no spread, t is undefined"
+        return result
+    interval = test.confidence_interval(1.0 - ALPHA)
+    result.update({"ci_low": float(interval.low), "ci_high": float(interval.high), "df": float(n - 1), "t": t,
+                   "p_value": p, "label": significance_label(p)})
+    return result
 
 
 def _require_columns(frame: pd.DataFrame, columns: Sequence[str], where: str) -> None:
@@ -227,8 +319,9 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
         ``sd_subject`` (SD of the subjects' own effects ``w``), ``sd_residual``,
         ``components`` (the random effects fitted: a level that does not split the subject,
         such as ``side`` on a midline segment, or that is the unit itself is confounded and
-        left out), ``converged`` and ``warnings`` (the fit's caught warnings;
-        empty when none).
+        left out), ``converged``, ``warnings`` (the fit's caught warnings; empty when none)
+        and ``reason`` (``""``; when not computable, :func:`mixed_model_reason` or no unit in
+        both conditions, with ``label`` :data:`NOT_COMPUTABLE` and NaN numbers).
 
     Raises
     ------
@@ -244,11 +337,11 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
     if first == second:
         raise InputError(f"mixed_model_effect: first and second are both {first!r}")
     result = {"n_subjects": 0, "n_units": 0, "effect": np.nan, "se": np.nan, "df": np.nan, "ci_low": np.nan,
-              "ci_high": np.nan, "t": np.nan, "p_value": np.nan, "label": "", "sd_subject": np.nan,
-              "sd_residual": np.nan, "components": "", "converged": False, "warnings": ""}
+              "ci_high": np.nan, "t": np.nan, "p_value": np.nan, "label": NOT_COMPUTABLE, "sd_subject": np.nan,
+              "sd_residual": np.nan, "components": "", "converged": False, "warnings": "", "reason": ""}
     wide = frame.pivot_table(index=list(pair_on), columns=condition, values=value, aggfunc="mean")
-    if first not in wide or second not in wide:
-        result["warnings"] = f"no unit with both {first!r} and {second!r}: not fitted"
+    if first not in wide or second not in wide or wide[[first, second]].dropna().empty:
+        result["reason"] = f"no unit measured in both {first!r} and {second!r}"
         return result
     wide = wide[[first, second]].dropna().reset_index()
     data = pd.DataFrame({"_y": (wide[first] - wide[second]).to_numpy(float),
@@ -267,8 +360,9 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
         used.append(":".join(columns))
         columns_of[":".join(columns)] = f"_n{i}"
     result.update(n_subjects=n_subjects, n_units=int(len(data)), components=", ".join([subject, *used]))
-    if n_subjects < 2:
-        result["warnings"] = f"fewer than 2 subjects with both {first!r} and {second!r}: not fitted"
+    reason = mixed_model_reason(data["_g"])
+    if reason:
+        result["reason"] = reason
         return result
     fit, scale, messages = _fit("_y ~ 1", data, vc)
     mean = float(data["_y"].mean())
@@ -281,7 +375,44 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
                   p_value=p, label=significance_label(p),
                   sd_subject=scale * float(np.sqrt(max(fit.cov_re.iloc[0, 0], 0.0))),
                   sd_residual=scale * float(np.sqrt(fit.scale)), converged=bool(fit.converged), warnings=messages)
+    if not np.isfinite(p):
+        result.update(label=NOT_COMPUTABLE, reason="the fit gives the effect no standard error (se = 0)")
     return result
+
+
+#: Columns of the two tables of :func:`mixed_model_terms`.
+TERMS_COLUMNS: tuple[str, ...] = ("term", "chi2", "df", "p_value")
+COEFFICIENTS_COLUMNS: tuple[str, ...] = ("coefficient", "estimate", "se", "ci_low", "ci_high", "p_value")
+
+
+def mixed_model_terms_reason(frame: pd.DataFrame, fixed_formula: str, *, value: str,
+                             subject: str = "subject_id") -> str:
+    """Why :func:`mixed_model_terms` cannot fit ``value ~ fixed_formula`` on ``frame`` ("" when it can).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The data (rows with a finite ``value`` count).
+    fixed_formula : str
+        The fixed part; each factor written ``C(name)`` needs two levels.
+    value, subject : str
+        The response and the grouping column.
+
+    Returns
+    -------
+    str
+        ``""``, :func:`mixed_model_reason`, or which factors have a single level.
+    """
+    data = frame[np.isfinite(frame[value].to_numpy(float))] if value in frame else frame.iloc[:0]
+    reason = mixed_model_reason(data[subject] if subject in data else ())
+    if reason:
+        return reason
+    single = [f"{name} ({', '.join(map(str, data[name].unique())) or 'none'})"
+              for name in dict.fromkeys(re.findall(r"C\((\w+)\)", fixed_formula))
+              if name in data and data[name].nunique() < 2]
+    if single:
+        return f"a single level of {', '.join(single)}: each factor of {fixed_formula!r} needs two"
+    return ""
 
 
 def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, subject: str = "subject_id",
@@ -318,6 +449,11 @@ def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, su
     warnings : str
         The fit's caught warnings (empty when none).
 
+    Not computable (:func:`mixed_model_terms_reason`: fewer than :data:`MIN_SUBJECTS_MIXED`
+    subjects, or a factor ``C(name)`` of ``fixed_formula`` with fewer than two levels): then
+    ``terms`` and ``coefficients`` have their columns and no row, and ``warnings`` is the reason
+    (``"not computable: ..."``).
+
     Raises
     ------
     InputError
@@ -325,6 +461,12 @@ def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, su
     """
     nested_columns = _nested_columns(nested)
     _require_columns(frame, [value, subject, *(c for cols in nested_columns for c in cols)], "mixed_model_terms")
+    reason = mixed_model_terms_reason(frame, fixed_formula, value=value, subject=subject)
+    if reason:
+        terms = pd.DataFrame(columns=list(TERMS_COLUMNS))
+        coefficients = pd.DataFrame(columns=list(COEFFICIENTS_COLUMNS))
+        terms.attrs[REASON] = coefficients.attrs[REASON] = f"the mixed model is {NOT_COMPUTABLE}: {reason}"
+        return terms, coefficients, f"{NOT_COMPUTABLE}: {reason}"
     data = frame[np.isfinite(frame[value].to_numpy(float))].copy()
     data["_y"] = data[value].to_numpy(float)
     data["_g"] = data[subject].astype(str)

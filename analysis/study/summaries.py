@@ -49,8 +49,28 @@ def requirement_medians(quality: pd.DataFrame) -> pd.DataFrame:
         :data:`REQUIREMENT_FIGURES`, tests sorted; NaN where a segment was not calibrated
         from a test.  Rows of failed calibrations (no figures) are ignored by the median.
     """
-    medians = quality.groupby(["test", "segment"])[list(REQUIREMENT_FIGURES)].median()
+    figures = quality.reindex(columns=[*quality.columns, *(f for f in REQUIREMENT_FIGURES if f not in quality)])
+    medians = figures.groupby(["test", "segment"])[list(REQUIREMENT_FIGURES)].median()
     return medians.unstack("test")
+
+
+def correlations_line(correlations: pd.DataFrame) -> str:
+    """The line notebook 02 prints about Objective 1's correlations: how many, and the typical lag.
+
+    Parameters
+    ----------
+    correlations
+        From :func:`analysis.study.objectives.correlation_table`.
+
+    Returns
+    -------
+    str
+        ``"<n> correlations; median |lag| (samples): <m>"``, or ``"0 correlations: ..."`` with
+        the reason when there is none.
+    """
+    if correlations.empty:
+        return "0 correlations: no pair of sensors of two sets on one site calibrated from a common test"
+    return f"{len(correlations)} correlations; median |lag| (samples): {median_abs_lag_samples(correlations)}"
 
 
 def median_abs_lag_samples(correlations: pd.DataFrame) -> float:
@@ -69,4 +89,5 @@ def median_abs_lag_samples(correlations: pd.DataFrame) -> float:
     return float(correlations["lag_samples"].abs().median())
 
 
-__all__ = ["REQUIREMENT_FIGURES", "median_abs_lag_samples", "requirement_medians", "table02_agreement"]
+__all__ = ["REQUIREMENT_FIGURES", "correlations_line", "median_abs_lag_samples", "requirement_medians",
+           "table02_agreement"]

@@ -2,7 +2,10 @@
 
 Each builder returns ``(values, layout)``: ``values`` is a tidy frame with means, SDs and
 counts (written to CSV), ``layout`` the formatted ``mean ± sd`` table in the paper's rows
-and columns (written to Markdown and shown in the notebooks).
+and columns (written to Markdown and shown in the notebooks).  An empty input gives empty
+frames (no exception).  What a cell cannot show is said in ``layout.attrs["notes"]`` (a list
+of sentences, :func:`notes`), e.g. a paired t-test not computable with one subject; the
+writers (:func:`analysis.study.needs.publish`) print them and append them to the Markdown file.
 """
 
 from __future__ import annotations
@@ -11,7 +14,30 @@ import numpy as np
 import pandas as pd
 
 from analysis.protocol import BOX_TESTS, MOTION_TESTS, SEGMENTS
-from analysis.study.stats import summarise
+from analysis.study.stats import NOT_COMPUTABLE, NOTES, summarise
+
+
+def notes(frame: pd.DataFrame | None) -> list[str]:
+    """The notes a builder attached to a layout (``frame.attrs["notes"]``); empty when none.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame or None
+        A layout (or any frame).
+
+    Returns
+    -------
+    list of str
+        The notes, in order.
+    """
+    return [] if frame is None else list(frame.attrs.get(NOTES, ()))
+
+
+def _noted(frame: pd.DataFrame, items) -> pd.DataFrame:
+    items = [str(item) for item in items if item]
+    if items:
+        frame.attrs[NOTES] = items
+    return frame
 
 
 def _layout(summary: pd.DataFrame, index: str, columns: str, column_order=None, index_order=None) -> pd.DataFrame:
@@ -33,7 +59,8 @@ def table01_subjects(subjects: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame
     layout["Mean"] = values.mean()
     layout["SD"] = values.std(ddof=1)
     layout = layout.round(1).reset_index().rename(columns={"index": "quantity"})
-    return frame.round(3), layout
+    return frame.round(3), _noted(layout, [f"SD: needs at least 2 subjects; this study has {len(values)}"]
+                                  if len(values) < 2 else [])
 
 
 def table02_resettable(share: pd.DataFrame, paper: pd.DataFrame | None = None, *, min_share: float = 0.5):
@@ -103,7 +130,10 @@ def table_sets(frame: pd.DataFrame, tests: pd.DataFrame, *, group: str, value: s
     layout.columns.name = None
     values = summary.merge(tests[[group, "n", "t", "p_value", "label"]].rename(columns={"n": "n_pairs"}),
                            on=group, how="left")
-    return values, layout.reset_index().rename(columns={"index": "set"})
+    layout = layout.reset_index().rename(columns={"index": "set"})
+    reasons = tests[tests["reason"].astype(bool)] if "reason" in tests else tests.iloc[:0]
+    return values, _noted(layout, [f"{getattr(row, group)}: paired t-test {NOT_COMPUTABLE}: {row.reason}"
+                                   for row in reasons.itertuples(index=False)])
 
 
 def table_models(comparison: pd.DataFrame, *, group: str, digits: int = 3) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -113,26 +143,38 @@ def table_models(comparison: pd.DataFrame, *, group: str, digits: int = 3) -> tu
     gives each test's effect (first - second) with its 95 % confidence interval and its p
     value, the number of pairs and of subjects, and whether the conclusions at 0.05 differ;
     effects to ``digits`` significant digits (differences of correlations are of order 1e-5).
+    A test that is not computable reads "not computable" and its reason is a note
+    (:func:`notes`); the values are ``comparison`` without the reasons.
     """
-    def effect(prefix: str):
-        return [f"{e:+.{digits}g} [{lo:+.{digits}g}, {hi:+.{digits}g}]" if np.isfinite(e) else ""
-                for e, lo, hi in comparison[[f"{prefix}_effect", f"{prefix}_ci_low", f"{prefix}_ci_high"]]
-                .itertuples(index=False)]
+    reasons = {prefix: (comparison[f"{prefix}_reason"].fillna("").astype(str) if f"{prefix}_reason" in comparison
+                        else pd.Series("", index=comparison.index)) for prefix in ("t", "mixed")}
 
-    def p_value(column: str):
-        return [f"{p:.2g}" if np.isfinite(p) else "" for p in comparison[column]]
+    def effect(prefix: str):
+        return [NOT_COMPUTABLE if reason else
+                f"{e:+.{digits}g} [{lo:+.{digits}g}, {hi:+.{digits}g}]" if np.isfinite(e) else ""
+                for reason, (e, lo, hi) in zip(reasons[prefix], comparison[
+                    [f"{prefix}_effect", f"{prefix}_ci_low", f"{prefix}_ci_high"]].itertuples(index=False))]
+
+    def p_value(prefix: str):
+        return [NOT_COMPUTABLE if reason else f"{p:.2g}" if np.isfinite(p) else ""
+                for reason, p in zip(reasons[prefix], comparison[f"{prefix}_p_value"])]
 
     order = [s for s in SEGMENTS if s in set(comparison[group])] or sorted(comparison[group])
     layout = pd.DataFrame({
         group: comparison[group],
         "pairs (t-test)": comparison["t_n"],
         "paired t-test: effect [95 % CI]": effect("t"),
-        "paired t-test: p": p_value("t_p_value"),
+        "paired t-test: p": p_value("t"),
         "subjects": comparison["mixed_n_subjects"],
         "mixed model: effect [95 % CI]": effect("mixed"),
-        "mixed model: p": p_value("mixed_p_value"),
-        "conclusion differs": np.where(comparison["conclusion_differs"], "yes", ""),
-        "mixed model: converged": np.where(comparison["mixed_converged"], "yes", "no"),
+        "mixed model: p": p_value("mixed"),
+        "conclusion differs": np.where(comparison["conclusion_differs"].astype(bool), "yes", ""),
+        "mixed model: converged": np.where(reasons["mixed"].astype(bool), "not fitted",
+                                           np.where(comparison["mixed_converged"].astype(bool), "yes", "no")),
     })
     layout = layout.set_index(group).reindex(order).reset_index()
-    return comparison, layout
+    items = [f"{key}: {name} {NOT_COMPUTABLE}: {reason}"
+             for prefix, name in (("t", "paired t-test"), ("mixed", "mixed model"))
+             for key, reason in zip(comparison[group], reasons[prefix]) if reason]
+    values = comparison.drop(columns=[c for c in ("t_reason", "mixed_reason") if c in comparison])
+    return values, _noted(layout, items)
