@@ -227,7 +227,8 @@ def _small_multiples(groups, height_in: float, draw, *, xlabel: str, ylabel: str
         draw(axis, name)
         axis.set_title(name)
         axis.set_xlabel(xlabel)
-        axis.legend(title="Tex", fontsize=6, title_fontsize=6)
+        if axis.get_legend_handles_labels()[0]:  # none when a panel has one Tex only (seaborn labels no hue)
+            axis.legend(title="Tex", fontsize=6, title_fontsize=6)
     axes[0, 0].set_ylabel(ylabel)
     figure.supxlabel(f"points: {points}", fontsize=8)
     if title:

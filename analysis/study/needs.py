@@ -426,8 +426,8 @@ class Unavailable:
 
     def markdown(self, title: str | None = None) -> str:
         """The note as a Markdown file (heading ``title`` or the label)."""
-        return f"# {title or self.label}\n\nNot computed on this study.\n\n" \
-               f"- needs: {self.needs}\n- this study: {self.has}\n- study: {self.study}\n"
+        return (f"# {title or self.label}\n\nNot computed on this study.\n\n"
+                f"- needs: {self.needs}\n- has: {self.has}\n- study: {self.study}\n")
 
 
 def _output(name: str) -> Output:

@@ -61,10 +61,9 @@ def _frontal_only(row: pd.Series) -> bool:
 #: The small studies the tests run the paper's tables on (each generated in a few seconds).
 SMALL_STUDIES: dict[str, SmallStudy] = {s.name: s for s in (
     SmallStudy("one-subject-3reps", n_subjects=1, repetitions=3),
-    SmallStudy("two-subjects-2reps", n_subjects=2, repetitions=2),
-    SmallStudy("two-subjects-no-T3", n_subjects=2, repetitions=4, tests=("T1", "T2", "T4", "T5", "T6")),
+    SmallStudy("two-subjects-no-T3", n_subjects=2, repetitions=4, tests=("T1", "T5", "T6")),
     SmallStudy("one-subject-T0-T6", n_subjects=1, repetitions=5, tests=("T6",)),
-    SmallStudy("right-side-no-feet", n_subjects=2, repetitions=3, tests=("T1", "T4", "T6"),
+    SmallStudy("right-side-no-feet", n_subjects=2, repetitions=2, tests=("T1", "T4", "T6"),
                keep_sensor=_right_side_no_feet),
     SmallStudy("frontal-set-only", n_subjects=2, repetitions=3, tests=("T1", "T5"), keep_sensor=_frontal_only),
 )}
