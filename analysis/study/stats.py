@@ -207,11 +207,11 @@ def paired_t_test(frame: pd.DataFrame, *, pair_on: Sequence[str], condition: str
                    "mean_difference": float(difference.mean())})
     if reason:
         return result
-    test = sps.ttest_rel(wide[first], wide[second])
-    t, p = float(test.statistic), float(test.pvalue)
-    if not np.isfinite(p):  # every difference equal: no spread, t undefined
+    if np.all(difference == difference[0]):  # no spread: t is infinite (or 0/0), no test
         result["reason"] = f"the {n} differences {first} - {second} are all equal: no spread, t is undefined"
         return result
+    test = sps.ttest_rel(wide[first], wide[second])
+    t, p = float(test.statistic), float(test.pvalue)
     interval = test.confidence_interval(1.0 - ALPHA)
     result.update({"ci_low": float(interval.low), "ci_high": float(interval.high), "df": float(n - 1), "t": t,
                    "p_value": p, "label": significance_label(p)})

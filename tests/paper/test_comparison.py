@@ -105,8 +105,12 @@ def test_compare_all_missing_cells_and_tables(tmp_path):
     frame = comparison.compare_all(tmp_path)
     assert "6" not in set(frame["table"])
     t9 = frame[frame["table"] == "9"]
-    assert t9.loc[t9["column"] == "foot", "reproduced"].isna().all() and len(t9) == 36
-    assert comparison.compare_all(tmp_path / "nothing").empty
+    # the cells the reproduction lacks are left out, and counted in a note (foot: T4-T6, mean and sd)
+    assert "foot" not in set(t9["column"]) and len(t9) == 36 - 6 and frame["reproduced"].notna().all()
+    assert frame.attrs["notes"] == ["Table 9: 6 published cell(s) not reproduced (the study lacks their test, site "
+                                    "or set, or the statistic is not computable on it)"]
+    nothing = comparison.compare_all(tmp_path / "nothing")
+    assert nothing.empty and nothing.attrs["notes"] == []
 
 
 # ---- reproduced_tables ----------------------------------------------------------------------

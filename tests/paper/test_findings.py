@@ -382,3 +382,7 @@ def test_recommendation_table_flags_a_segment_over_the_limit():
     assert bool(table.loc["thigh", "around or below 5 deg"]) is True
     assert bool(table.loc["shank", "around or below 5 deg"]) is False
     assert table.loc["head", "compared with"] == "" and table.loc["head", "around or below 5 deg"] is None
+    # the segments left unjudged are said, with the cells they lack (issue 12: never a silent None)
+    assert F.recommendation_table(frame).attrs["notes"] == [
+        f"{segment}: Table 11 has no cell of T3 against T1 or T2: not judged" for segment in ("head", "chest", "waist")]
+    assert "notes" not in F.recommendation_table(paper.table11()).attrs

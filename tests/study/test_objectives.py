@@ -95,8 +95,16 @@ def test_segment_pairs_and_set_comparison(realistic):
     assert table.loc[table.pair == "head-chest", "r"].median() > 0.9
     assert table.loc[table.pair == "thighs-shanks", "r"].min() > 0.5
     pair_on = ["subject_id", "side", "tex", "tap", "repetition"]
+    # one subject: the t-test would test that subject's sensors, not the sets
+    alone = set_comparison(table, value="r", pair_on=pair_on, by=["pair"])
+    assert alone["label"].eq("not computable").all() and alone["p_value"].isna().all()
+    assert alone["reason"].str.startswith("pairs from 1 subject (S1)").all()
+    # a second subject (the same pairs, shifted by a seeded noise): the t-test of both
+    rng = np.random.default_rng(3)
+    table = pd.concat([table, table.assign(subject_id="S2", r=table["r"] + rng.normal(0.0, 0.01, len(table)))],
+                      ignore_index=True)
     result = set_comparison(table, value="r", pair_on=pair_on, by=["pair"])
-    assert result["pair"].tolist() == ["head-chest", "thighs-shanks"]
+    assert result["pair"].tolist() == ["head-chest", "thighs-shanks"] and result["reason"].eq("").all()
     for row in result.itertuples():
         # the same paired t-test computed here directly
         group = table[table.pair == row.pair]

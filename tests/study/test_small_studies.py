@@ -22,7 +22,9 @@ from analysis.errors import StudyError
 from analysis.layout import load_study
 from analysis.study import notebook as notebook_setup
 from analysis.study.needs import OUTPUTS
+from analysis.study.objectives import quality_table
 from analysis.study.pipeline import prepare
+from analysis.study.reduce import reduce_study
 from tests.study.notebook_cells import parameters_for, run_notebook
 from tests.study.small_studies import NO_T0, SMALL_STUDIES, make_small_study
 
@@ -189,6 +191,8 @@ def test_a_study_without_quiet_stance_is_refused_where_the_paper_needs_it(tmp_pa
     assert str(folder) in message and "no quiet stance (T0) for 2 of 2 subject(s)" in message
     assert "S1 (sets frontal, lateral); S2 (sets frontal, lateral)" in message
     assert "imu-calib calibrate --auto" in message
+    with pytest.raises(StudyError, match="no quiet stance"):  # Table 2's quality figures need it as well
+        quality_table(study, reduce_study(study))
 
 
 @pytest.mark.slow

@@ -8,9 +8,18 @@ import pytest
 from scipy import stats as sps
 
 from analysis.errors import InputError
-from analysis.study.objectives import set_comparison_models
-from analysis.study.stats import conclusions_differ, mixed_model_effect, mixed_model_terms, paired_t_test
-from analysis.study.tables import table_models
+from analysis.study.objectives import set_comparison, set_comparison_models
+from analysis.study.stats import (
+    NOT_COMPUTABLE,
+    conclusions_differ,
+    mixed_model_effect,
+    mixed_model_reason,
+    mixed_model_terms,
+    mixed_model_terms_reason,
+    paired_t_test,
+    t_test_reason,
+)
+from analysis.study.tables import notes, table01_subjects, table_by_segment, table_models, table_sets
 
 # Student (1908), "The probable error of a mean", Biometrika 6: extra hours of sleep of 10
 # patients under two drugs (R's datasets::sleep).  Published: t = -4.062, df = 9, p = 0.00283,
@@ -128,7 +137,47 @@ def test_mixed_model_refuses_bad_arguments_and_reports_too_few_subjects():
                            first="frontal", second="frontal")
     one = mixed_model_effect(frame[frame.subject_id == "S0"], pair_on=["subject_id", "side", "unit"],
                              condition="set", value="y", first="frontal", second="lateral")
-    assert one["n_subjects"] == 1 and np.isnan(one["p_value"]) and "fewer than 2 subjects" in one["warnings"]
+    assert one["n_subjects"] == 1 and np.isnan(one["p_value"]) and one["label"] == NOT_COMPUTABLE
+    assert one["reason"].startswith("1 subject (S0): a mixed model needs at least 3 subjects")
+    # two subjects: the subject variance from two levels, a t on 1 df (+-12.7 SE): not computable either
+    two = mixed_model_effect(frame[frame.subject_id.isin(["S0", "S1"])], pair_on=["subject_id", "side", "unit"],
+                             condition="set", value="y", first="frontal", second="lateral")
+    assert two["n_subjects"] == 2 and np.isnan(two["effect"]) and "2 subjects (S0, S1)" in two["reason"]
+    three = mixed_model_effect(frame[frame.subject_id.isin(["S0", "S1", "S2"])],
+                               pair_on=["subject_id", "side", "unit"], condition="set", value="y",
+                               first="frontal", second="lateral")
+    assert three["reason"] == "" and three["df"] == 2 and np.isfinite(three["p_value"])
+    none = mixed_model_effect(frame[frame.set == "frontal"], pair_on=["subject_id", "side", "unit"],
+                              condition="set", value="y", first="frontal", second="lateral")
+    assert none["reason"] == "no unit measured in both 'frontal' and 'lateral'" and none["label"] == NOT_COMPUTABLE
+
+
+def test_paired_t_test_with_too_few_units_is_not_computable_and_says_why():
+    frame = _balanced(n_subjects=3)
+    pair_on = ["subject_id", "side", "unit"]
+    one = paired_t_test(frame[frame.subject_id == "S0"], pair_on=pair_on, condition="set", value="y",
+                        first="frontal", second="lateral")
+    # ten pairs, but from one subject: a test of that subject's sensors, not of the sets
+    assert one["n"] == 10 and np.isnan(one["p_value"]) and np.isnan(one["t"]) and one["label"] == NOT_COMPUTABLE
+    assert one["reason"].startswith("pairs from 1 subject (S0): a paired t-test needs pairs from at least 2 subjects")
+    mine = frame[frame.subject_id == "S0"].pivot_table(index=pair_on, columns="set", values="y")
+    assert one["mean_difference"] == pytest.approx((mine["frontal"] - mine["lateral"]).mean())  # still described
+    two = paired_t_test(frame[frame.subject_id.isin(["S0", "S1"])], pair_on=pair_on, condition="set", value="y",
+                        first="frontal", second="lateral")
+    assert two["reason"] == "" and two["n"] == 20 and two["df"] == 19 and np.isfinite(two["p_value"])
+    single = paired_t_test(frame[(frame.unit == 0) & (frame.side == "left") & (frame.subject_id == "S0")],
+                           pair_on=pair_on, condition="set", value="y", first="frontal", second="lateral")
+    assert single["n"] == 1 and single["reason"] == "1 pair: a paired t-test needs at least 2"
+    # without the subject among pair_on the pairs are taken as independent (as the sleep data's patients)
+    flat = paired_t_test(frame[frame.subject_id == "S0"], pair_on=["side", "unit"], condition="set", value="y",
+                         first="frontal", second="lateral")
+    assert flat["reason"] == "" and np.isfinite(flat["p_value"])
+    equal = pd.DataFrame({"subject_id": ["A", "A", "B", "B"], "set": ["frontal", "lateral"] * 2,
+                          "y": [1.0, 0.5, 2.0, 1.5]})
+    same = paired_t_test(equal, pair_on=["subject_id"], condition="set", value="y", first="frontal", second="lateral")
+    assert same["label"] == NOT_COMPUTABLE and "all equal" in same["reason"] and same["mean_difference"] == 0.5
+    assert t_test_reason(0, first="a", second="b") == "no unit measured in both 'a' and 'b'"
+    assert mixed_model_reason(["S1", "S2", "S3"]) == ""
 
 
 def test_no_warning_leaks_out_of_the_fit():
@@ -185,3 +234,67 @@ def test_mixed_model_terms_finds_a_real_effect_and_not_a_null_one():
     assert tap["ci_low"] < 1.5 < tap["ci_high"]
     with pytest.raises(InputError, match="no column"):
         mixed_model_terms(frame, "C(tap)", value="angle")
+
+
+def test_mixed_model_terms_not_computable_with_few_subjects_or_one_level():
+    rows = [{"subject_id": f"S{s}", "tap": tap, "tex": "T6", "r": s + (tap == "T2") + 0.1 * rep}
+            for s in range(4) for tap in ("T1", "T2") for rep in range(3)]
+    frame = pd.DataFrame(rows)
+    terms, coefficients, message = mixed_model_terms(frame, "C(tex) + C(tap)", value="r")
+    assert terms.empty and coefficients.empty and list(terms.columns) == ["term", "chi2", "df", "p_value"]
+    assert message == "not computable: a single level of tex (T6): each factor of 'C(tex) + C(tap)' needs two"
+    assert terms.attrs["reason"] == "the mixed model is not computable: " + message.removeprefix("not computable: ")
+    few = frame[frame.subject_id.isin(["S0", "S1"])]
+    assert mixed_model_terms_reason(few, "C(tap)", value="r").startswith("2 subjects (S0, S1): a mixed model needs")
+    assert mixed_model_terms_reason(frame, "C(tap)", value="r") == ""
+
+
+def test_tables_say_which_statistic_is_not_computable_and_why():
+    frames = [_balanced(n_subjects=2, seed=seed).assign(segment=segment)
+              for segment, seed in (("head", 1), ("foot", 2))]
+    frame = pd.concat(frames, ignore_index=True)
+    models = set_comparison_models(frame, value="y", pair_on=["subject_id", "side", "unit"], nested=["side"])
+    assert models["t_reason"].eq("").all() and models["mixed_reason"].str.startswith("2 subjects (S0, S1)").all()
+    assert not models["conclusion_differs"].any()  # a test not computable concludes nothing
+    values, layout = table_models(models, group="segment")
+    assert "t_reason" not in values and "mixed_reason" not in values  # the CSV keeps its columns
+    row = layout.set_index("segment").loc["head"]
+    assert row["mixed model: p"] == NOT_COMPUTABLE and row["mixed model: effect [95 % CI]"] == NOT_COMPUTABLE
+    assert row["mixed model: converged"] == "not fitted" and row["paired t-test: p"] != NOT_COMPUTABLE
+    reasons = models.set_index("segment")["mixed_reason"]
+    assert layout.attrs["notes"] == [f"{s}: mixed model not computable: {reasons[s]}" for s in ("foot", "head")]
+    # one subject: the t-test too; Table 7's layout says so in its p row and its notes
+    one = frame[frame.subject_id == "S0"]
+    tests = set_comparison(one, value="y", pair_on=["subject_id", "side", "unit"])
+    values, layout = table_sets(one, tests, group="segment", value="y")
+    assert layout.set_index("set").loc["p value"].tolist() == [NOT_COMPUTABLE, NOT_COMPUTABLE]
+    assert values["label"].eq(NOT_COMPUTABLE).all() and values["p_value"].isna().all()
+    assert layout.attrs["notes"][0].startswith("foot: paired t-test not computable: pairs from 1 subject (S0)")
+    # computable everywhere: no note at all (the default study's tables are unchanged)
+    full = _balanced(n_subjects=4).assign(segment="head")
+    _, layout = table_sets(full, set_comparison(full, value="y", pair_on=["subject_id", "side", "unit"]),
+                           group="segment", value="y")
+    assert notes(layout) == []
+
+
+def test_empty_inputs_give_empty_tables_not_exceptions():
+    empty = _balanced().iloc[:0].assign(segment=pd.Series(dtype=str))
+    tests = set_comparison(empty, value="y", pair_on=["subject_id", "side", "unit"])
+    assert tests.empty and {"segment", "p_value", "label", "reason"} <= set(tests.columns)
+    models = set_comparison_models(empty, value="y", pair_on=["subject_id", "side", "unit"], nested=["side"])
+    assert models.empty and {"t_p_value", "mixed_p_value", "conclusion_differs"} <= set(models.columns)
+    assert conclusions_differ(models).empty
+    values, layout = table_sets(empty, tests, group="segment", value="y")
+    assert values.empty
+    values, _ = table_models(models, group="segment")
+    assert values.empty
+    values, _ = table_by_segment(empty.assign(tex="T1"), index="tex", value="y")
+    assert values.empty
+
+
+def test_table01_of_one_subject_says_why_it_has_no_sd():
+    subjects = pd.DataFrame({"subject_id": ["S1"], "age": [30.0], "height_cm": [180.0], "weight_kg": [81.0]})
+    values, layout = table01_subjects(subjects)
+    assert layout["SD"].isna().all() and notes(layout) == ["SD: needs at least 2 subjects; this study has 1"]
+    _, layout = table01_subjects(pd.concat([subjects, subjects.assign(subject_id="S2")]))
+    assert notes(layout) == []

@@ -4,7 +4,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.study.summaries import REQUIREMENT_FIGURES, median_abs_lag_samples, requirement_medians, table02_agreement
+from analysis.study.summaries import (
+    REQUIREMENT_FIGURES,
+    correlations_line,
+    median_abs_lag_samples,
+    requirement_medians,
+    table02_agreement,
+)
 from analysis.study.tables import table02_resettable
 
 
@@ -45,3 +51,14 @@ def test_requirement_medians_per_segment_and_test():
 def test_median_abs_lag_is_sign_free():
     assert median_abs_lag_samples(pd.DataFrame({"lag_samples": [-3, 1, 2, -2, 0]})) == 2.0
     assert median_abs_lag_samples(pd.DataFrame({"lag_samples": [-4, -4, 1, 1]})) == 2.5
+
+
+def test_the_correlations_line_says_how_many_and_why_none():
+    assert correlations_line(pd.DataFrame({"lag_samples": [-3, 1, 2]})) == "3 correlations; median |lag| (samples): 2.0"
+    assert correlations_line(pd.DataFrame(columns=["lag_samples"])).startswith("0 correlations: no pair of sensors")
+
+
+def test_requirement_medians_without_any_calibration_has_the_figures_and_no_row():
+    empty = pd.DataFrame(columns=["subject_id", "sensor_id", "set", "segment", "side", "test", "calibrated",
+                                  "meets_requirements", "reason"])
+    assert requirement_medians(empty).empty
