@@ -10,8 +10,9 @@ the accuracy against it), ``plane_fit`` (Figure 2's two normals), ``summaries`` 
 shown by the notebooks), ``auto`` (every sensor calibrated from its recordings as unlabelled, and
 the accuracy of that against a simulated truth), ``repeatability`` (Tables 9 and 11 on the
 requirement-meeting calibrations, repeatability against accuracy), ``synchronous`` (bouts shared
-by the synchronous sensors of a set), ``notebook`` (the one setup call of every notebook) and ``bench``
-(``make bench``).
+by the synchronous sensors of a set), ``needs`` (what each table and figure needs of a study, stated
+once, and ``publish``, the writer that gives the output or a note saying what is missing),
+``notebook`` (the one setup call of every notebook) and ``bench`` (``make bench``).
 """
 
 from analysis._lazy import lazy_exports
@@ -21,9 +22,11 @@ _PUBLIC = {
                                                    "reduce_study")},
     **{name: "analysis.study.objectives" for name in (
         "StudyCalibrations", "calibrate_study", "convergence_table", "correlation_table", "cross_test_table",
-        "measured_extraction", "quality_table", "resettable_table", "set_comparison", "set_comparison_models",
+        "measured_extraction", "quality_table", "require_quiet_stance", "resettable_table", "set_comparison",
+        "set_comparison_models",
     )},
-    **{name: "analysis.study.pipeline" for name in ("Prepared", "prepare", "resolve")},
+    **{name: "analysis.study.pipeline" for name in ("Prepared", "box_correlation_table", "prepare", "resolve")},
+    **{name: "analysis.study.needs" for name in ("OUTPUTS", "Unavailable", "publish", "unavailable")},
     **{name: "analysis.study.stats" for name in ("format_mean_sd", "mean_sd", "paired_t_test", "summarise")},
     **{name: "analysis.study.outputs" for name in ("rounded", "save_figure", "write_table")},
     **{name: "analysis.study.truth" for name in ("accuracy_table", "read_true_calibrations")},

@@ -3,6 +3,10 @@
     prepared = prepare("data/kong2016-sim")
     prepared.study, prepared.reduced, prepared.calibrations
 
+and the box experiment's Objective 1 (Tables 4, 5) in one call, :func:`box_correlation_table`
+(``None`` for a study without one).  A study whose recorded subjects lack quiet stance (T0) is
+refused by :func:`analysis.study.objectives.calibrate_study` (:class:`analysis.errors.StudyError`).
+
 Paths are resolved against the repository root (:mod:`analysis.paths`), so a notebook
 gives the same result wherever its kernel was started.
 """
