@@ -164,7 +164,8 @@ def explore(study: Study, subject_id: str, sensor_id: str, test: str, repetition
     recorded = sorted(int(r) for r in of_subject[of_subject.test == test].repetition)
     static = sorted(int(r) for r in of_subject[of_subject.test == STATIC_TEST].repetition)
     if not static:
-        raise InputError(f"{study.name}: {subject_id} has no {STATIC_TEST} recording for the vertical")
+        raise InputError(f"{study.name}: {subject_id} has no {STATIC_TEST} recording for the vertical (quiet stance); "
+                         "`imu-calib calibrate --auto` finds quiet stance in the other recordings")
     wanted = recorded if repetitions is None else sorted({int(r) for r in repetitions})
     if not wanted or any(r not in recorded for r in wanted):
         raise InputError(f"{study.name}: {subject_id} {test}: repetitions {wanted} are not among the recorded "

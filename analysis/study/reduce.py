@@ -25,7 +25,9 @@ from functools import cached_property
 import numpy as np
 import pandas as pd
 
-from analysis.layout import Recording, Study
+from analysis import checks
+from analysis.errors import StudyError
+from analysis.layout import RECORDINGS_FILE, Recording, Study
 from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
@@ -238,6 +240,7 @@ def reduce_study(
     if tests is not None:
         wanted = set(tests) | {static_test}
         keys = keys[keys["test"].isin(wanted)]
+    _require_segmentable(study, keys, settings, static_test)
     iterator = keys.itertuples(index=False)
     if progress:
         from tqdm.auto import tqdm
@@ -251,6 +254,21 @@ def reduce_study(
             static_test=static_test,
         )
         for row in iterator
+    )
+
+
+def _require_segmentable(study: Study, keys: pd.DataFrame, settings: SegmentationSettings, static_test: str) -> None:
+    """Raise `StudyError` naming recordings.csv and its rows for tests without a segmentation rule."""
+    unknown = sorted(set(keys["test"]) - set(settings.rules) - {static_test})
+    if not unknown:
+        return
+    positions = np.flatnonzero(study.recordings["test"].isin(unknown).to_numpy())
+    rows = ", ".join(str(checks.row_number(i)) for i in positions[:10]) + (" ..." if positions.size > 10 else "")
+    raise StudyError(
+        f"{study.root / RECORDINGS_FILE}: rows {rows}, column 'test': {', '.join(map(repr, unknown))} "
+        f"is not a test the paper's pipeline can segment (known: {', '.join(sorted(settings.rules))}; "
+        f"{static_test} is quiet stance); leave these recordings out, or calibrate them with "
+        "`imu-calib calibrate --auto`, which finds the bouts itself"
     )
 
 

@@ -187,3 +187,21 @@ def test_a_failed_write_leaves_the_previous_file_intact(tmp_path):
         write_recording(target, {"time_s": np.arange(3.0), "x.acc_x": Boom()})
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["r.csv"]
+
+
+def test_a_test_without_a_segmentation_rule_is_named_with_its_rows(tmp_path):
+    import shutil
+
+    from analysis.errors import StudyError
+
+    root = tmp_path / "study"
+    shutil.copytree(EXAMPLE, root)
+    recordings = pd.read_csv(root / "recordings.csv", dtype=str, keep_default_na=False)
+    row = int(np.flatnonzero(recordings["test"] != "T0")[0])
+    recordings.loc[row, "test"] = "T9"
+    recordings.to_csv(root / "recordings.csv", index=False)
+    study = load_study(root)  # the layout accepts it: the automatic pipeline can use it
+    with pytest.raises(StudyError, match=rf"recordings\.csv: rows {row + 1}, column 'test': 'T9' is not a test the "
+                                         r"paper's pipeline can segment .*imu-calib calibrate --auto"):
+        reduce_study(study)
+    assert reduce_study(study, tests=["T1"]).verticals  # leaving it out works
