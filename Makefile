@@ -6,7 +6,8 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.14
-PYTEST_ARGS ?=
+# the unit tests on 2 workers (pytest-xdist); PYTEST_ARGS= (empty) runs them in one process
+PYTEST_ARGS ?= -n 2
 
 .DEFAULT_GOAL := help
 .PHONY: help env lock lint test paper notebooks data templates bench lab clean distclean FORCE
