@@ -24,17 +24,19 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from itertools import combinations
 
 import numpy as np
 import pandas as pd
 
 from analysis.errors import StudyError
 from analysis.layout import Study
+from analysis.method.batch import comparison_angles, sensor_subset_matrices
 from analysis.method.calibration import Calibration, CalibrationError
 from analysis.method.correlation import CorrelationResult, correlate_calibrated
 from analysis.method.rotations import (
     SubsetCalibrations,
-    cross_test_angles,
+    angle_between,
     incremental_angles,
     retest_angles,
     to_last_angles,
@@ -403,6 +405,12 @@ def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
 def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFrame:
     """Angles between calibrations from subsets of repetitions of one test.
 
+    Batched (:func:`analysis.method.batch.comparison_angles`: the sensors with the same
+    repetitions at once, one eigen-decomposition for all their subsets); a sensor the batch
+    finds refused in any subset goes through the per-call functions of
+    :mod:`analysis.method.rotations`, which give its rows or its refusal.  The numbers are the
+    per-call path's to the last bit (``tests/study/test_objectives.py``).
+
     Parameters
     ----------
     kind
@@ -423,46 +431,90 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
     if kind not in functions:
         raise ValueError(f"kind must be one of {sorted(functions)}, got {kind!r}")
     lead = [*_SENSOR_COLUMNS, "tex"]
-    frames = []
-    sensor_meta = _sensor_meta(calibrations.study)
-    for (subject, sensor_id, tex), subsets in sorted(calibrations.subsets.items()):
-        if calibrations.full(subject, sensor_id, tex) is None:
-            continue
-        if len(subsets.labels) < MIN_REPETITIONS[kind]:
-            continue
-        try:
-            angles = functions[kind](subsets)
-        except CalibrationError as error:
-            calibrations.failures[(subject, sensor_id, tex, kind)] = str(error)
-            continue
-        meta = {"subject_id": subject, **sensor_meta[sensor_id], "tex": tex}
-        frames.append(angles.assign(**meta))
-    if not frames:
+    keys = [key for key, subsets in sorted(calibrations.subsets.items())
+            if key not in calibrations.failures and len(subsets.labels) >= MIN_REPETITIONS[kind]]
+    # the others compare nothing, but their full calibration is judged all the same (a refusal is recorded)
+    _full_matrices(calibrations, [key for key in sorted(calibrations.subsets) if key not in set(keys)])
+    by_labels: dict[tuple, list] = {}
+    for key in keys:
+        by_labels.setdefault(calibrations.subsets[key].labels, []).append(key)
+    results: dict[tuple, tuple[dict, np.ndarray]] = {}  # key -> (comparison columns, angles)
+    for group in by_labels.values():
+        columns, angles, accepted = comparison_angles([calibrations.subsets[key] for key in group], kind,
+                                                      RETEST_SUBSET_SIZE)
+        for key, row, ok in zip(group, angles, accepted):
+            if ok:
+                results[key] = (columns, row)
+                continue
+            if calibrations.full(*key) is None:  # the per-call path: the refusal and its reason
+                continue
+            try:
+                frame = functions[kind](calibrations.subsets[key])
+            except CalibrationError as error:
+                calibrations.failures[(*key, kind)] = str(error)
+                continue
+            results[key] = ({name: frame[name].tolist() for name in ANGLE_COLUMNS[kind][:-1]},
+                            frame["angle_deg"].to_numpy(dtype=float))
+    if not results:
         return pd.DataFrame(columns=[*lead, *ANGLE_COLUMNS[kind]])
-    frame = pd.concat(frames, ignore_index=True)
-    return frame[lead + [c for c in frame.columns if c not in lead]]
+    sensor_meta = _sensor_meta(calibrations.study)
+    ordered = [key for key in keys if key in results]
+    sizes = [len(results[key][1]) for key in ordered]
+    table = {name: np.repeat(np.array(values, dtype=object), sizes) for name, values in zip(
+        lead, zip(*((subject, *(sensor_meta[sensor][c] for c in _SENSOR_COLUMNS[1:]), tex)
+                    for subject, sensor, tex in ordered)))}
+    for name in ANGLE_COLUMNS[kind][:-1]:
+        table[name] = [value for key in ordered for value in results[key][0][name]]
+    table["angle_deg"] = np.concatenate([results[key][1] for key in ordered])
+    return pd.DataFrame(table, columns=[*lead, *ANGLE_COLUMNS[kind]])
+
+
+def _full_matrices(calibrations: StudyCalibrations, keys: Iterable[tuple]) -> dict[tuple, np.ndarray]:
+    """``key -> 0_i R_Tj`` (all repetitions) for the keys that calibrate, batched by repetition labels.
+
+    A key the batch finds refused goes through :meth:`StudyCalibrations.full` (which records the reason).
+    """
+    keys = [key for key in dict.fromkeys(keys) if key in calibrations.subsets and key not in calibrations.failures]
+    by_labels: dict[tuple, list] = {}
+    for key in keys:
+        by_labels.setdefault(calibrations.subsets[key].labels, []).append(key)
+    matrices = {}
+    for labels, group in by_labels.items():
+        stacked, accepted = sensor_subset_matrices([calibrations.subsets[key] for key in group], [labels])
+        for key, matrix, ok in zip(group, stacked[:, 0], accepted[:, 0]):
+            if ok:
+                matrices[key] = matrix
+            elif (calibration := calibrations.full(*key)) is not None:
+                matrices[key] = calibration.matrix
+    return matrices
 
 
 def cross_test_table(calibrations: StudyCalibrations) -> pd.DataFrame:
-    """Eq. 16: angle between the calibrations of one sensor from every pair of its tests."""
-    rows = []
+    """Eq. 16: angle between the calibrations of one sensor from every pair of its tests.
+
+    The matrices are batched (:func:`analysis.method.batch.sensor_subset_matrices`) and the
+    angles computed on one stack; the same numbers as :func:`analysis.method.rotations.cross_test_angles`.
+    """
     study = calibrations.study
     sensor_meta = _sensor_meta(study)
+    wanted = [(subject, row.sensor_id, test) for subject in study.subjects["subject_id"]
+              for row in study.sensors.itertuples(index=False) for test in calibrations.extraction.get(_site(row), ())]
+    matrices = _full_matrices(calibrations, wanted)
+    rows, first, second = [], [], []
     for subject in study.subjects["subject_id"]:
         for row in study.sensors.itertuples(index=False):
-            available = {}
-            for test in calibrations.extraction.get(_site(row), ()):
-                calibration = calibrations.full(subject, row.sensor_id, test)
-                if calibration is not None:
-                    available[test] = calibration
-            if len(available) < 2:
-                continue
-            angles = cross_test_angles(available)
-            for item in angles.itertuples(index=False):
-                rows.append({"subject_id": subject, **sensor_meta[row.sensor_id],
-                             "tex_pair": f"{item.test_a}-{item.test_b}", "angle_deg": item.angle_deg})
-    return pd.DataFrame(rows, columns=["subject_id", "sensor_id", "set", "segment", "side", "tex_pair",
-                                       "angle_deg"])
+            available = sorted(test for test in calibrations.extraction.get(_site(row), ())
+                               if (subject, row.sensor_id, test) in matrices)
+            for test_a, test_b in combinations(available, 2):
+                rows.append((subject, *(sensor_meta[row.sensor_id][c] for c in _SENSOR_COLUMNS[1:]),
+                             f"{test_a}-{test_b}"))
+                first.append(matrices[(subject, row.sensor_id, test_a)])
+                second.append(matrices[(subject, row.sensor_id, test_b)])
+    columns = ["subject_id", "sensor_id", "set", "segment", "side", "tex_pair", "angle_deg"]
+    if not rows:
+        return pd.DataFrame(columns=columns)
+    angles = np.atleast_1d(angle_between(np.stack(first), np.stack(second)))
+    return pd.DataFrame([(*row, float(angle)) for row, angle in zip(rows, angles)], columns=columns)
 
 
 def set_comparison(frame: pd.DataFrame, *, value: str, pair_on: Iterable[str],
