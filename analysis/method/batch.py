@@ -309,8 +309,8 @@ def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
     if any(sensor.labels != labels for sensor in sensors):
         raise CalibrationError(f"sensors with different repetitions cannot be stacked (first: {list(labels)})")
     index = subset_index(labels, subsets)
-    verticals = np.zeros((len(sensors), 3))
-    hints = np.zeros((len(sensors), 3))
+    verticals = np.tile([0.0, 0.0, 1.0], (len(sensors), 1))  # placeholders where the batch does not judge
+    hints = np.tile([0.0, 1.0, 0.0], (len(sensors), 1))
     judged = np.zeros(len(sensors), dtype=bool)
     acc = np.zeros((len(sensors), len(labels), 3, 3))
     counts = np.zeros((len(sensors), len(labels)), dtype=np.int64)
