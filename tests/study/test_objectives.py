@@ -5,10 +5,21 @@ import pandas as pd
 import pytest
 import scipy.stats as sps
 
+from analysis.frames import STANDARD_GRAVITY_M_S2 as G
 from analysis.layout import load_study
+from analysis.method.calibration import CalibrationError, MotionMoments, calibrate_from_moments
+from analysis.method.rotations import (
+    SubsetCalibrations,
+    cross_test_angles,
+    incremental_angles,
+    retest_angles,
+    to_last_angles,
+)
 from analysis.protocol import paper_extraction
 from analysis.simulate.cohort import SimulationOptions, generate_study
 from analysis.study.objectives import (
+    MIN_REPETITIONS,
+    RETEST_SUBSET_SIZE,
     calibrate_study,
     convergence_table,
     correlation_table,
@@ -135,3 +146,107 @@ def test_stats_helpers():
     summary = summarise(frame, ["g"], "v", decimals=1)
     assert summary["formatted"].tolist() == ["2.0 ± 1.4", "5.0"]
     assert to_markdown(summary).splitlines()[0] == "| g | mean | sd | n | formatted |"
+
+
+# --- the batched tables are the per-call path's ---------------------------------------
+
+
+def reference_convergence_table(calibrations, kind):
+    """The per-call path (one calibrate_from_moments per subset, one frame per sensor): the reference."""
+    functions = {"incremental": incremental_angles, "to_last": to_last_angles,
+                 "retest": lambda subsets: retest_angles(subsets, RETEST_SUBSET_SIZE)}
+    lead = ["subject_id", "sensor_id", "set", "segment", "side", "tex"]
+    meta = calibrations.study.sensors.set_index("sensor_id")
+    frames = []
+    for (subject, sensor_id, tex), subsets in sorted(calibrations.subsets.items()):
+        if calibrations.full(subject, sensor_id, tex) is None or len(subsets.labels) < MIN_REPETITIONS[kind]:
+            continue
+        try:
+            angles = functions[kind](subsets)
+        except CalibrationError as error:
+            calibrations.failures[(subject, sensor_id, tex, kind)] = str(error)
+            continue
+        frames.append(angles.assign(subject_id=subject, sensor_id=sensor_id, set=meta.at[sensor_id, "set"],
+                                    segment=meta.at[sensor_id, "segment"], side=meta.at[sensor_id, "side"], tex=tex))
+    frame = pd.concat(frames, ignore_index=True)
+    return frame[lead + [c for c in frame.columns if c not in lead]]
+
+
+def reference_cross_test_table(calibrations):
+    study = calibrations.study
+    rows = []
+    for subject in study.subjects["subject_id"]:
+        for row in study.sensors.itertuples(index=False):
+            available = {test: cal for test in calibrations.extraction.get((row.segment, row.side), ())
+                         if (cal := calibrations.full(subject, row.sensor_id, test)) is not None}
+            if len(available) < 2:
+                continue
+            for item in cross_test_angles(available).itertuples(index=False):
+                rows.append({"subject_id": subject, "sensor_id": row.sensor_id, "set": row.set,
+                             "segment": row.segment, "side": row.side, "tex_pair": f"{item.test_a}-{item.test_b}",
+                             "angle_deg": item.angle_deg})
+    return pd.DataFrame(rows, columns=["subject_id", "sensor_id", "set", "segment", "side", "tex_pair", "angle_deg"])
+
+
+def assert_same_table(batched, reference):
+    """Same columns, order, dtypes and labels; every angle within 1e-9 deg (in fact equal to the bit)."""
+    assert list(batched.columns) == list(reference.columns) and len(batched) == len(reference) > 0
+    assert batched.dtypes.to_dict() == reference.dtypes.to_dict()
+    labels = [c for c in reference.columns if c != "angle_deg"]
+    pd.testing.assert_frame_equal(batched[labels], reference[labels], check_exact=True)
+    np.testing.assert_allclose(batched["angle_deg"], reference["angle_deg"], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(batched["angle_deg"], reference["angle_deg"])  # make paper stays byte-identical
+
+
+def fresh(study, reduced):
+    return calibrate_study(study, reduced)
+
+
+@pytest.mark.parametrize("kind", ["incremental", "to_last", "retest"])
+def test_batched_convergence_tables_equal_the_per_call_path(realistic, kind):
+    study, reduced, _ = realistic
+    batched, reference = fresh(study, reduced), fresh(study, reduced)
+    assert_same_table(convergence_table(batched, kind), reference_convergence_table(reference, kind))
+    assert batched.failures == reference.failures
+
+
+def test_batched_cross_test_table_equals_the_per_call_path(realistic):
+    study, reduced, _ = realistic
+    batched, reference = fresh(study, reduced), fresh(study, reduced)
+    assert_same_table(cross_test_table(batched), reference_cross_test_table(reference))
+
+
+def spoil(calibrations):
+    """Refusals the batch leaves to the per-call path: one repetition without motion, one sensor's
+    every repetition without motion, one sensor with a custom calibrate function."""
+    keys = sorted(calibrations.subsets)
+    still = MotionMoments(acc_second_moment=300 * G**2 * np.diag([0.0, 0.0, 1.0]), n_samples=300,
+                          directions=np.array([[0.0, 0.0, 1.0]]), acc_sum=np.array([0.0, 0.0, 300 * G]))
+    one, every, custom = keys[0], keys[3], keys[5]
+    sensor = calibrations.subsets[one]
+    calibrations.subsets[one] = SubsetCalibrations(sensor.vertical, {**sensor.moments, sensor.labels[1]: still},
+                                                   right_axis=sensor.right_axis)
+    sensor = calibrations.subsets[every]
+    calibrations.subsets[every] = SubsetCalibrations(sensor.vertical, dict.fromkeys(sensor.labels, still),
+                                                     right_axis=sensor.right_axis)
+    sensor = calibrations.subsets[custom]
+    calibrations.subsets[custom] = SubsetCalibrations(
+        sensor.vertical, sensor.moments, right_axis=sensor.right_axis,
+        calibrate=lambda v, m, right_axis: calibrate_from_moments(v, m, right_axis=right_axis, min_motion_samples=0))
+    return calibrations
+
+
+@pytest.mark.parametrize("kind", ["incremental", "to_last", "retest"])
+def test_refused_sensors_give_the_per_call_paths_rows_and_reasons(realistic, kind):
+    study, reduced, _ = realistic
+    batched, reference = spoil(fresh(study, reduced)), spoil(fresh(study, reduced))
+    table = convergence_table(batched, kind)
+    assert_same_table(table, reference_convergence_table(reference, kind))
+    assert batched.failures == reference.failures
+    keys = sorted(batched.subsets)
+    assert keys[3] in batched.failures and "too little motion" in batched.failures[keys[3]]  # no full calibration
+    assert not ((table.sensor_id == keys[3][1]) & (table.tex == keys[3][2])).any()
+    if kind != "retest":  # a 3-of-4 subset always holds a moving repetition
+        assert "too little motion" in batched.failures[(*keys[0], kind)]
+    assert ((table.sensor_id == keys[5][1]) & (table.tex == keys[5][2])).any()  # the custom calibrate's rows
+    assert_same_table(cross_test_table(batched), reference_cross_test_table(reference))
