@@ -24,6 +24,7 @@ batch finds refused is left to the per-call path, which raises the refusal with 
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -275,6 +276,28 @@ def _default_path(sensor: SubsetCalibrations) -> bool:
     return sensor._calibrate is calibrate_from_moments
 
 
+#: Each sensor's stacks, computed once per :class:`SubsetCalibrations` (whose moments never change).
+_STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _stacked(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``(vertical, hint, acc, counts, judged)`` of one sensor; placeholders where the batch does not judge."""
+    if sensor not in _STACKS:
+        vertical, hint = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+        acc, counts = np.zeros((len(sensor.labels), 3, 3)), np.zeros(len(sensor.labels), dtype=np.int64)
+        judged = False
+        if _default_path(sensor) and sensor.right_axis is not None:
+            try:
+                vertical = _unit_vertical(sensor.vertical)
+                hint = checks.axis(sensor.right_axis, "right_axis", error=CalibrationError)
+            except CalibrationError:
+                pass
+            else:
+                acc, counts, judged = stack_moments(sensor.moments, sensor.labels)
+        _STACKS[sensor] = (vertical, hint, acc, counts, judged)
+    return _STACKS[sensor]
+
+
 def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
                            subsets: Sequence[Iterable[Hashable]]) -> tuple[np.ndarray, np.ndarray]:
     """The calibration matrices of many sensors with the same repetition labels, from many subsets.
@@ -309,20 +332,12 @@ def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
     if any(sensor.labels != labels for sensor in sensors):
         raise CalibrationError(f"sensors with different repetitions cannot be stacked (first: {list(labels)})")
     index = subset_index(labels, subsets)
-    verticals = np.tile([0.0, 0.0, 1.0], (len(sensors), 1))  # placeholders where the batch does not judge
-    hints = np.tile([0.0, 1.0, 0.0], (len(sensors), 1))
-    judged = np.zeros(len(sensors), dtype=bool)
-    acc = np.zeros((len(sensors), len(labels), 3, 3))
-    counts = np.zeros((len(sensors), len(labels)), dtype=np.int64)
-    for number, sensor in enumerate(sensors):  # a loop over sensors, not samples
-        if not _default_path(sensor) or sensor.right_axis is None:
-            continue
-        try:
-            verticals[number] = _unit_vertical(sensor.vertical)
-            hints[number] = checks.axis(sensor.right_axis, "right_axis", error=CalibrationError)
-        except CalibrationError:
-            continue
-        acc[number], counts[number], judged[number] = stack_moments(sensor.moments, labels)
+    parts = [_stacked(sensor) for sensor in sensors]  # a loop over sensors, not samples
+    verticals = np.stack([part[0] for part in parts])
+    hints = np.stack([part[1] for part in parts])
+    acc = np.stack([part[2] for part in parts])
+    counts = np.stack([part[3] for part in parts])
+    judged = np.array([part[4] for part in parts])
     normal, accepted = plane_normals(subset_sums(acc, index, axis=1), subset_sums(counts, index, axis=1),
                                      verticals[:, None, :], right_axis=hints[:, None, :])
     matrices = body_axes_stack(normal, verticals[:, None, :])

@@ -120,6 +120,7 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
     require_quiet_stance(study, reduced)
     result = StudyCalibrations(study=study, reduced=reduced, extraction=extraction)
     tests_present = set(study.recordings["test"])
+    right_axes = {sensor_id: study.right_axis_vector(sensor_id) for sensor_id in study.sensors["sensor_id"]}
     for subject in study.subjects["subject_id"]:
         for row in study.sensors.itertuples(index=False):
             vertical = reduced.verticals.get((subject, row.sensor_id))
@@ -134,8 +135,7 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
                 if not moments:
                     result.failures[key] = "no repetitions"
                     continue
-                result.subsets[key] = SubsetCalibrations(vertical, moments,
-                                                         right_axis=study.right_axis_vector(row.sensor_id))
+                result.subsets[key] = SubsetCalibrations(vertical, moments, right_axis=right_axes[row.sensor_id])
     return result
 
 
