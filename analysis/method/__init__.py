@@ -45,6 +45,7 @@ _PUBLIC = {
                                                   "hinge_calibration", "joint_axis", "pair_units")},
     **{name: "analysis.method.uncertainty" for name in ("CalibrationUncertainty", "calibration_uncertainty",
                                                         "uncertainty_coverage")},
+    **{name: "analysis.method.batch" for name in ("comparison_angles", "sensor_subset_matrices", "subset_matrices")},
 }
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC, globals())
