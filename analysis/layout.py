@@ -348,6 +348,9 @@ class Study:
     loaded_recordings: Mapping[RecordingKey, Recording] = field(
         default_factory=lambda: MappingProxyType({})
     )
+    #: What reading its recordings needs, computed once per study (not per recording): the
+    #: validated sensors (:func:`_readable_sensors`) and the row of each key of ``recordings.csv``.
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __repr__(self) -> str:
         return (
@@ -447,26 +450,33 @@ class Study:
         cached = self.loaded_recordings.get(key)
         if cached is not None:
             return cached._fresh_copy()
-        table = self.recordings
-        mask = (
-            (table["subject_id"] == key[0])
-            & (table["test"] == key[1])
-            & (table["repetition"] == repetition)
-        )
-        if not mask.any():
+        position = self._row_of(key)
+        if position is None:
             raise StudyError(
                 f"{self.root / RECORDINGS_FILE}: no recording with subject_id {key[0]!r}, "
                 f"test {key[1]!r}, repetition {repetition!r}"
             )
-        row = table.loc[mask].iloc[0]
-        return read_recording(
-            self.root / row["file"],
-            self.sensors,
-            float(row["sampling_rate_hz"]),
-            subject_id=row["subject_id"],
-            test=row["test"],
-            repetition=int(row["repetition"]),
-        )
+        table = self.recordings
+        file, rate, subject, test_name, number = (
+            table[column].iat[position] for column in ("file", "sampling_rate_hz", "subject_id", "test", "repetition"))
+        if "sensors" not in self._cache:
+            self._cache["sensors"] = _readable_sensors(self.sensors)
+        return _read_recording(self.root / file, self._cache["sensors"], float(rate),
+                               subject_id=subject, test=test_name, repetition=int(number))
+
+    def _row_of(self, key: tuple) -> int | None:
+        """The first row of ``recordings.csv`` with this key (a dict built once per study), or ``None``."""
+        rows = self._cache.get("rows")
+        if rows is None:
+            table = self.recordings
+            rows = {}
+            for position, found in enumerate(zip(table["subject_id"], table["test"], table["repetition"])):
+                rows.setdefault(found, position)  # per recording, once per study
+            self._cache["rows"] = rows
+        try:
+            return rows.get(key)
+        except TypeError:  # an unhashable repetition matches no row
+            return None
 
     def iter_recordings(self) -> Iterator[Recording]:
         """Yield every recording, in ``recordings.csv`` order (see :meth:`load_recording`)."""
@@ -1334,14 +1344,48 @@ def read_recording(
     """
     path = Path(path)
     where = _where(path, subject_id, test, repetition)
+    rate = _declared_rate(sampling_rate_hz, where)
+    return _read_recording(path, _readable_sensors(sensors), rate, subject_id=subject_id, test=test,
+                           repetition=repetition)
+
+
+def _declared_rate(sampling_rate_hz: object, where: str) -> float:
+    """The declared sampling rate as a positive finite float; a StudyError naming the recording otherwise."""
     try:
         rate = float(sampling_rate_hz)
     except (TypeError, ValueError) as exc:
         raise StudyError(f"{where}: sampling_rate_hz {sampling_rate_hz!r} is not a number") from exc
     if not (np.isfinite(rate) and rate > 0):
         raise StudyError(f"{where}: sampling_rate_hz {sampling_rate_hz!r} must be positive")
-    table, sensor_problems = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
-    _raise_first(sensor_problems)
+    return rate
+
+
+class _Sensors(NamedTuple):
+    """A sensors table validated for reading (:func:`_readable_sensors`): once per study, not per recording.
+
+    ``rows`` are the table's validated rows (``sensor_id``, units, ranges, ...), in table order;
+    ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none.
+    """
+
+    rows: tuple
+    problems: tuple[Problem, ...]
+
+
+def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
+    """Validate the columns of a sensors table that :func:`read_recording` needs (problems kept, raised on read)."""
+    table, problems = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
+    if problems:
+        return _Sensors((), tuple(problems))
+    return _Sensors(tuple(table.itertuples(index=False)), ())
+
+
+def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, subject_id: str | None,
+                    test: str | None, repetition: int | None) -> Recording:
+    """:func:`read_recording` with the sensors table validated already (the checks in the same order)."""
+    path = Path(path)
+    where = _where(path, subject_id, test, repetition)
+    rate = _declared_rate(sampling_rate_hz, where)
+    _raise_first(sensors.problems)
     if path.suffix.lower() not in SUPPORTED_EXTENSIONS:
         raise StudyError(
             f"{where}: unsupported extension {path.suffix!r} "
@@ -1354,7 +1398,7 @@ def read_recording(
 
     file = _recording_table(path, where)
     _check_length(path, file.table.num_rows, rate, where)
-    sensor_ids = list(table["sensor_id"])
+    sensor_ids = [sensor.sensor_id for sensor in sensors.rows]
     columns, positions = _check_columns(file, sensor_ids, path, where)
     values = _check_numeric(file, path, columns, positions, where)
     del file
@@ -1368,7 +1412,7 @@ def read_recording(
     gaps = faults.time_gaps(time_s, rate)
     problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
     saturation_rows, fault_rows = [], []
-    for position, sensor in enumerate(table.itertuples(index=False)):  # per sensor
+    for position, sensor in enumerate(sensors.rows):  # per sensor
         first = 1 + position * len(CHANNELS)
         acc_raw = values[:, first : first + 3]
         gyr_raw = values[:, first + 3 : first + 6]
@@ -1507,6 +1551,7 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
                            f"are read with ({', '.join(_READ_SENSOR_COLUMNS)})",))
     notes = list(_unlabelled_tests(recordings, root / RECORDINGS_FILE))
     rows = np.flatnonzero(tables.usable)
+    sensors = _readable_sensors(tables.sensors)
     for number, position in enumerate(rows, start=1):  # per recording file
         row = recordings.iloc[int(position)]
         file = root / row["file"]
@@ -1514,8 +1559,8 @@ def check_study(path: str | Path, *, progress: Callable[[int, int, str], None] |
         if progress is not None:
             progress(number, len(rows), f"{key[0]} {key[1]} repetition {key[2]} ({row['file']})")
         try:
-            recording = read_recording(file, tables.sensors, float(row["sampling_rate_hz"]),
-                                       subject_id=key[0], test=key[1], repetition=key[2])
+            recording = _read_recording(file, sensors, float(row["sampling_rate_hz"]),
+                                        subject_id=key[0], test=key[1], repetition=key[2])
         except StudyError as error:
             problems.extend(_problems_of(error, file, _where(file, *key)))
         else:
