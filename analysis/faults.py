@@ -130,6 +130,7 @@ __all__ = [
     "gyr_unit_problems",
     "impossible_problems",
     "range_problems",
+    "recording_checks",
     "row_text",
     "flag_notes",
     "saturated_rows",
@@ -420,6 +421,35 @@ def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str)
     ]
 
 
+def _clip_level(quantity: str) -> float:
+    """The smallest ``|value|`` that can be a range limit, SI units (:data:`CLIP_MIN_LEVEL_ACC_G`, ...)."""
+    return CLIP_MIN_LEVEL_ACC_G * STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.deg2rad(CLIP_MIN_LEVEL_GYR_DPS)
+
+
+def _held_runs_of_columns(values: np.ndarray, min_length: int, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of at least ``min_length`` samples of one repeated value in any column of an (N, K) array.
+
+    Returns ``(runs, extreme)``: (R, 3) integer rows ``column, start, stop`` (ordered by column,
+    then start) and (R,) bool, whether the run holds its column's maximum or minimum with
+    ``|value| >= level``.  All columns at once (every instrument of a recording: one pass).
+    """
+    n, width = values.shape
+    if n < max(min_length, 2):
+        return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
+    held = np.diff(values, axis=0) == 0  # (N-1, K): sample k+1 equals sample k
+    flat = np.concatenate([held.T, np.zeros((width, 1), dtype=bool)], axis=1).ravel()  # column-major
+    spans = runs(flat)
+    column = spans[:, 0] // n
+    start = spans[:, 0] - column * n
+    stop = spans[:, 1] - column * n + 1  # n equal steps join n + 1 samples
+    keep = stop - start >= min_length
+    found = np.column_stack((column, start, stop))[keep]
+    value = values[found[:, 1], found[:, 0]]
+    extreme = ((value == values.max(axis=0)[found[:, 0]]) | (value == values.min(axis=0)[found[:, 0]])) & (
+        np.abs(value) >= level)
+    return found, extreme
+
+
 def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.ndarray, np.ndarray]:
     """Runs of at least ``min_length`` samples of one repeated value, over the three axes.
 
@@ -427,22 +457,20 @@ def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.n
     the run holds its channel's maximum or minimum with a magnitude that can be a range limit
     (:data:`CLIP_MIN_LEVEL_ACC_G`, :data:`CLIP_MIN_LEVEL_GYR_DPS`): clipping, not a flat line.
     """
-    n = values.shape[0]
-    if n < max(min_length, 2):
-        return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
-    held = np.diff(values, axis=0) == 0  # (N-1, 3): sample k+1 equals sample k
-    flat = np.concatenate([held.T, np.zeros((values.shape[1], 1), dtype=bool)], axis=1).ravel()  # axis-major
-    spans = runs(flat)
-    axis = spans[:, 0] // n
-    start = spans[:, 0] - axis * n
-    stop = spans[:, 1] - axis * n + 1  # n equal steps join n + 1 samples
-    keep = stop - start >= min_length
-    found = np.column_stack((axis, start, stop))[keep]
-    value = values[found[:, 1], found[:, 0]]
-    level = CLIP_MIN_LEVEL_ACC_G * STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.deg2rad(CLIP_MIN_LEVEL_GYR_DPS)
-    extreme = ((value == values.max(axis=0)[found[:, 0]]) | (value == values.min(axis=0)[found[:, 0]])) & (
-        np.abs(value) >= level)
-    return found, extreme
+    return _held_runs_of_columns(values, min_length, _clip_level(quantity))
+
+
+def _held_runs_by_sensor(values: np.ndarray, min_length: int, quantity: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`_held_runs` of every sensor of an (N, S, 3) array of one instrument, in one pass."""
+    n, count = values.shape[:2]
+    found, extreme = _held_runs_of_columns(values.reshape(n, 3 * count), min_length, _clip_level(quantity))
+    bounds = np.searchsorted(found[:, 0], 3 * np.arange(count + 1))  # the rows are ordered by column
+    parts = []
+    for sensor, (low, high) in enumerate(zip(bounds[:-1], bounds[1:])):  # per sensor: slices, no samples
+        part = found[low:high].copy()
+        part[:, 0] -= 3 * sensor
+        parts.append((part, extreme[low:high]))
+    return parts
 
 
 def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Sequence[str],
@@ -499,7 +527,13 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
     return problems
 
 
-def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray) -> list[str]:
+def _median_norms(values: np.ndarray) -> np.ndarray:
+    """Median over the samples of the norm of the last axis: (N, 3) -> scalar, (N, S, 3) -> (S,)."""
+    return np.median(np.linalg.norm(values, axis=-1), axis=0)
+
+
+def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray, *,
+                      medians: tuple[float, float] | None = None) -> list[str]:
     """Unit plausibility of one accelerometer from its median norm.
 
     Parameters
@@ -510,6 +544,8 @@ def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray)
         The declared unit, ``"m/s^2"`` or ``"g"``.
     raw, acc_g : numpy.ndarray
         (N, 3) values as stored and converted to g.
+    medians : tuple of float, optional
+        The median norms of ``raw`` and ``acc_g`` if already computed (``_median_norms``).
 
     Returns
     -------
@@ -517,8 +553,7 @@ def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray)
         One problem, or none.
     """
     low, high = ACC_WRONG_UNIT_BAND_G
-    raw_norm = float(np.median(np.linalg.norm(raw, axis=1)))
-    norm_g = float(np.median(np.linalg.norm(acc_g, axis=1)))
+    raw_norm, norm_g = (float(_median_norms(raw)), float(_median_norms(acc_g))) if medians is None else medians
     if unit == "m/s^2" and low <= raw_norm <= high:
         return [
             f"{owner}: median accelerometer norm is {raw_norm:.4g} m/s^2 but about "
@@ -538,7 +573,13 @@ def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray)
     return []
 
 
-def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.ndarray) -> list[str]:
+def _abs_percentiles(values: np.ndarray) -> np.ndarray:
+    """The :data:`GYR_RAD_S_PERCENTILE` percentile of ``|value|`` over the samples, per column (axis 0)."""
+    return np.percentile(np.abs(values), GYR_RAD_S_PERCENTILE, axis=0)
+
+
+def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.ndarray, *,
+                      percentiles: np.ndarray | None = None) -> list[str]:
     """Unit plausibility of one gyroscope from its magnitudes (declared rad/s but looks like deg/s).
 
     Parameters
@@ -551,6 +592,8 @@ def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.nda
         The declared unit, ``"rad/s"`` or ``"deg/s"``.
     raw : numpy.ndarray
         (N, 3) values as stored.
+    percentiles : numpy.ndarray, optional
+        (3,) ``_abs_percentiles(raw)`` if already computed.
 
     Returns
     -------
@@ -559,7 +602,7 @@ def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.nda
     """
     if unit != "rad/s":
         return []
-    percentile = np.percentile(np.abs(raw), GYR_RAD_S_PERCENTILE, axis=0)
+    percentile = _abs_percentiles(raw) if percentiles is None else percentiles
     axis = int(np.argmax(percentile))
     if percentile[axis] > GYR_RAD_S_MAX_PERCENTILE_RAD_S:
         return [
@@ -824,20 +867,32 @@ class GyrUnitCheck:
         return self.verdict in _UNIT_SCALES and self.verdict != "declared"
 
 
-def _still_blocks(acc: np.ndarray, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`)."""
+def _still_blocks_by_sensor(acc: np.ndarray, sampling_rate_hz: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`) per sensor.
+
+    ``acc`` is (N, S, 3), the accelerometers of S sensors (m/s^2), all judged in one pass.
+    """
     size = max(2, int(round(UNIT_STILL_BLOCK_S * sampling_rate_hz)))
     count = acc.shape[0] // size
     if count < 2:
-        return np.zeros(0, dtype=int), np.zeros((0, 3))
-    blocks = acc[: count * size].reshape(count, size, 3)
-    mean = blocks.mean(axis=1)
-    spread_g = np.linalg.norm(blocks.std(axis=1), axis=1) / STANDARD_GRAVITY_M_S2
-    norm = np.linalg.norm(mean, axis=1)
-    one_g = float(np.median(np.linalg.norm(acc, axis=1)))
+        return [(np.zeros(0, dtype=int), np.zeros((0, 3)))] * acc.shape[1]
+    blocks = acc[: count * size].reshape(count, size, *acc.shape[1:])
+    mean = blocks.mean(axis=1)  # (blocks, S, 3)
+    spread_g = np.linalg.norm(blocks.std(axis=1), axis=-1) / STANDARD_GRAVITY_M_S2
+    norm = np.linalg.norm(mean, axis=-1)
+    one_g = np.median(np.linalg.norm(acc, axis=-1), axis=0)  # (S,): each sensor's 1 g
     steady = np.abs(norm / one_g - 1.0) <= UNIT_STILL_NORM_TOLERANCE
-    still = np.flatnonzero((spread_g <= UNIT_STILL_MAX_SD_G) & steady)
-    return still * size + size // 2, mean[still] / norm[still, None]
+    still = (spread_g <= UNIT_STILL_MAX_SD_G) & steady
+    found = []
+    for sensor in range(acc.shape[1]):  # per sensor: the blocks found, no samples
+        rows = np.flatnonzero(still[:, sensor])
+        found.append((rows * size + size // 2, mean[rows, sensor] / norm[rows, sensor, None]))
+    return found
+
+
+def _still_blocks(acc: np.ndarray, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`)."""
+    return _still_blocks_by_sensor(acc[:, None, :], sampling_rate_hz)[0]
 
 
 def _angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -845,7 +900,8 @@ def _angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1)))
 
 
-def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float) -> GyrUnitCheck:
+def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float, *,
+                   still: tuple | None = None) -> GyrUnitCheck:
     """Does the gyroscope's unit fit the accelerometer?  The tilt between still moments, both ways.
 
     At a still moment (a block of :data:`UNIT_STILL_BLOCK_S` whose accelerometer SD is at most
@@ -866,6 +922,8 @@ def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float) ->
         (N, 3) angular velocity in rad/s *as declared* (converted with the declared unit).
     sampling_rate_hz : float
         Sampling rate, Hz.
+    still : tuple, optional
+        The still moments of ``acc`` if already found (``_still_blocks``: centres, directions).
 
     Returns
     -------
@@ -874,7 +932,7 @@ def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float) ->
         between still moments (quiet stance only, continuous walking) or when no scale is clearly
         best.
     """
-    centres, directions = _still_blocks(acc, sampling_rate_hz)
+    centres, directions = _still_blocks(acc, sampling_rate_hz) if still is None else still
     if centres.size < 2:
         return GyrUnitCheck("no verdict", None, {}, 0, f"fewer than 2 still moments ({UNIT_STILL_BLOCK_S:g} s, "
                             f"accelerometer SD <= {UNIT_STILL_MAX_SD_G:g} g)")
@@ -940,9 +998,21 @@ def _names(sensor_id: str, quantity: str) -> tuple[str, tuple[str, ...], str]:
     return f"sensor {sensor_id!r}", tuple(f"column {c}" for c in channels), "columns " + ", ".join(channels)
 
 
+@dataclass(frozen=True)
+class _SensorFigures:
+    """What :func:`recording_checks` computes for every sensor at once and :func:`sensor_checks` uses."""
+
+    acc_held: tuple  # _held_runs of the accelerometer (m/s^2) and gyroscope (rad/s), CLIP_MIN_RUN_SAMPLES
+    gyr_held: tuple
+    acc_medians: tuple  # acc_unit_problems: median norms as stored and in g
+    gyr_percentiles: np.ndarray  # gyr_unit_problems: (3,) percentiles of |value| as stored
+    still: tuple  # gyr_unit_check: the still moments (centres, directions)
+
+
 def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: float, gyr_range_dps: float,
                   acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: np.ndarray, gyr_rad_s: np.ndarray,
-                  time_s: np.ndarray, sampling_rate_hz: float, gaps: TimeGaps) -> SensorChecks:
+                  time_s: np.ndarray, sampling_rate_hz: float, gaps: TimeGaps,
+                  figures: _SensorFigures | None = None) -> SensorChecks:
     """Every signal check of one sensor of one recording, in the order of the module notes.
 
     Parameters
@@ -963,6 +1033,8 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
         Declared rate, Hz.
     gaps : TimeGaps
         The recording's dropped samples (:func:`time_gaps`), copied into the flags.
+    figures : optional
+        The figures :func:`recording_checks` computed for all sensors at once (the same rules).
 
     Returns
     -------
@@ -974,8 +1046,12 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
     n_samples = acc_raw.shape[0]
     acc_g = acc_m_s2 / STANDARD_GRAVITY_M_S2
     gyr_dps = np.rad2deg(gyr_rad_s)
-    acc_held = _held_runs(acc_m_s2, CLIP_MIN_RUN_SAMPLES, "acc")
-    gyr_held = _held_runs(gyr_rad_s, CLIP_MIN_RUN_SAMPLES, "gyr")
+    if figures is None:
+        figures = _SensorFigures(
+            _held_runs(acc_m_s2, CLIP_MIN_RUN_SAMPLES, "acc"), _held_runs(gyr_rad_s, CLIP_MIN_RUN_SAMPLES, "gyr"),
+            (float(_median_norms(acc_raw)), float(_median_norms(acc_g))),
+            _abs_percentiles(gyr_raw) if gyr_unit == "rad/s" else None, None)
+    acc_held, gyr_held = figures.acc_held, figures.gyr_held
 
     acc_problems = impossible_problems(acc_m_s2, "acc", acc_owner, acc_columns, time_s)
     gyr_problems = impossible_problems(gyr_rad_s, "gyr", gyr_owner, gyr_columns, time_s)
@@ -983,11 +1059,12 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
         acc_problems = stuck_acc_problems(acc_raw, gyr_rad_s, acc_owner, acc_group)
         gyr_problems = stuck_gyr_problems(acc_m_s2, gyr_raw, gyr_owner, gyr_group)
     acc_problems = (acc_problems
-                    or acc_unit_problems(f"{acc_owner} (columns {sensor_id}.acc_*)", acc_unit, acc_raw, acc_g)
+                    or acc_unit_problems(f"{acc_owner} (columns {sensor_id}.acc_*)", acc_unit, acc_raw, acc_g,
+                                          medians=figures.acc_medians)
                     or range_problems(acc_owner, acc_columns, acc_g, acc_range_g, "g", "acc_range_g", time_s)
                     or flatline_problems(acc_m_s2, "acc", acc_owner, acc_columns, time_s, held=acc_held))
     gyr_problems = (gyr_problems
-                    or gyr_unit_problems(gyr_owner, gyr_columns, gyr_unit, gyr_raw)
+                    or gyr_unit_problems(gyr_owner, gyr_columns, gyr_unit, gyr_raw, percentiles=figures.gyr_percentiles)
                     or range_problems(gyr_owner, gyr_columns, gyr_dps, gyr_range_dps, "deg/s", "gyr_range_dps", time_s)
                     or flatline_problems(gyr_rad_s, "gyr", gyr_owner, gyr_columns, time_s, held=gyr_held))
     valid = not (acc_problems or gyr_problems)
@@ -1021,7 +1098,7 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
                 f"{limit:.0%} allowed); the device's range is lower than declared?"
             )
 
-    unit = (gyr_unit_check(acc_m_s2, gyr_rad_s, sampling_rate_hz) if valid
+    unit = (gyr_unit_check(acc_m_s2, gyr_rad_s, sampling_rate_hz, still=figures.still) if valid
             else GyrUnitCheck("no verdict", None, {}, 0, "not checked (the sensor has another problem)"))
     if unit.wrong:
         otherwise = "reads 57.3 times too little" if unit.verdict == "x57.3" else "reads 57.3 times too much"
@@ -1052,6 +1129,61 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
         "flagged": bool(acc_clipped.runs or gyr_clipped.runs or gaps.gaps),
     }
     return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
+
+
+def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: Sequence[np.ndarray],
+                     gyr_rad_s: Sequence[np.ndarray], time_s: np.ndarray, sampling_rate_hz: float,
+                     gaps: TimeGaps) -> list[SensorChecks]:
+    """:func:`sensor_checks` of every sensor of a recording, the figures over samples computed for all at once.
+
+    The held runs, median norms, percentiles and still moments of all sensors come from one numpy
+    pass each over the recording's (N, S, 3) arrays; the rules, their order and their messages are
+    :func:`sensor_checks`' (the results are the same to the bit).
+
+    Parameters
+    ----------
+    sensors : sequence
+        One row per sensor with ``sensor_id``, ``acc_unit``, ``gyr_unit``, ``acc_range_g``,
+        ``gyr_range_dps`` (e.g. the validated rows of ``sensors.csv``).
+    acc_raw, gyr_raw : numpy.ndarray
+        (N, S, 3) values as stored in the file.
+    acc_m_s2, gyr_rad_s : sequence of numpy.ndarray
+        Per sensor, (N, 3) the same converted with the declared units.
+    time_s : numpy.ndarray
+        (N,) sample times, s.
+    sampling_rate_hz : float
+        Declared rate, Hz.
+    gaps : TimeGaps
+        The recording's dropped samples (:func:`time_gaps`).
+
+    Returns
+    -------
+    list of SensorChecks
+        One per sensor, in order.
+    """
+    acc_all = np.stack(acc_m_s2, axis=1)  # (N, S, 3)
+    gyr_all = np.stack(gyr_rad_s, axis=1)
+    n, count = acc_all.shape[:2]
+    acc_held = _held_runs_by_sensor(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")
+    gyr_held = _held_runs_by_sensor(gyr_all, CLIP_MIN_RUN_SAMPLES, "gyr")
+    # for every sensor, also one with impossible values (1e200): its figures overflow, but only a sensor
+    # without such a problem uses them (the rules' order), so the overflow is no warning here
+    with np.errstate(over="ignore", invalid="ignore"):
+        raw_medians = _median_norms(acc_raw)
+        g_medians = _median_norms(acc_all / STANDARD_GRAVITY_M_S2)
+        percentiles = _abs_percentiles(gyr_raw.reshape(n, 3 * count)).reshape(count, 3)
+        still = _still_blocks_by_sensor(acc_all, sampling_rate_hz)
+    found = []
+    for index, sensor in enumerate(sensors):  # per sensor: the rules and their messages
+        figures = _SensorFigures(acc_held[index], gyr_held[index],
+                                 (float(raw_medians[index]), float(g_medians[index])),
+                                 percentiles[index] if sensor.gyr_unit == "rad/s" else None, still[index])
+        found.append(sensor_checks(
+            sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
+            gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw[:, index], gyr_raw=gyr_raw[:, index],
+            acc_m_s2=acc_m_s2[index], gyr_rad_s=gyr_rad_s[index], time_s=time_s, sampling_rate_hz=sampling_rate_hz,
+            gaps=gaps, figures=figures))
+    return found
 
 
 def flag_notes(faults: pd.DataFrame) -> list[str]:

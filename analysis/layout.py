@@ -1411,24 +1411,21 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     gyr: dict[str, np.ndarray] = {}
     gaps = faults.time_gaps(time_s, rate)
     problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
+    channels = values[:, 1:].reshape(n_samples, len(sensors.rows), len(CHANNELS))  # (N, S, 6) views, as stored
+    acc_raw, gyr_raw = channels[:, :, :3], channels[:, :, 3:]
+    acc_m_s2 = [np.ascontiguousarray(acc_raw[:, index] * ACC_UNIT_TO_M_S2[sensor.acc_unit])  # new arrays
+                for index, sensor in enumerate(sensors.rows)]
+    gyr_rad_s = [np.ascontiguousarray(gyr_raw[:, index] * GYR_UNIT_TO_RAD_S[sensor.gyr_unit])
+                 for index, sensor in enumerate(sensors.rows)]
+    checked = faults.recording_checks(sensors.rows, acc_raw=acc_raw, gyr_raw=gyr_raw, acc_m_s2=acc_m_s2,
+                                      gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
     saturation_rows, fault_rows = [], []
-    for position, sensor in enumerate(sensors.rows):  # per sensor
-        first = 1 + position * len(CHANNELS)
-        acc_raw = values[:, first : first + 3]
-        gyr_raw = values[:, first + 3 : first + 6]
-        acc_m_s2 = np.ascontiguousarray(acc_raw * ACC_UNIT_TO_M_S2[sensor.acc_unit])  # new arrays
-        gyr_rad_s = np.ascontiguousarray(gyr_raw * GYR_UNIT_TO_RAD_S[sensor.gyr_unit])
-        found = faults.sensor_checks(
-            sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit,
-            acc_range_g=sensor.acc_range_g, gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw,
-            gyr_raw=gyr_raw, acc_m_s2=acc_m_s2, gyr_rad_s=gyr_rad_s, time_s=time_s,
-            sampling_rate_hz=rate, gaps=gaps,
-        )
+    for sensor, found, acc_array, gyr_array in zip(sensors.rows, checked, acc_m_s2, gyr_rad_s):  # per sensor
         problems += found.problems
-        acc_m_s2.setflags(write=False)
-        gyr_rad_s.setflags(write=False)
-        acc[sensor.sensor_id] = acc_m_s2
-        gyr[sensor.sensor_id] = gyr_rad_s
+        acc_array.setflags(write=False)
+        gyr_array.setflags(write=False)
+        acc[sensor.sensor_id] = acc_array
+        gyr[sensor.sensor_id] = gyr_array
         saturation_rows.append(
             (
                 sensor.sensor_id,
