@@ -347,7 +347,13 @@ def impossible_problems(values: np.ndarray, quantity: str, owner: str, columns: 
     ]
 
 
-def stuck_acc_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str) -> list[str]:
+def _varies(values: np.ndarray) -> np.ndarray:
+    """Whether any axis takes more than one value: (N, 3) -> bool, (N, S, 3) -> (S,) bool."""
+    return np.any(np.ptp(values, axis=0) > 0, axis=-1)
+
+
+def stuck_acc_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str, *,
+                       varies: bool | None = None) -> list[str]:
     """An accelerometer frozen at one value while its own gyroscope shows the sensor rotating.
 
     Parameters
@@ -358,13 +364,15 @@ def stuck_acc_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str)
         Who the samples belong to (see :func:`impossible_problems`).
     group : str
         The accelerometer's three axes in messages, e.g. ``"columns chest.acc_x, chest.acc_y, chest.acc_z"``.
+    varies : bool, optional
+        ``_varies(acc)`` if already known.
 
     Returns
     -------
     list of str
         One problem, or none.
     """
-    if acc.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(acc, axis=0) > 0) or gyr.shape[0] == 0:
+    if acc.shape[0] < STUCK_MIN_SAMPLES or (_varies(acc) if varies is None else varies) or gyr.shape[0] == 0:
         return []
     rotation = float(np.max(np.linalg.norm(gyr, axis=1)))
     if not rotation > STUCK_MIN_ROTATION_RAD_S:
@@ -390,7 +398,8 @@ def _direction_range_deg(acc: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(blocks @ mean, -1.0, 1.0))).max())
 
 
-def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str) -> list[str]:
+def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str, *,
+                       varies: bool | None = None) -> list[str]:
     """A gyroscope frozen at one value (all axes) while the accelerometer's direction changes.
 
     Parameters
@@ -401,6 +410,8 @@ def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str)
         Who the samples belong to (see :func:`impossible_problems`).
     group : str
         The gyroscope's three axes in messages.
+    varies : bool, optional
+        ``_varies(gyr)`` if already known.
 
     Returns
     -------
@@ -408,7 +419,7 @@ def stuck_gyr_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str)
         One problem, or none (also when the sensor is at rest: a noise-free gyroscope at rest
         reads one value legitimately).
     """
-    if gyr.shape[0] < STUCK_MIN_SAMPLES or np.any(np.ptp(gyr, axis=0) > 0) or acc.shape[0] == 0:
+    if gyr.shape[0] < STUCK_MIN_SAMPLES or (_varies(gyr) if varies is None else varies) or acc.shape[0] == 0:
         return []
     tilt = _direction_range_deg(acc)
     if not tilt > STUCK_GYR_MIN_TILT_DEG:
@@ -1007,6 +1018,7 @@ class _SensorFigures:
     acc_medians: tuple  # acc_unit_problems: median norms as stored and in g
     gyr_percentiles: np.ndarray  # gyr_unit_problems: (3,) percentiles of |value| as stored
     still: tuple  # gyr_unit_check: the still moments (centres, directions)
+    varies: tuple = (None, None)  # the stuck rules: whether the stored accelerometer and gyroscope vary
 
 
 def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: float, gyr_range_dps: float,
@@ -1056,8 +1068,8 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
     acc_problems = impossible_problems(acc_m_s2, "acc", acc_owner, acc_columns, time_s)
     gyr_problems = impossible_problems(gyr_rad_s, "gyr", gyr_owner, gyr_columns, time_s)
     if not (acc_problems or gyr_problems):  # the stuck rules read both instruments
-        acc_problems = stuck_acc_problems(acc_raw, gyr_rad_s, acc_owner, acc_group)
-        gyr_problems = stuck_gyr_problems(acc_m_s2, gyr_raw, gyr_owner, gyr_group)
+        acc_problems = stuck_acc_problems(acc_raw, gyr_rad_s, acc_owner, acc_group, varies=figures.varies[0])
+        gyr_problems = stuck_gyr_problems(acc_m_s2, gyr_raw, gyr_owner, gyr_group, varies=figures.varies[1])
     acc_problems = (acc_problems
                     or acc_unit_problems(f"{acc_owner} (columns {sensor_id}.acc_*)", acc_unit, acc_raw, acc_g,
                                           medians=figures.acc_medians)
@@ -1173,11 +1185,13 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
         g_medians = _median_norms(acc_all / STANDARD_GRAVITY_M_S2)
         percentiles = _abs_percentiles(gyr_raw.reshape(n, 3 * count)).reshape(count, 3)
         still = _still_blocks_by_sensor(acc_all, sampling_rate_hz)
+        varies = _varies(acc_raw), _varies(gyr_raw)
     found = []
     for index, sensor in enumerate(sensors):  # per sensor: the rules and their messages
         figures = _SensorFigures(acc_held[index], gyr_held[index],
                                  (float(raw_medians[index]), float(g_medians[index])),
-                                 percentiles[index] if sensor.gyr_unit == "rad/s" else None, still[index])
+                                 percentiles[index] if sensor.gyr_unit == "rad/s" else None, still[index],
+                                 (bool(varies[0][index]), bool(varies[1][index])))
         found.append(sensor_checks(
             sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
             gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw[:, index], gyr_raw=gyr_raw[:, index],
