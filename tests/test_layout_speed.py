@@ -110,3 +110,49 @@ def test_check_study_reads_with_the_sensors_validated_once(tmp_path: Path) -> No
     shutil.copytree(EXAMPLE, root)
     checked = check_study(root)
     assert checked.ok and checked.recordings_checked == len(load_study(root, load_recordings=False).recordings)
+
+
+def _rows(count: int, gyr_unit: str = "rad/s") -> list:
+    from collections import namedtuple
+
+    Row = namedtuple("Row", "sensor_id acc_unit gyr_unit acc_range_g gyr_range_dps")
+    return [Row(f"s{k}", "m/s^2", gyr_unit, 8.0, 400.0) for k in range(count)]
+
+
+def test_recording_checks_are_sensor_checks_per_sensor_with_faults_in_some_sensors() -> None:
+    """Clipping in sensor 1, a flat line in sensor 2, a stuck accelerometer in sensor 3: same as one at a time."""
+    rng = np.random.default_rng(13)
+    n, rate = 1200, 100.0
+    time_s = np.arange(n) / rate
+    angle = 1.2 * np.sin(2 * np.pi * 0.4 * time_s)  # a swing about x (up to 3 rad/s), with still ends
+    angle[:300] = angle[300]
+    angle[900:] = angle[900]
+    rate_x = np.gradient(angle, 1 / rate)
+    acc = np.column_stack([np.zeros(n), -9.81 * np.sin(angle), -9.81 * np.cos(angle)])  # +z down, at rest -g on z
+    gyr = np.column_stack([rate_x, np.zeros(n), np.zeros(n)])
+    sensors = 4
+    acc_raw = np.repeat(acc[:, None, :], sensors, axis=1) + rng.normal(0, 0.01, (n, sensors, 3))
+    gyr_raw = np.repeat(gyr[:, None, :], sensors, axis=1) + rng.normal(0, 0.005, (n, sensors, 3))
+    gyr_raw[:, 1, 0] = np.clip(gyr_raw[:, 1, 0], -2.5, 2.5)  # clipped at 143 deg/s, below the declared 400
+    acc_raw[400:520, 2, 1] = acc_raw[400, 2, 1]  # a flat line of 120 samples while z moves
+    acc_raw[:, 3, :] = acc_raw[0, 3, :]  # stuck while the gyroscope turns
+    values = np.concatenate([acc_raw, gyr_raw], axis=2).reshape(n, 6 * sensors)  # as a file stores them
+    channels = values.reshape(n, sensors, 6)
+    stored_acc, stored_gyr = channels[:, :, :3], channels[:, :, 3:]
+    acc_m_s2 = [np.ascontiguousarray(stored_acc[:, k]) for k in range(sensors)]
+    gyr_rad_s = [np.ascontiguousarray(stored_gyr[:, k]) for k in range(sensors)]
+    gaps = faults.time_gaps(time_s, rate)
+    together = faults.recording_checks(_rows(sensors), acc_raw=stored_acc, gyr_raw=stored_gyr, acc_m_s2=acc_m_s2,
+                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
+    for k, sensor in enumerate(_rows(sensors)):
+        alone = faults.sensor_checks(
+            sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
+            gyr_range_dps=sensor.gyr_range_dps, acc_raw=stored_acc[:, k], gyr_raw=stored_gyr[:, k],
+            acc_m_s2=acc_m_s2[k], gyr_rad_s=gyr_rad_s[k], time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
+        assert together[k].problems == alone.problems
+        assert (together[k].acc_saturated, together[k].gyr_saturated) == (alone.acc_saturated, alone.gyr_saturated)
+        assert pd.Series(together[k].faults).equals(pd.Series(alone.faults))
+    assert together[0].faults["gyr_unit_verdict"] == "consistent" and not together[0].problems
+    assert together[1].faults["gyr_clipped_runs"] > 0  # the faults are found where they are
+    assert any("flat-lined" in p and "s2.acc_y" in p for p in together[2].problems)
+    assert any("accelerometer stuck" in p for p in together[3].problems)
