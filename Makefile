@@ -113,8 +113,12 @@ $(DEFAULT_STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
 	$(PY) -m analysis.simulate.fitting
 
-bench: $(STAMP) data ## Time the pipeline's stages against the I/O floor (build/bench.json)
-	$(PY) -m analysis.study.bench
+# the cohorts are generated into unique temporary folders under build/ (100 subjects: several minutes);
+# PEERS=1 also times gaitmap's PcaAlignment in a throwaway venv under build/ (pip, from the registry)
+BENCH_COHORTS ?= 5,20,100
+PEERS ?=
+bench: $(STAMP) data ## Time the stages vs the I/O floor, the naive PCA, cohorts (figures/benchmark.*; PEERS=1: gaitmap)
+	$(PY) -m analysis.study.bench --cohorts $(BENCH_COHORTS) $(if $(PEERS),--peers)
 
 lab: $(STAMP) data ## Open JupyterLab on notebooks/ with the project's kernel, at the explorer (11_explorer)
 	$(VENV)/bin/jupyter lab --notebook-dir=$(CURDIR)/notebooks $(CURDIR)/notebooks/11_explorer.ipynb $(LAB_ARGS)
