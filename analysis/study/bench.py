@@ -315,9 +315,13 @@ _PEER_SCRIPT = textwrap.dedent("""
             part = table[[f"{sensor}.{q}_{a}" for q in ("acc", "gyr") for a in "xyz"]]
             part.columns = [f"{q}_{a}" for q in ("acc", "gyr") for a in "xyz"]
             frames.append(part.reset_index(drop=True))
+    try:  # target_axis appeared in gaitmap 2; before, the y axis was the only target
+        aligner = PcaAlignment(target_axis="y", pca_plane_axis=("gyr_x", "gyr_y"))
+    except TypeError:
+        aligner = PcaAlignment(pca_plane_axis=("gyr_x", "gyr_y"))
     start = time.perf_counter()
     for frame in frames:
-        PcaAlignment(target_axis="y", pca_plane_axis=("gyr_x", "gyr_y")).align(frame)
+        aligner.clone().align(frame)
     print(json.dumps({"seconds": time.perf_counter() - start, "alignments": len(frames)}))
 """)
 
@@ -373,7 +377,7 @@ def peer_row(study: Study, build_dir: Path) -> dict:
         return failed("the gaitmap run", done)
     result = json.loads(done.stdout.strip().splitlines()[-1])
     return _row("peer", "gaitmap_pca", seconds=result["seconds"],
-                note=f"PcaAlignment(target_axis='y', pca_plane_axis=('gyr_x', 'gyr_y')).align on "
+                note=f"PcaAlignment(pca_plane_axis=('gyr_x', 'gyr_y')) to y: .align on "
                      f"{result['alignments']} sensor recordings (one PCA each, no subsets); file reading "
                      "not timed", **common)
 
