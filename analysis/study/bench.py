@@ -79,8 +79,9 @@ TARGETS = (
 )
 #: The memory target: the largest cohort's peak memory within this factor of the smallest's.
 MEMORY_RATIO_TARGET = 1.3
-#: The peer's package and the most seconds its installation may take.
+#: The peer's package (with pyarrow to read the recordings) and the most seconds its installation may take.
 PEER_PACKAGE = "gaitmap"
+PEER_REQUIREMENTS = (PEER_PACKAGE, "pyarrow")
 PEER_INSTALL_TIMEOUT_S = 1800
 
 
@@ -322,7 +323,8 @@ _PEER_SCRIPT = textwrap.dedent("""
     start = time.perf_counter()
     for frame in frames:
         aligner.clone().align(frame)
-    print(json.dumps({"seconds": time.perf_counter() - start, "alignments": len(frames)}))
+    print(json.dumps({"seconds": time.perf_counter() - start, "alignments": len(frames),
+                      "sensor_samples": sum(len(frame) for frame in frames)}))
 """)
 
 
@@ -343,7 +345,8 @@ def peer_row(study: Study, build_dir: Path) -> dict:
     Returns
     -------
     dict
-        The ``gaitmap_pca`` row (the columns :data:`COLUMNS`).
+        The ``gaitmap_pca`` row (the columns :data:`COLUMNS`; ``recordings`` and ``sensor_samples``
+        are the motion recordings', the quiet stance is not aligned).
     """
     venv = build_dir / "bench-peers"
     python = venv / "bin" / "python"
@@ -361,11 +364,12 @@ def peer_row(study: Study, build_dir: Path) -> dict:
         made = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True)
         if made.returncode != 0:
             return failed(f"creating {venv}", made)
-    check = subprocess.run([str(python), "-c", "import gaitmap"], capture_output=True, text=True)
+    check = subprocess.run([str(python), "-c", "import gaitmap, pyarrow"], capture_output=True, text=True)
     if check.returncode != 0:
-        print(f"bench: installing {PEER_PACKAGE} into {venv} (pip, from the registry) ...", file=sys.stderr)
+        print(f"bench: installing {', '.join(PEER_REQUIREMENTS)} into {venv} (pip, from the registry) ...",
+              file=sys.stderr)
         try:
-            installed = subprocess.run([str(python), "-m", "pip", "install", "--quiet", PEER_PACKAGE],
+            installed = subprocess.run([str(python), "-m", "pip", "install", "--quiet", *PEER_REQUIREMENTS],
                                        capture_output=True, text=True, timeout=PEER_INSTALL_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             installed = subprocess.CompletedProcess([], 124, "", f"timed out after {PEER_INSTALL_TIMEOUT_S} s")
@@ -376,7 +380,7 @@ def peer_row(study: Study, build_dir: Path) -> dict:
     if done.returncode != 0:
         return failed("the gaitmap run", done)
     result = json.loads(done.stdout.strip().splitlines()[-1])
-    return _row("peer", "gaitmap_pca", seconds=result["seconds"],
+    return _row("peer", "gaitmap_pca", seconds=result["seconds"], sensor_samples=result["sensor_samples"],
                 note=f"PcaAlignment(pca_plane_axis=('gyr_x', 'gyr_y')) to y: .align on "
                      f"{result['alignments']} sensor recordings (one PCA each, no subsets); file reading "
                      "not timed", **common)
