@@ -26,7 +26,7 @@ Stages, each timed (best of ``--repeat``) on the same study:
 Cohorts (``--cohorts``): a simulated cohort of each size is generated
 (:func:`analysis.simulate.cohort.generate_study`, timed) into a unique temporary folder under
 ``build/`` and analysed (load, reduce, Objectives 3-5) in a fresh Python process, whose wall
-time (imports included) and peak resident memory (``ru_maxrss``, imports included) are one row.
+time (imports included) and peak resident memory (``VmHWM``, imports included) are one row.
 
 Writes ``figures/benchmark.csv`` (one row per stage, peer and cohort), ``figures/benchmark.md``
 (the tables, the targets of issue 13 against the measured ratios, the machine) and
@@ -226,7 +226,7 @@ def cohort_worker(study_dir: Path) -> dict:
     -------
     dict
         ``load_seconds``, ``reduce_seconds``, ``compare_seconds``, ``recordings``,
-        ``peak_rss_mb`` (``ru_maxrss`` of this process).
+        ``peak_rss_mb`` (:func:`peak_rss_mb`).
     """
     study = load_study(study_dir, load_recordings=False)
     t_load = t_reduce = 0.0
@@ -243,7 +243,29 @@ def cohort_worker(study_dir: Path) -> dict:
     t_compare = time.perf_counter() - start
     return {"load_seconds": t_load, "reduce_seconds": t_reduce, "compare_seconds": t_compare,
             "recordings": len(study.recordings), "subjects": len(study.subjects),
-            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+            "peak_rss_mb": peak_rss_mb()}
+
+
+def peak_rss_mb() -> float:
+    """The peak resident memory of this process, MB: ``VmHWM`` of ``/proc/self/status``.
+
+    ``VmHWM`` belongs to the process's own address space, so a fresh process (``exec``) counts
+    only its own pages; ``ru_maxrss`` is not used where ``/proc`` exists because Linux carries it
+    over ``exec`` from the forking parent (a worker started by a parent holding 480 MB would
+    report at least 480 MB).
+
+    Returns
+    -------
+    float
+        Megabytes (2^20 bytes).
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, ...] | None,
@@ -544,7 +566,7 @@ def write_outputs(frame: pd.DataFrame, info: dict, figures_dir: Path, json_path:
                     f"{item['max_difference_deg']:.2e} deg" for kind, item in info["agreement"].items()) + ".\n",
     ]
     if len(cohorts):
-        lines += ["\n## Cohorts (simulated; each analysed in a fresh process, peak = ru_maxrss)\n",
+        lines += ["\n## Cohorts (simulated; each analysed in a fresh process, peak = its VmHWM)\n",
                   to_markdown(cohorts)]
     lines += ["\n## Targets (ratios, one run)\n", to_markdown(targets_table(frame)),
               "\n## Machine\n", to_markdown(pd.DataFrame([info["machine"]]).T.reset_index()

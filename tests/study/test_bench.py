@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -110,6 +111,19 @@ def test_compare_angles_sees_a_difference_and_a_missing_row():
     assert result["incremental"] == {"project_rows": 2, "naive_rows": 2, "matched": 2, "max_difference_deg": 0.0}
     assert result["to_last"]["max_difference_deg"] == pytest.approx(0.5)
     assert (result["retest"]["naive_rows"], result["retest"]["matched"]) == (1, 1)
+
+
+def test_peak_rss_counts_this_process_pages():
+    before = bench.peak_rss_mb()
+    block = np.ones(80 * 2**20 // 8)  # 80 MB, touched
+    assert bench.peak_rss_mb() - before > 70 * (block[-1] == 1.0)
+
+
+def test_a_worker_does_not_inherit_the_parents_peak():
+    block = np.ones(300 * 2**20 // 8)  # the parent holds 300 MB
+    done = subprocess.run([sys.executable, "-c", "from analysis.study.bench import peak_rss_mb; print(peak_rss_mb())"],
+                          capture_output=True, text=True, check=True)
+    assert float(done.stdout) < 250 * (block[0] == 1.0)
 
 
 # --- targets -------------------------------------------------------------------------------
