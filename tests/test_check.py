@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,18 +11,14 @@ import pytest
 
 from analysis.errors import StudyError
 from analysis.layout import Problem, StudyCheck, check_study, load_study
-from tests.test_layout import ERROR_CASES, EXAMPLE, snapshot
-
-T0 = "recordings/S1_T0_r1.csv"
-T1_PARQUET = "recordings/S1_T1_r1.parquet"
-T1_CSV = "recordings/S1_T1_r2.csv"
-
-
-@pytest.fixture
-def study_dir(tmp_path: Path) -> Path:
-    root = tmp_path / "example_study"
-    shutil.copytree(EXAMPLE, root)
-    return root
+from tests.test_layout import (
+    ERROR_CASES,
+    EXAMPLE,
+    T0,
+    T1_CSV,
+    T1_PARQUET,
+    snapshot,
+)
 
 
 def set_cell(root: Path, name: str, row: int, column: str, value: str) -> None:

@@ -38,14 +38,6 @@ KEYS = [("S1", "T0", 1), ("S1", "T1", 1), ("S1", "T1", 2)]
 # --------------------------------------------------------------------------------------
 
 
-@pytest.fixture
-def study_dir(tmp_path: Path) -> Path:
-    """A private copy of the example study."""
-    root = tmp_path / "example_study"
-    shutil.copytree(EXAMPLE, root)
-    return root
-
-
 def read_raw(path: Path) -> pd.DataFrame:
     return pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
 

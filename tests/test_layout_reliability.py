@@ -19,18 +19,7 @@ import pytest
 
 from analysis.errors import StudyError
 from analysis.layout import load_study, min_recording_samples, read_recording
-
-EXAMPLE = Path(__file__).resolve().parent / "data" / "example_study"
-T0 = "recordings/S1_T0_r1.csv"
-T1_PARQUET = "recordings/S1_T1_r1.parquet"
-T1_CSV = "recordings/S1_T1_r2.csv"
-
-
-@pytest.fixture
-def study_dir(tmp_path: Path) -> Path:
-    root = tmp_path / "example_study"
-    shutil.copytree(EXAMPLE, root)
-    return root
+from tests.test_layout import EXAMPLE, T0, T1_CSV, T1_PARQUET
 
 
 @pytest.fixture(scope="module")

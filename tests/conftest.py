@@ -1,0 +1,17 @@
+"""Fixtures shared by the test modules (pytest finds them here without an import)."""
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+#: The tiny hand-made study of data/README.md (``tests/data/make_example_study.py`` writes it).
+EXAMPLE = Path(__file__).resolve().parent / "data" / "example_study"
+
+
+@pytest.fixture
+def study_dir(tmp_path: Path) -> Path:
+    """A private copy of the example study, free to corrupt."""
+    root = tmp_path / "example_study"
+    shutil.copytree(EXAMPLE, root)
+    return root
