@@ -89,7 +89,7 @@ notebooks: ## Re-execute the notebooks on the default study and store them in no
 	@$(MAKE) --no-print-directory paper
 	@! find $(NOTEBOOKS) -newer build/notebooks.started | grep . || { echo "saved during the run: nothing stored" >&2; exit 1; }
 	@for n in $(NAMES); do cmp -s $(NB_OUT)/$$n.ipynb notebooks/$$n.ipynb || { cp $(NB_OUT)/$$n.ipynb \
-		notebooks/.$$n.tmp && mv notebooks/.$$n.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
+		notebooks/.$$n.$$$$.tmp && mv notebooks/.$$n.$$$$.tmp notebooks/$$n.ipynb && echo "stored notebooks/$$n.ipynb"; }; done
 
 # in the sub-make: prerequisites from each notebook's "kong": {"depends_on": [...]}, as DEPS_<name> := ...
 ifneq ($(filter $(NB_OUT)/%,$(MAKECMDGOALS)),)
