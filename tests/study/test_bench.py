@@ -114,9 +114,13 @@ def test_compare_angles_sees_a_difference_and_a_missing_row():
 
 
 def test_peak_rss_counts_this_process_pages():
-    before = bench.peak_rss_mb()
-    block = np.ones(80 * 2**20 // 8)  # 80 MB, touched
-    assert bench.peak_rss_mb() - before > 70 * (block[-1] == 1.0)
+    # in a fresh process: in this one an earlier test may have set a higher peak already (the peak is a
+    # high-water mark, so 80 MB more in use need not raise it)
+    code = ("import numpy as np; from analysis.study.bench import peak_rss_mb; before = peak_rss_mb(); "
+            "block = np.ones(80 * 2**20 // 8); print(peak_rss_mb() - before, block[-1])")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    grown_mb, touched = done.stdout.split()
+    assert float(touched) == 1.0 and float(grown_mb) > 70
 
 
 def test_a_worker_does_not_inherit_the_parents_peak():
