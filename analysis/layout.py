@@ -188,8 +188,6 @@ TIME_COLUMN: str = "time_s"
 CHANNELS: tuple[str, ...] = tuple(
     f"{quantity}_{axis}" for quantity in ("acc", "gyr") for axis in SENSOR_AXES
 )
-_ACC_CHANNELS: tuple[str, ...] = CHANNELS[:3]
-_GYR_CHANNELS: tuple[str, ...] = CHANNELS[3:]
 
 #: Supported recording file extensions (lower-case; matched case-insensitively).
 SUPPORTED_EXTENSIONS: tuple[str, ...] = (".parquet", ".csv")
@@ -1255,14 +1253,14 @@ def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, wher
         length = int(ends[0]) if ends.size else int(mask.size - start)
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} NaN value(s), first gap "
-            f"starts at row {checks.row_number(start)} (time_s={time[start]:.6g}) and lasts {length} sample(s)"
+            f"starts at {faults.row_text(start, time)} and lasts {length} sample(s)"
         )
     for index in np.flatnonzero(inf.any(axis=0)):
         mask = inf[:, index]
         start = int(np.argmax(mask))
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} infinite value(s), first at "
-            f"row {checks.row_number(start)} (time_s={time[start]:.6g})"
+            + faults.row_text(start, time)
         )
     message = "incomplete data (the layout requires complete data, no NaN): " + "; ".join(problems)
     raise _refusal([Problem(path, message, row=checks.row_number(first_row), column=columns[first_column])], where)
@@ -1273,9 +1271,8 @@ def _check_time(time_s: np.ndarray, sampling_rate_hz: float, path: Path, where: 
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
         row = int(bad[0]) + 1
-        message = (f"column {TIME_COLUMN!r} is not strictly increasing: row {checks.row_number(row)} "
-                   f"(time_s={time_s[row]:.6g}) is not after row {checks.row_number(row - 1)} "
-                   f"(time_s={time_s[row - 1]:.6g})")
+        message = (f"column {TIME_COLUMN!r} is not strictly increasing: {faults.row_text(row, time_s)} "
+                   f"is not after {faults.row_text(row - 1, time_s)}")
         raise _refusal([Problem(path, message, row=checks.row_number(row), column=TIME_COLUMN)], where)
     median_step_s = float(np.median(steps))
     expected_step_s = 1.0 / sampling_rate_hz
