@@ -441,6 +441,13 @@ def machine() -> dict:
             "pandas": pd.__version__, "pyarrow": pyarrow.__version__, "platform": platform.platform()}
 
 
+def _met(ratio: float, bound: float, sense: str) -> str:
+    """``yes``/``no`` for a ratio against its bound (``sense`` ``max``: at most, ``min``: at least)."""
+    if not np.isfinite(ratio):
+        return "not measured"
+    return "yes" if (ratio <= bound if sense == "max" else ratio >= bound) else "no"
+
+
 def targets_table(frame: pd.DataFrame) -> pd.DataFrame:
     """Issue 13's targets against the measured ratios (one run).
 
@@ -458,9 +465,7 @@ def targets_table(frame: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for name, numerator, denominator, _, bound, sense, words in TARGETS:
         ratio = value.get(numerator, np.nan) / value.get(denominator, np.nan)
-        met = "not measured" if not np.isfinite(ratio) else (
-            "yes" if (ratio <= bound if sense == "max" else ratio >= bound) else "no")
-        rows.append({"target": name, "wanted": words, "measured": ratio, "met": met})
+        rows.append({"target": name, "wanted": words, "measured": ratio, "met": _met(ratio, bound, sense)})
     cohorts = frame[frame["kind"] == "cohort"].sort_values("subjects")
     ratio = np.nan
     name = "peak memory, largest vs smallest cohort"
@@ -469,8 +474,7 @@ def targets_table(frame: pd.DataFrame) -> pd.DataFrame:
         name = (f"peak memory, {int(cohorts['subjects'].iloc[-1])} vs {int(cohorts['subjects'].iloc[0])} "
                 "subjects")
     rows.append({"target": name, "wanted": f"at most {MEMORY_RATIO_TARGET:g}x", "measured": ratio,
-                 "met": "not measured" if not np.isfinite(ratio) else ("yes" if ratio <= MEMORY_RATIO_TARGET
-                                                                        else "no")})
+                 "met": _met(ratio, MEMORY_RATIO_TARGET, "max")})
     rows.append({"target": "make paper wall time vs before issue 13", "wanted": "at most 0.5x",
                  "measured": np.nan, "met": "not measured (time `make paper` itself)"})
     return pd.DataFrame(rows)
