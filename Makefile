@@ -114,12 +114,15 @@ $(DEFAULT_STUDY)/recordings.csv: $(STAMP) $(SIM_INPUTS)
 templates: $(STAMP) ## Refit the motion templates from ../shared/datasets/kinematics (needs ../shared)
 	$(PY) -m analysis.simulate.fitting
 
-# the cohorts are generated into unique temporary folders under build/ (100 subjects: several minutes);
+# the cohorts are generated (100 subjects: several minutes) into BENCH_COHORT_DIR and reused by later runs while the
+# simulator's source is unchanged (BENCH_COHORT_DIR= : unique temporary folders under build/, removed afterwards);
 # PEERS=1 also times gaitmap's PcaAlignment in a throwaway venv under build/ (pip, from the registry)
 BENCH_COHORTS ?= 5,20,100
+BENCH_COHORT_DIR ?= build/bench-cohorts
 PEERS ?=
 bench: $(STAMP) data ## Time the stages vs the I/O floor, the naive PCA, cohorts (figures/benchmark.*; PEERS=1: gaitmap)
-	$(PY) -m analysis.study.bench --cohorts $(BENCH_COHORTS) $(if $(PEERS),--peers)
+	$(PY) -m analysis.study.bench --cohorts $(BENCH_COHORTS) $(if $(BENCH_COHORT_DIR),--cohort-dir $(BENCH_COHORT_DIR)) \
+		$(if $(PEERS),--peers)
 
 lab: $(STAMP) data ## Open JupyterLab on notebooks/ with the project's kernel, at the explorer (11_explorer)
 	$(VENV)/bin/jupyter lab --notebook-dir=$(CURDIR)/notebooks $(CURDIR)/notebooks/11_explorer.ipynb $(LAB_ARGS)

@@ -38,6 +38,7 @@ never asserted in unit tests.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import platform
@@ -268,9 +269,52 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def simulator_version() -> str:
+    """A digest of the simulator's source and templates: a kept cohort is reused only while it matches.
+
+    Returns
+    -------
+    str
+        The hexadecimal BLAKE2b digest (16 bytes) of every file under ``analysis/simulate/`` (paths and
+        contents, in sorted order).
+    """
+    digest = hashlib.blake2b(digest_size=16)
+    from analysis import simulate
+
+    folder = Path(simulate.__file__).resolve().parent
+    for file in sorted(p for p in folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        digest.update(file.relative_to(folder).as_posix().encode() + b"\0" + file.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _kept_cohort(cohort_dir: Path, options, t_generate: float | None = None) -> tuple[Path, float | None]:
+    """The folder of a kept cohort and its recorded generation time (``None``: not generated yet).
+
+    With ``t_generate``, records it (the cohort was just generated there).
+    """
+    stamp = {"options": repr(options), "simulator": simulator_version()}
+    digest = hashlib.blake2b(json.dumps(stamp).encode(), digest_size=6).hexdigest()
+    folder = cohort_dir / f"cohort{options.n_subjects}-{digest}"
+    stamp_file = folder / "bench-cohort.json"
+    if t_generate is not None:
+        atomic_write(stamp_file, lambda tmp: tmp.write_text(json.dumps({**stamp, "generate_seconds": t_generate})))
+        return folder, t_generate
+    try:
+        kept = json.loads(stamp_file.read_text())
+    except (OSError, ValueError):
+        return folder, None
+    if {key: kept.get(key) for key in stamp} != stamp or not (folder / "study" / "recordings.csv").is_file():
+        return folder, None
+    return folder, float(kept["generate_seconds"])
+
+
 def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, ...] | None,
-                build_dir: Path) -> list[dict]:
+                build_dir: Path, cohort_dir: Path | None = None) -> list[dict]:
     """Generate each cohort under ``build_dir``, analyse it in a fresh process, remove it.
+
+    With ``cohort_dir``, the cohorts are kept there instead and reused by later runs while the
+    options and the simulator's source (:func:`simulator_version`) are the same; a reused cohort's
+    ``generate_seconds`` is the time recorded when it was generated.
 
     Parameters
     ----------
@@ -282,6 +326,8 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
         Motion tests simulated (default every test of the protocol).
     build_dir : Path
         Where the temporary cohort folders go (each unique, removed afterwards).
+    cohort_dir : Path, optional
+        Where to keep the generated cohorts for reuse (not removed).
 
     Returns
     -------
@@ -300,17 +346,25 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
     for size in sizes:
         options = SimulationOptions(n_subjects=size, repetitions=repetitions,
                                     **({} if tests is None else {"tests": tests}))
-        folder = Path(tempfile.mkdtemp(prefix=f"bench-cohort{size}-", dir=build_dir))
+        if cohort_dir is None:
+            folder, t_generate = Path(tempfile.mkdtemp(prefix=f"bench-cohort{size}-", dir=build_dir)), None
+        else:
+            folder, t_generate = _kept_cohort(cohort_dir, options)
+        reused = t_generate is not None
         try:
-            start = time.perf_counter()
-            generate_study(folder / "study", options)
-            t_generate = time.perf_counter() - start
+            if not reused:
+                start = time.perf_counter()
+                generate_study(folder / "study", options)
+                t_generate = time.perf_counter() - start
+                if cohort_dir is not None:
+                    _kept_cohort(cohort_dir, options, t_generate)
             start = time.perf_counter()
             done = subprocess.run([sys.executable, "-m", "analysis.study.bench", "--cohort-worker",
                                    str(folder / "study")], capture_output=True, text=True, check=False)
             wall = time.perf_counter() - start
         finally:
-            shutil.rmtree(folder, ignore_errors=True)
+            if cohort_dir is None:
+                shutil.rmtree(folder, ignore_errors=True)
         if done.returncode != 0:
             raise RuntimeError(f"cohort of {size} subject(s): the worker failed (status {done.returncode}):\n"
                                f"{done.stderr[-2000:]}")
@@ -320,7 +374,8 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
                          peak_rss_mb=result["peak_rss_mb"], generate_seconds=t_generate,
                          note=(f"fresh process: load {result['load_seconds']:.2f} s, reduce "
                                f"{result['reduce_seconds']:.2f} s, compare {result['compare_seconds']:.2f} s, "
-                               f"start-up and imports {imports:.2f} s")))
+                               f"start-up and imports {imports:.2f} s"
+                               + ("; cohort kept from an earlier run (its generation time then)" if reused else ""))))
     return rows
 
 
@@ -610,7 +665,8 @@ def main(argv: list[str] | None = None) -> int:
         ``--cohort-repetitions R`` (default 5), ``--cohort-tests T1,T5`` (default every test),
         ``--peers`` (gaitmap in a throwaway environment), ``--figures-dir DIR`` (default
         ``figures/``), ``--json FILE`` (default ``build/bench.json``), ``--build-dir DIR``
-        (temporary cohorts and the peer environment, default ``build/``).
+        (temporary cohorts and the peer environment, default ``build/``), ``--cohort-dir DIR`` (keep
+        the generated cohorts there and reuse them, :func:`cohort_rows`).
 
     Returns
     -------
@@ -632,6 +688,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--figures-dir", type=Path, default=paths.FIGURES_DIR)
     parser.add_argument("--json", type=Path, default=paths.BUILD_DIR / "bench.json")
     parser.add_argument("--build-dir", type=Path, default=paths.BUILD_DIR)
+    parser.add_argument("--cohort-dir", type=Path, default=None,
+                        help="keep the generated cohorts here and reuse them while the simulator is unchanged")
     parser.add_argument("--cohort-worker", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.cohort_worker is not None:
@@ -655,7 +713,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cohorts:
         tests = None if args.cohort_tests is None else tuple(t for t in args.cohort_tests.split(",") if t)
         rows += cohort_rows(args.cohorts, repetitions=args.cohort_repetitions, tests=tests,
-                            build_dir=args.build_dir)
+                            build_dir=args.build_dir, cohort_dir=args.cohort_dir)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
     frame["x_io_floor"] = np.where(frame["kind"] == "cohort", np.nan, frame["seconds"] / floor)
     written = write_outputs(frame, info, args.figures_dir, args.json)

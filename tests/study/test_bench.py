@@ -214,3 +214,25 @@ def test_peer_install_failure_is_reported_and_the_run_continues(small_study, tmp
     assert row["note"].startswith("pip install gaitmap failed (status 1): ERROR: No matching distribution")
     assert "continuing without the peer" in capsys.readouterr().err
     assert any("install" in command for command in calls)
+
+
+def test_kept_cohorts_are_reused_until_the_simulator_changes(tmp_path, monkeypatch):
+    kept, build = tmp_path / "kept", tmp_path / "build"
+    generated = []
+    real_generate = generate_study
+
+    def counting_generate(folder, options):
+        generated.append(options.n_subjects)
+        return real_generate(folder, options)
+
+    monkeypatch.setattr("analysis.simulate.cohort.generate_study", counting_generate)
+    first = bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
+    second = bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
+    assert generated == [1]  # the second run reused the kept cohort
+    assert second[0]["generate_seconds"] == first[0]["generate_seconds"]
+    assert "kept from an earlier run" in second[0]["note"] and "kept" not in first[0]["note"]
+    assert second[0]["recordings"] == first[0]["recordings"] == 2
+    monkeypatch.setattr(bench, "simulator_version", lambda: "changed")
+    bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
+    assert generated == [1, 1]  # another simulator: generated again
+    assert len(list(kept.glob("cohort1-*"))) == 2
