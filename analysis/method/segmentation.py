@@ -51,9 +51,11 @@ __all__ = [
     "COMBINE_MODES",
     "ActivityCurves",
     "moving_std",
+    "sensor_activity_curves",
     "activity_curves",
     "close_mask",
     "activity_mask",
+    "curves_mask",
     "active_runs",
     "trim_span",
     "segmentation_drivers",
@@ -88,11 +90,39 @@ class ActivityCurves:
         ``sum_axes movstd(w)(t)^2 / max_t (same)``, shape (N,), in ``[0, 1]``.
 
     Both are all zeros when their maximum is 0 (no motion).  When several driver sensors
-    were averaged the maximum may be below 1.  The arrays are read-only.
+    were averaged the maximum may be below 1.  From :func:`sensor_activity_curves` both
+    have shape (S, N) instead, one row per driver sensor.  The arrays are read-only.
     """
 
     squared_modulus: np.ndarray
     squared_moving_std: np.ndarray
+
+    def averaged(self, rows: Sequence[int] | None = None) -> ActivityCurves:
+        """The sample-wise mean of per-sensor curves (shape (S, N)): the curves of a group.
+
+        Parameters
+        ----------
+        rows
+            The sensors (row indices) averaged, in the order they are summed; all by default.
+
+        Returns
+        -------
+        ActivityCurves
+            Arrays of shape (N,), read-only.
+
+        Raises
+        ------
+        ValueError
+            If the curves are not per-sensor (2-D) or ``rows`` is empty.
+        """
+        if self.squared_modulus.ndim != 2:
+            raise ValueError(f"averaged() needs per-sensor curves of shape (S, N), got {self.squared_modulus.shape}")
+        picked = [curve if rows is None else curve[list(rows)] for curve in (self.squared_modulus,
+                                                                              self.squared_moving_std)]
+        if picked[0].shape[0] == 0:
+            raise ValueError("averaged() needs at least one sensor")
+        # a sum row after row, then one division: the same rounding as adding sensor by sensor
+        return ActivityCurves(*(_read_only(np.add.reduce(curve, axis=0) / curve.shape[0]) for curve in picked))
 
 
 # --------------------------------------------------------------------------- validation
@@ -188,11 +218,20 @@ def moving_std(x: np.ndarray, window_samples: int, *, mode: str = "reflect") -> 
         raise ValueError(f"window_samples must be in [1, N={array.shape[0]}], got {window}")
     if mode not in _MOVING_STD_MODES:
         raise ValueError(f"mode must be one of {_MOVING_STD_MODES}, got {mode!r}")
+    return _moving_std(array, window, mode, axis=0)
+
+
+def _moving_std(array: np.ndarray, window: int, mode: str, *, axis: int) -> np.ndarray:
+    """:func:`moving_std` along ``axis`` of a finite float array of any shape, unchecked.
+
+    Every line along ``axis`` is filtered on its own, so a stack of sensors gives, sensor by
+    sensor, exactly the values of :func:`moving_std` on each.
+    """
     if window == 1:
         return np.zeros_like(array)
-    shifted = array - array.mean(axis=0)
-    mean = ndimage.uniform_filter1d(shifted, window, axis=0, mode=mode)
-    mean_sq = ndimage.uniform_filter1d(shifted * shifted, window, axis=0, mode=mode)
+    shifted = array - array.mean(axis=axis, keepdims=True)
+    mean = ndimage.uniform_filter1d(shifted, window, axis=axis, mode=mode)
+    mean_sq = ndimage.uniform_filter1d(shifted * shifted, window, axis=axis, mode=mode)
     variance = mean_sq - mean * mean
     # Below the rounding error of the difference the variance is indistinguishable from 0:
     # clamp it there so constant stretches give exactly 0 rather than ~sqrt(eps) * |x|.
@@ -200,11 +239,63 @@ def moving_std(x: np.ndarray, window_samples: int, *, mode: str = "reflect") -> 
     return np.sqrt(variance)
 
 
-def _normalised(curve: np.ndarray) -> np.ndarray:
-    peak = curve.max()
-    if peak <= 0.0:
-        return np.zeros_like(curve)
-    return curve / peak
+def _normalised_rows(curves: np.ndarray) -> np.ndarray:
+    """Each row divided by its maximum; a row whose maximum is 0 stays all zeros."""
+    peaks = curves.max(axis=-1, keepdims=True)
+    return np.divide(curves, peaks, out=np.zeros_like(curves), where=peaks > 0.0)
+
+
+def sensor_activity_curves(
+    gyr: np.ndarray | Sequence[np.ndarray],
+    sampling_rate_hz: float,
+    *,
+    window_s: float = DEFAULT_WINDOW_S,
+) -> ActivityCurves:
+    """The normalised activity curves of each driver sensor, not yet averaged.
+
+    The sensors are stacked and processed together (one squared modulus, one moving
+    standard deviation along the samples of the whole stack); each row is exactly what
+    :func:`activity_curves` gives for that sensor alone.
+
+    Parameters
+    ----------
+    gyr
+        Angular velocity of the driver sensors, rad/s: an (N, 3) array (one sensor), a
+        sequence of (N, 3) arrays or an (S, N, 3) array.
+    sampling_rate_hz
+        Sampling rate, Hz (> 0).
+    window_s
+        Window of the moving standard deviation, s; ``round(window_s * sampling_rate_hz)``
+        samples, at least 1.
+
+    Returns
+    -------
+    ActivityCurves
+        Arrays of shape (S, N), one row per sensor, each row normalised by its own maximum
+        (all zeros for a sensor that does not move at all); :meth:`ActivityCurves.averaged`
+        gives the curves of a group of them.
+
+    Raises
+    ------
+    ValueError
+        For a wrong shape, NaN, sensors of different lengths, a non-positive rate or
+        window, or fewer samples than the moving-std window.
+    """
+    sensors = _as_gyro_list(gyr)
+    rate = checks.sampling_rate(sampling_rate_hz)
+    window_s = checks.positive(window_s, "window_s", allow_zero=False)
+    n_samples = sensors[0].shape[0]
+    window = segmentation_window_samples(window_s, rate)
+    if n_samples < window:
+        raise ValueError(
+            f"gyr has {n_samples} samples, fewer than the moving-std window of {window} samples "
+            f"({window_s} s at {rate} Hz)"
+        )
+    stack = np.stack(sensors)  # (S, N, 3)
+    std = _moving_std(stack, window, "reflect", axis=1)
+    modulus = _normalised_rows(np.einsum("snj,snj->sn", stack, stack))
+    movstd = _normalised_rows(np.einsum("snj,snj->sn", std, std))
+    return ActivityCurves(_read_only(modulus), _read_only(movstd))
 
 
 def activity_curves(
@@ -233,7 +324,8 @@ def activity_curves(
         ``squared_modulus = |w|^2 / max |w|^2`` and
         ``squared_moving_std = sum_axes movstd(w)^2 / max(same)`` (see :func:`moving_std`,
         border mode ``"reflect"``), each shape (N,).  A curve whose maximum is 0 (a sensor
-        that does not move at all) is all zeros.
+        that does not move at all) is all zeros.  The per-sensor curves are
+        :func:`sensor_activity_curves`; these are their :meth:`ActivityCurves.averaged`.
 
     Raises
     ------
@@ -241,25 +333,7 @@ def activity_curves(
         For a wrong shape, NaN, sensors of different lengths, a non-positive rate or
         window, or fewer samples than the moving-std window.
     """
-    sensors = _as_gyro_list(gyr)
-    rate = checks.sampling_rate(sampling_rate_hz)
-    window_s = checks.positive(window_s, "window_s", allow_zero=False)
-    n_samples = sensors[0].shape[0]
-    window = segmentation_window_samples(window_s, rate)
-    if n_samples < window:
-        raise ValueError(
-            f"gyr has {n_samples} samples, fewer than the moving-std window of {window} samples "
-            f"({window_s} s at {rate} Hz)"
-        )
-    modulus = np.zeros(n_samples)
-    movstd = np.zeros(n_samples)
-    for sensor in sensors:  # a handful of driver sensors
-        modulus += _normalised(np.einsum("ij,ij->i", sensor, sensor))
-        std = moving_std(sensor, window)
-        movstd += _normalised(np.einsum("ij,ij->i", std, std))
-    modulus /= len(sensors)
-    movstd /= len(sensors)
-    return ActivityCurves(_read_only(modulus), _read_only(movstd))
+    return sensor_activity_curves(gyr, sampling_rate_hz, window_s=window_s).averaged()
 
 
 # --------------------------------------------------------------------------- masks
@@ -366,13 +440,55 @@ def activity_mask(
         For invalid data (see :func:`activity_curves`), a negative or non-finite
         ``threshold`` or ``closing_s``, or an unknown ``combine``.
     """
+    threshold, closing_samples = _mask_settings(threshold, closing_s, combine, sampling_rate_hz)
+    curves = activity_curves(gyr, sampling_rate_hz, window_s=window_s)
+    return _thresholded(curves, threshold, closing_samples, combine)
+
+
+def curves_mask(
+    curves: ActivityCurves,
+    sampling_rate_hz: float,
+    *,
+    threshold: float = DEFAULT_THRESHOLD,
+    closing_s: float = DEFAULT_CLOSING_S,
+    combine: str = "or",
+) -> np.ndarray:
+    """The Figure 5 mask of curves already computed: :func:`activity_mask` after its curves.
+
+    Parameters
+    ----------
+    curves
+        :func:`activity_curves`, or a group of :func:`sensor_activity_curves`
+        (:meth:`ActivityCurves.averaged`); arrays of shape (N,).
+    sampling_rate_hz, threshold, closing_s, combine
+        As for :func:`activity_mask`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean mask, shape (N,).
+
+    Raises
+    ------
+    ValueError
+        As for :func:`activity_mask`, for the parameters.
+    """
+    threshold, closing_samples = _mask_settings(threshold, closing_s, combine, sampling_rate_hz)
+    return _thresholded(curves, threshold, closing_samples, combine)
+
+
+def _mask_settings(threshold: float, closing_s: float, combine: str, sampling_rate_hz: float) -> tuple[float, int]:
+    """Checked ``threshold`` and the closing length in samples."""
     if combine not in COMBINE_MODES:
         raise ValueError(f"combine must be one of {COMBINE_MODES}, got {combine!r}")
     threshold = float(threshold)
     if not np.isfinite(threshold) or threshold < 0.0:
         raise ValueError(f"threshold must be a non-negative finite number, got {threshold!r}")
     closing_s = checks.positive(closing_s, "closing_s", allow_zero=True)
-    curves = activity_curves(gyr, sampling_rate_hz, window_s=window_s)
+    return threshold, round(closing_s * checks.sampling_rate(sampling_rate_hz))
+
+
+def _thresholded(curves: ActivityCurves, threshold: float, closing_samples: int, combine: str) -> np.ndarray:
     above_modulus = curves.squared_modulus > threshold
     above_movstd = curves.squared_moving_std > threshold
     if combine == "or":
@@ -383,7 +499,7 @@ def activity_mask(
         raw = above_modulus
     else:
         raw = above_movstd
-    return close_mask(raw, round(closing_s * checks.sampling_rate(sampling_rate_hz)))
+    return close_mask(raw, closing_samples)
 
 
 def trim_span(mask: np.ndarray) -> slice:

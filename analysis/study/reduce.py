@@ -34,11 +34,19 @@ from analysis.method.segmentation import (
     DEFAULT_THRESHOLD,
     DEFAULT_WINDOW_S,
     activity_mask,
+    curves_mask,
     segmentation_drivers,
+    sensor_activity_curves,
 )
-from analysis.protocol import DEFAULT_SEGMENTATION_DRIVERS, STATIC_TEST
+from analysis.protocol import (
+    BOX_SEGMENTATION_DRIVERS,
+    DEFAULT_SEGMENTATION_DRIVERS,
+    PAPER_SEGMENTATION_DRIVERS,
+    STATIC_TEST,
+)
 
 MomentsKey = tuple[str, str, str, int]  # subject_id, sensor_id, test, repetition
+SensorRow = tuple[str, str, str]  # sensor_id, segment, side
 
 
 @dataclass(frozen=True)
@@ -120,52 +128,240 @@ class ReducedStudy:
                                               ignore_index=True)
 
 
+def _sensor_rows(sensors: pd.DataFrame) -> tuple[SensorRow, ...]:
+    """``(sensor_id, segment, side)`` of every row of a sensors table, in order."""
+    return tuple(zip(*(sensors[column].tolist() for column in ("sensor_id", "segment", "side")), strict=True))
+
+
+def _driver_ids(rows: tuple[SensorRow, ...], drivers: tuple[tuple[str, str], ...]) -> tuple[str, ...]:
+    """The sensors of ``drivers`` (all sets): for each ``(segment, side)`` in turn, in table order."""
+    return tuple(sensor_id for segment, side in drivers
+                 for sensor_id, row_segment, row_side in rows if (row_segment, row_side) == (segment, side))
+
+
+def _no_driver_error(recording: Recording, drivers: tuple[tuple[str, str], ...]) -> CalibrationError:
+    return CalibrationError(f"{recording.file}: no sensor on {list(drivers)} to segment test {recording.test!r}")
+
+
 def _driver_gyros(recording: Recording, sensors: pd.DataFrame, drivers) -> list[np.ndarray]:
     """Gyroscope arrays of the driver sensors (all sets) of a recording."""
-    gyros = []
-    for segment, side in drivers:
-        ids = sensors.loc[(sensors["segment"] == segment) & (sensors["side"] == side), "sensor_id"]
-        gyros.extend(recording.gyr[sensor_id] for sensor_id in ids)
+    gyros = [recording.gyr[sensor_id] for sensor_id in _driver_ids(_sensor_rows(sensors), tuple(drivers))]
     if not gyros:
-        raise CalibrationError(
-            f"{recording.file}: no sensor on {list(drivers)} to segment test {recording.test!r}"
-        )
+        raise _no_driver_error(recording, drivers)
     return gyros
 
 
+@dataclass(frozen=True)
+class DriverGroup:
+    """The sensors of one test segmented by the same drivers (one mask).
+
+    Attributes
+    ----------
+    drivers
+        The ``(segment, side)`` pairs (:func:`analysis.method.segmentation.segmentation_drivers`).
+    rows
+        Rows of :attr:`TestPlan.driver_ids` whose curves are averaged, in the order they are
+        summed (empty when no sensor of the table is on ``drivers``).
+    sensor_ids
+        The sensors of the table this mask is for, in table order.
+    """
+
+    drivers: tuple[tuple[str, str], ...]
+    rows: tuple[int, ...]
+    sensor_ids: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TestPlan:
+    """How the sensors of one motion test are segmented: the driver sensors and the groups.
+
+    Attributes
+    ----------
+    driver_ids
+        Every driver sensor of the test, each once (its curves are computed once per recording).
+    groups
+        One :class:`DriverGroup` per distinct drivers, in the order of their first sensor in the table.
+    """
+
+    driver_ids: tuple[str, ...]
+    groups: tuple[DriverGroup, ...]
+
+
+class SegmentationPlan:
+    """The driver sensors of every test, resolved once per sensors table and settings.
+
+    The segment/side rules (:attr:`SegmentationSettings.rules`) are resolved to sensor ids and
+    groups of sensors sharing a mask, test by test on first use, so that a recording is
+    segmented without looking anything up in the sensors table.  Build it with
+    :func:`segmentation_plan` (cached).
+
+    Parameters
+    ----------
+    rows
+        ``(sensor_id, segment, side)`` of every row of the sensors table, in order.
+    settings
+        The segmentation's parameters and driver rules.
+    """
+
+    def __init__(self, rows: tuple[SensorRow, ...], settings: SegmentationSettings) -> None:
+        self.rows = tuple(rows)
+        self.settings = settings
+        self._rules = {test: dict(by_side) for test, by_side in _frozen(settings.rules)}  # as built
+        self._tests: dict[str, TestPlan] = {}
+
+    def for_test(self, test: str) -> TestPlan:
+        """The plan of one motion test.
+
+        Raises
+        ------
+        ValueError
+            If the rules have no entry for ``test`` or for the side of one of its sensors.
+        """
+        plan = self._tests.get(test)
+        if plan is None:
+            plan = self._tests[test] = self._resolve(test)
+        return plan
+
+    def _resolve(self, test: str) -> TestPlan:
+        members: dict[tuple[tuple[str, str], ...], list[str]] = {}
+        for sensor_id, _segment, side in self.rows:
+            members.setdefault(segmentation_drivers(test, side, rules=self._rules), []).append(sensor_id)
+        driver_ids: dict[str, int] = {}
+        groups = []
+        for drivers, sensor_ids in members.items():
+            rows = tuple(driver_ids.setdefault(i, len(driver_ids)) for i in _driver_ids(self.rows, drivers))
+            groups.append(DriverGroup(drivers=drivers, rows=rows, sensor_ids=tuple(sensor_ids)))
+        return TestPlan(driver_ids=tuple(driver_ids), groups=tuple(groups))
+
+
+def _freeze(rules: Mapping) -> tuple:
+    """Driver rules as nested tuples (hashable, and a snapshot of a mapping that may change)."""
+    return tuple((test, tuple((side, tuple(map(tuple, drivers))) for side, drivers in by_side.items()))
+                 for test, by_side in rules.items())
+
+
+#: The protocol's rules are read-only all the way down: frozen once, looked up by identity.
+_FROZEN_CONSTANTS: dict[int, tuple[Mapping, tuple]] = {
+    id(rules): (rules, _freeze(rules))
+    for rules in (DEFAULT_SEGMENTATION_DRIVERS, PAPER_SEGMENTATION_DRIVERS, BOX_SEGMENTATION_DRIVERS)
+}
+
+
+def _frozen(rules: Mapping) -> tuple:
+    """:func:`_freeze`, without the work for the protocol's constants."""
+    known = _FROZEN_CONSTANTS.get(id(rules))
+    return known[1] if known is not None and known[0] is rules else _freeze(rules)
+
+
+#: Plans by the content of their sensors table and settings (a few studies at a time).
+_PLANS: dict[tuple, SegmentationPlan] = {}
+_MAX_PLANS = 16
+
+
+def segmentation_plan(sensors: pd.DataFrame, settings: SegmentationSettings = SegmentationSettings()
+                      ) -> SegmentationPlan:
+    """The :class:`SegmentationPlan` of a sensors table and settings, cached by their content.
+
+    Parameters
+    ----------
+    sensors
+        The study's ``sensors`` table (``sensor_id``, ``segment``, ``side``).
+    settings
+        Segmentation parameters and driver rules.
+
+    Returns
+    -------
+    SegmentationPlan
+        The same object for an equal table and equal settings (a table or rules changed in
+        place give a new plan).
+    """
+    rows = _sensor_rows(sensors)
+    key = (rows, settings.window_s, settings.threshold, settings.closing_s, settings.combine,
+           _frozen(settings.rules))
+    plan = _PLANS.get(key)
+    if plan is None:
+        if len(_PLANS) >= _MAX_PLANS:
+            del _PLANS[next(iter(_PLANS))]  # the oldest
+        plan = _PLANS[key] = SegmentationPlan(rows, settings)
+    return plan
+
+
+def _group_masks(recording: Recording, plan: SegmentationPlan) -> list[tuple[DriverGroup, np.ndarray]]:
+    """Each group's mask of a motion recording, its driver curves computed in one stack.
+
+    Raises `CalibrationError`, group by group in table order, for drivers without a sensor or
+    a mask without movement.
+    """
+    settings = plan.settings
+    test_plan = plan.for_test(recording.test)
+    curves = None
+    masks = []
+    for group in test_plan.groups:
+        if not group.rows:
+            raise _no_driver_error(recording, group.drivers)
+        if curves is None:
+            curves = sensor_activity_curves([recording.gyr[i] for i in test_plan.driver_ids],
+                                            recording.sampling_rate_hz, window_s=settings.window_s)
+        mask = curves_mask(curves.averaged(group.rows), recording.sampling_rate_hz, threshold=settings.threshold,
+                           closing_s=settings.closing_s, combine=settings.combine)
+        if not mask.any():
+            raise CalibrationError(
+                f"{recording.file}: sensor {group.sensor_ids[0]!r}: no movement found by the segmentation "
+                f"(drivers {list(group.drivers)})"
+            )
+        masks.append((group, mask))
+    return masks
+
+
+def _checked_plan(sensors: pd.DataFrame, settings: SegmentationSettings,
+                  plan: SegmentationPlan | None) -> SegmentationPlan:
+    if plan is None:
+        return segmentation_plan(sensors, settings)
+    if plan.settings is not settings and plan.settings != settings:
+        raise ValueError(f"the plan was built for other settings ({plan.settings}) than these ({settings})")
+    return plan
+
+
 def sensor_masks(
-    recording: Recording, sensors: pd.DataFrame, *, settings: SegmentationSettings = SegmentationSettings()
+    recording: Recording,
+    sensors: pd.DataFrame,
+    *,
+    settings: SegmentationSettings = SegmentationSettings(),
+    plan: SegmentationPlan | None = None,
 ) -> dict[str, np.ndarray]:
     """The Figure 5 activity mask of every sensor of a motion recording (by its drivers).
 
-    Sensors with the same drivers share one mask (computed once).
+    Sensors with the same drivers share one mask (computed once), and every driver sensor's
+    curves are computed once (:func:`analysis.method.segmentation.sensor_activity_curves`).
+
+    Parameters
+    ----------
+    recording
+        A validated motion recording.
+    sensors
+        The study's ``sensors`` table.
+    settings
+        Segmentation parameters and driver rules.
+    plan
+        ``segmentation_plan(sensors, settings)``, to skip looking it up (it is cached by the
+        table's content); built from this table and these settings.
+
+    Returns
+    -------
+    dict
+        ``sensor_id -> boolean mask`` of shape (N,), in table order.
 
     Raises
     ------
     CalibrationError
         No driver sensor exists, or the segmentation finds no movement for a sensor.
     """
-    by_drivers: dict[tuple, np.ndarray] = {}
-    masks: dict[str, np.ndarray] = {}
-    for row in sensors.itertuples(index=False):
-        drivers = segmentation_drivers(recording.test, row.side, rules=settings.rules)
-        if drivers not in by_drivers:
-            by_drivers[drivers] = activity_mask(
-                _driver_gyros(recording, sensors, drivers),
-                recording.sampling_rate_hz,
-                window_s=settings.window_s,
-                threshold=settings.threshold,
-                closing_s=settings.closing_s,
-                combine=settings.combine,
-            )
-        mask = by_drivers[drivers]
-        if not mask.any():
-            raise CalibrationError(
-                f"{recording.file}: sensor {row.sensor_id!r}: no movement found by the segmentation "
-                f"(drivers {list(drivers)})"
-            )
-        masks[row.sensor_id] = mask
-    return masks
+    return _masks_in_table_order(recording, _checked_plan(sensors, settings, plan))
+
+
+def _masks_in_table_order(recording: Recording, plan: SegmentationPlan) -> dict[str, np.ndarray]:
+    by_sensor = {sensor_id: mask for group, mask in _group_masks(recording, plan) for sensor_id in group.sensor_ids}
+    return {sensor_id: by_sensor[sensor_id] for sensor_id, _segment, _side in plan.rows}
 
 
 def reduce_recording(
@@ -174,6 +370,7 @@ def reduce_recording(
     *,
     settings: SegmentationSettings = SegmentationSettings(),
     static_test: str = STATIC_TEST,
+    plan: SegmentationPlan | None = None,
 ) -> ReducedStudy:
     """Reduce one recording to verticals (static test) or per-sensor moments (motion test).
 
@@ -187,6 +384,10 @@ def reduce_recording(
         Segmentation parameters and driver rules.
     static_test
         Name of the quiet-stance test.
+    plan
+        ``segmentation_plan(sensors, settings)``, to skip looking it up per recording (it is
+        cached by the table's content; :func:`reduce_study` passes it); built from this table
+        and these settings.
 
     Raises
     ------
@@ -206,14 +407,18 @@ def reduce_recording(
 
     moments: dict[MomentsKey, MotionMoments] = {}
     fractions: dict[MomentsKey, float] = {}
-    for sensor_id, mask in sensor_masks(recording, sensors, settings=settings).items():
+    kept: dict[int, tuple[np.ndarray, float]] = {}  # id(mask) -> (active samples, share): one per group
+    for sensor_id, mask in _masks_in_table_order(recording, _checked_plan(sensors, settings, plan)).items():
+        if id(mask) not in kept:
+            kept[id(mask)] = (np.flatnonzero(mask), float(mask.mean()))
+        active, share = kept[id(mask)]
         key = (subject, sensor_id, recording.test, int(recording.repetition))
         moments[key] = reduce_repetition(
-            recording.acc[sensor_id][mask],
-            recording.gyr[sensor_id][mask],
+            recording.acc[sensor_id].take(active, axis=0),  # = [mask], a copy, faster
+            recording.gyr[sensor_id].take(active, axis=0),
             sampling_rate_hz=recording.sampling_rate_hz,
         )
-        fractions[key] = float(mask.mean())
+        fractions[key] = share
     return ReducedStudy(verticals={}, moments=moments, active_fraction=fractions)
 
 
@@ -241,6 +446,7 @@ def reduce_study(
         wanted = set(tests) | {static_test}
         keys = keys[keys["test"].isin(wanted)]
     _require_segmentable(study, keys, settings, static_test)
+    plan = segmentation_plan(study.sensors, settings)
     iterator = keys.itertuples(index=False)
     if progress:
         from tqdm.auto import tqdm
@@ -252,6 +458,7 @@ def reduce_study(
             study.sensors,
             settings=settings,
             static_test=static_test,
+            plan=plan,
         )
         for row in iterator
     )
