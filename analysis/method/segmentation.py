@@ -16,9 +16,12 @@ The pipeline is
      ``sum_axes movstd(w)^2 / max_t (same)``.
 
    With several driver sensors each sensor's curves are normalised on their own and then
-   averaged sample-wise ("the averaged value from IMUs on shanks").
+   averaged sample-wise ("the averaged value from IMUs on shanks").  The sensors are
+   processed as one stack: :func:`sensor_activity_curves` gives every sensor's curves at
+   once, :meth:`ActivityCurves.averaged` the mean of any group of them.
 2. :func:`activity_mask` -- the curves are thresholded (``curve > threshold``), combined
-   (default: either curve above the threshold) and closed with :func:`close_mask`.
+   (default: either curve above the threshold) and closed with :func:`close_mask`
+   (:func:`curves_mask` does this to curves already computed).
 3. :func:`trim_span` -- the slice from the first to the last active sample, the "trimmed
    data" of Figure 5 (:func:`active_runs` lists every active run).
 

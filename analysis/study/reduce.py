@@ -9,6 +9,12 @@ section 2.4.1).  For each recording it
   :mod:`analysis.method.segmentation`) and reduces each sensor's active samples to
   :class:`analysis.method.calibration.MotionMoments`.
 
+Which sensors drive the segmentation of which (the segment/side rules of
+:class:`SegmentationSettings`) is resolved once per sensors table and settings, not per
+recording: :func:`segmentation_plan` (cached by content) gives a :class:`SegmentationPlan`
+of sensor ids and groups of sensors sharing one mask, and the driver sensors of a recording
+are segmented as one stack.
+
 The result is a small :class:`ReducedStudy`: a vertical per (subject, sensor) and moments
 per (subject, sensor, test, repetition).  Every comparison (subsets, tests, sets) is then
 a sum of 3x3 matrices.  :func:`reduce_recording` works on one recording at a time, so a
@@ -160,7 +166,7 @@ class DriverGroup:
     drivers
         The ``(segment, side)`` pairs (:func:`analysis.method.segmentation.segmentation_drivers`).
     rows
-        Rows of :attr:`TestPlan.driver_ids` whose curves are averaged, in the order they are
+        Rows of :attr:`MotionTestPlan.driver_ids` whose curves are averaged, in the order they are
         summed (empty when no sensor of the table is on ``drivers``).
     sensor_ids
         The sensors of the table this mask is for, in table order.
@@ -172,7 +178,7 @@ class DriverGroup:
 
 
 @dataclass(frozen=True)
-class TestPlan:
+class MotionTestPlan:
     """How the sensors of one motion test are segmented: the driver sensors and the groups.
 
     Attributes
@@ -207,9 +213,9 @@ class SegmentationPlan:
         self.rows = tuple(rows)
         self.settings = settings
         self._rules = {test: dict(by_side) for test, by_side in _frozen(settings.rules)}  # as built
-        self._tests: dict[str, TestPlan] = {}
+        self._tests: dict[str, MotionTestPlan] = {}
 
-    def for_test(self, test: str) -> TestPlan:
+    def for_test(self, test: str) -> MotionTestPlan:
         """The plan of one motion test.
 
         Raises
@@ -222,7 +228,7 @@ class SegmentationPlan:
             plan = self._tests[test] = self._resolve(test)
         return plan
 
-    def _resolve(self, test: str) -> TestPlan:
+    def _resolve(self, test: str) -> MotionTestPlan:
         members: dict[tuple[tuple[str, str], ...], list[str]] = {}
         for sensor_id, _segment, side in self.rows:
             members.setdefault(segmentation_drivers(test, side, rules=self._rules), []).append(sensor_id)
@@ -231,7 +237,7 @@ class SegmentationPlan:
         for drivers, sensor_ids in members.items():
             rows = tuple(driver_ids.setdefault(i, len(driver_ids)) for i in _driver_ids(self.rows, drivers))
             groups.append(DriverGroup(drivers=drivers, rows=rows, sensor_ids=tuple(sensor_ids)))
-        return TestPlan(driver_ids=tuple(driver_ids), groups=tuple(groups))
+        return MotionTestPlan(driver_ids=tuple(driver_ids), groups=tuple(groups))
 
 
 def _freeze(rules: Mapping) -> tuple:
