@@ -63,7 +63,7 @@ from analysis.layout import Recording, Study, load_study
 from analysis.protocol import STATIC_TEST
 from analysis.study.naive import naive_angle_tables
 from analysis.study.objectives import calibrate_study, convergence_table, cross_test_table
-from analysis.study.reduce import ReducedStudy, reduce_recording
+from analysis.study.reduce import ReducedStudy, reduce_recording, segmentation_plan
 
 #: The columns of ``figures/benchmark.csv``, in order.
 COLUMNS = ("kind", "name", "subjects", "recordings", "sensor_samples", "seconds", "x_io_floor", "peak_rss_mb",
@@ -104,7 +104,8 @@ def _project_tables(study: Study, reduced: ReducedStudy) -> dict[str, pd.DataFra
 
 
 def _reduce_all(study: Study, recordings: list[Recording]) -> ReducedStudy:
-    return ReducedStudy.concat(reduce_recording(r, study.sensors) for r in recordings)
+    plan = segmentation_plan(study.sensors)  # as reduce_study does: the driver sensors resolved once
+    return ReducedStudy.concat(reduce_recording(r, study.sensors, plan=plan) for r in recordings)
 
 
 #: The columns that identify one angle of each table (beside ``subject_id``, ``sensor_id``).
@@ -231,12 +232,12 @@ def cohort_worker(study_dir: Path) -> dict:
     """
     study = load_study(study_dir, load_recordings=False)
     t_load = t_reduce = 0.0
-    parts = []
+    parts, plan = [], segmentation_plan(study.sensors)
     for row in study.recordings.itertuples(index=False):
         start = time.perf_counter()
         recording = study.load_recording(row.subject_id, row.test, row.repetition)
         middle = time.perf_counter()
-        parts.append(reduce_recording(recording, study.sensors))
+        parts.append(reduce_recording(recording, study.sensors, plan=plan))
         t_load, t_reduce = t_load + middle - start, t_reduce + time.perf_counter() - middle
         del recording
     start = time.perf_counter()
