@@ -46,6 +46,18 @@ They are judged here as follows (documented operationalisations, not the paper's
   direction within the fitted plane, which equals the pitch range only for slow motion
   (tangential and centripetal accelerations shrink or stretch it).
   ``range_of_motion_source`` says which.  Requirement 3 is ``> 30`` degrees.
+
+What a repetition keeps (constant size, issue 13)
+-------------------------------------------------
+A repetition's :class:`MotionMoments` are sums (3x3 and 3x3x3 matrices, a 3-vector, counts) and,
+for the range of motion, a few points.  The pitch range ``ptp(path @ y0)`` of a rotation path
+along the fitted ``y0`` (not known when the repetition is reduced) is, for *every* direction,
+decided by the vertices of the path's convex hull, so only the rows of the block-averaged path
+on or within :data:`HULL_MARGIN` of its hull's boundary are kept (:func:`_hull_points`): the
+ranges are those of the whole path to the last bit.  The accelerometer's block-averaged
+directions are kept only for a repetition without a rotation path (no gyroscope or no sampling
+rate), the only case that reads them.  On the default study that is about 90 of 224 path rows
+and no direction per repetition.
 """
 
 from __future__ import annotations
@@ -54,6 +66,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from analysis import checks, faults
 from analysis.errors import CalibrationError, InputError
@@ -81,6 +94,9 @@ MAX_HINT_ANGLE_DEG = 60.0
 MAX_DIRECTIONS_PER_REPETITION = 256
 #: Percentiles of the in-plane inclination that define the range of motion.
 RANGE_OF_MOTION_PERCENTILES = (2.5, 97.5)
+#: A rotation path's rows within this share of its largest absolute coordinate of its convex hull's
+#: boundary are kept (:func:`_hull_points`): 1e6 times the rounding of a projection, far below any motion.
+HULL_MARGIN = 1e-9
 
 STATIC_ESTIMATORS = ("median", "mean", "geometric_median")
 #: Plane sources: the paper's accelerometer plane, or the gyroscope's principal rotation axis.
@@ -183,15 +199,19 @@ class MotionMoments:
     n_samples
         Number of accelerometer samples summed.
     directions
-        (K, 3) unit specific-force directions, block-averaged over the repetition, kept to
-        judge the range of motion in the fitted plane (at most
-        :data:`MAX_DIRECTIONS_PER_REPETITION` per repetition).
+        (K, 3) unit specific-force directions, block-averaged over the repetition (at most
+        :data:`MAX_DIRECTIONS_PER_REPETITION` per repetition), from which the range of motion is
+        judged where there is no rotation path.  :func:`reduce_repetition` keeps them only for a
+        repetition without a rotation path (an empty (0, 3) array otherwise), so the directions
+        of a union are those of its parts without one.
     gyr_second_moment
         ``sum(w w^T)`` over the gyroscope samples, (rad/s)^2, or ``None``.
     rotation_paths
-        One (K, 3) array per repetition: the block-averaged running integral ``∫ω dt`` of
-        the angular velocity (rad), from which the pitch range in the fitted plane is read;
-        empty without gyroscope and sampling rate.
+        One (K, 3) array per repetition: rows of the block-averaged running integral ``∫ω dt``
+        of the angular velocity (rad), from which the pitch range in the fitted plane is read
+        (``ptp(path @ y0)``); empty without gyroscope and sampling rate.  Any rows that include
+        the vertices of the whole path's convex hull give the same ranges: :func:`reduce_repetition`
+        keeps those of :func:`_hull_points`.
     n_repetitions
         Number of repetitions summed.
     acc_sum
@@ -221,7 +241,7 @@ class MotionMoments:
         return MotionMoments(
             acc_second_moment=self.acc_second_moment + other.acc_second_moment,
             n_samples=self.n_samples + other.n_samples,
-            directions=np.concatenate([self.directions, other.directions]),
+            directions=_joined(self.directions, other.directions),
             gyr_second_moment=gyr,
             rotation_paths=(self.rotation_paths + other.rotation_paths) if gyr is not None else (),
             n_repetitions=self.n_repetitions + other.n_repetitions,
@@ -252,6 +272,15 @@ def _add_optional(a, b):
     return None if a is None or b is None else a + b
 
 
+def _joined(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rows of ``a`` then ``b``; one of them unchanged when the other has none (no copy)."""
+    if b.shape[0] == 0:
+        return a
+    if a.shape[0] == 0:
+        return b
+    return np.concatenate([a, b])
+
+
 def _block_means(samples: np.ndarray, max_blocks: int) -> np.ndarray:
     n_blocks = min(max_blocks, samples.shape[0])
     block = samples.shape[0] // n_blocks
@@ -265,6 +294,81 @@ def _block_directions(samples: np.ndarray, max_directions: int) -> np.ndarray:
     return means[keep] / norms[keep, None]
 
 
+def _hull_points(path: np.ndarray) -> np.ndarray:
+    """The rows of a rotation path that decide its width along every direction.
+
+    The width ``ptp(path @ y)`` of a point set along any direction ``y`` is attained at vertices
+    of its convex hull.  Kept, in their order: every row within ``HULL_MARGIN * max|path|`` of
+    the boundary of the hull (``scipy.spatial.ConvexHull``), its vertices included.  A dropped
+    row lies at least that far inside, so for every unit ``y`` its projection, rounded to about
+    ``1e-16 |row|``, is below the largest kept one (and above the smallest): ``ptp`` over the kept
+    rows is ``ptp`` over all rows to the last bit, and so after any rotation of both (the hull of
+    rotated points is the rotated hull, the margin rotation-invariant).
+
+    Every row is kept where no such hull exists: at most 4 rows, a non-finite path, or one that
+    qhull finds flat (collinear or coplanar rows: the width across a flat set is its rounding
+    noise, which only all of its rows give exactly).
+
+    Parameters
+    ----------
+    path : numpy.ndarray
+        (K, 3) points (a repetition's block-averaged ``∫ω dt``, rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (K', 3) rows of ``path``, ``K' <= K`` (``path`` itself when every row is kept).
+    """
+    if path.shape[0] <= 4 or not np.isfinite(path).all():
+        return path
+    try:
+        hull = ConvexHull(path)
+    except QhullError:
+        return path
+    keep = np.zeros(path.shape[0], dtype=bool)
+    keep[hull.vertices] = True
+    others = np.flatnonzero(~keep)
+    # the other rows' signed distances to the facets' planes (qhull's unit outward normals), -margin or above:
+    # on or near the boundary
+    margin = HULL_MARGIN * float(np.abs(path).max())
+    normals, offsets = hull.equations[:, :3], hull.equations[:, 3]
+    keep[others] = (path[others] @ normals.T > -margin - offsets).any(axis=1)
+    return path if keep.all() else path[keep]
+
+
+#: The directions of a repetition with a rotation path (none; one shared read-only array).
+_NO_DIRECTIONS = np.zeros((0, 3))
+_NO_DIRECTIONS.setflags(write=False)
+
+#: The distinct sums of the gyroscope's third moment: products ``w_i w_j`` with ``i <= j`` (6), each
+#: times ``w_k`` (18; ``(w_i w_j) w_k`` and ``(w_j w_i) w_k`` are the same number), and where each of
+#: the 27 entries ``(i, j, k)`` finds its sum.
+_PAIRS = np.array([[0, 0], [0, 1], [0, 2], [1, 1], [1, 2], [2, 2]])
+_PAIR_POSITION = {(int(i), int(j)): number for number, (i, j) in enumerate(_PAIRS)}
+_THIRD_ENTRIES = np.array([3 * _PAIR_POSITION[min(i, j), max(i, j)] + k
+                           for i in range(3) for j in range(3) for k in range(3)])
+#: Samples summed per step of :func:`_third_moment` (bounds its temporary arrays to ~3.5 MB).
+_THIRD_CHUNK = 16384
+
+
+def _third_moment(samples: np.ndarray) -> np.ndarray:
+    """``sum(w ⊗ w ⊗ w)`` of (M, 3) samples, bit for bit ``numpy.einsum("ni,nj,nk->ijk", w, w, w)``.
+
+    The same products ``(w_i w_j) w_k``, summed in sample order as ``einsum`` sums them (a running
+    sum: ``numpy.add.accumulate``), but only the 18 distinct ones, in contiguous rows.
+    """
+    columns = np.ascontiguousarray(samples.T)
+    total = np.zeros(18)
+    for start in range(0, columns.shape[1], _THIRD_CHUNK):  # chunks of samples, carrying the running sum
+        part = columns[:, start:start + _THIRD_CHUNK]
+        pairs = part[_PAIRS[:, 0]] * part[_PAIRS[:, 1]]
+        products = (pairs[:, None, :] * part[None, :, :]).reshape(18, -1)
+        if start:
+            products = np.concatenate([total[:, None], products], axis=1)
+        total = np.add.accumulate(products, axis=1)[:, -1]
+    return total[_THIRD_ENTRIES].reshape(3, 3, 3)
+
+
 def reduce_repetition(
     motion_acc,
     motion_gyr=None,
@@ -272,8 +376,12 @@ def reduce_repetition(
     sampling_rate_hz: float | None = None,
     min_samples: int = 1,
     max_directions: int = MAX_DIRECTIONS_PER_REPETITION,
+    compact: bool = True,
 ) -> MotionMoments:
     """Reduce the (already trimmed) samples of one repetition to :class:`MotionMoments`.
+
+    The state is of constant size (see the module notes): with a rotation path, only its rows of
+    :func:`_hull_points` and no accelerometer direction; without, the directions.
 
     Parameters
     ----------
@@ -287,7 +395,15 @@ def reduce_repetition(
     min_samples
         Fewest samples accepted for this repetition (the total is checked at calibration).
     max_directions
-        Most block-averaged directions kept for the range-of-motion figure.
+        Most block averages (directions, rows of the rotation path) for the range-of-motion figure.
+    compact
+        ``False`` keeps every block average of the rotation path and the directions beside it
+        (the state before issue 13: the same figures, about four times the memory).
+
+    Returns
+    -------
+    MotionMoments
+        The repetition's moments.
     """
     acc = checks.vectors(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
     gyr_moment = None
@@ -296,15 +412,16 @@ def reduce_repetition(
     if motion_gyr is not None:
         gyr = checks.vectors(motion_gyr, "motion_gyr", min_samples=1, error=CalibrationError)
         gyr_moment = gyr.T @ gyr
-        gyr_third = np.einsum("ni,nj,nk->ijk", gyr, gyr, gyr)
+        gyr_third = _third_moment(gyr)
         if sampling_rate_hz is not None:
             if not sampling_rate_hz > 0:
                 raise CalibrationError(f"sampling_rate_hz must be positive, got {sampling_rate_hz}")
-            paths = (_block_means(np.cumsum(gyr, axis=0) / sampling_rate_hz, max_directions),)
+            path = _block_means(np.cumsum(gyr, axis=0) / sampling_rate_hz, max_directions)
+            paths = (_hull_points(path) if compact else path,)
     return MotionMoments(
         acc_second_moment=acc.T @ acc,
         n_samples=acc.shape[0],
-        directions=_block_directions(acc, max_directions),
+        directions=_NO_DIRECTIONS if paths and compact else _block_directions(acc, max_directions),
         gyr_second_moment=gyr_moment,
         rotation_paths=paths,
         acc_sum=acc.sum(axis=0),
