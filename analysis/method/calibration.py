@@ -303,7 +303,8 @@ def _hull_points(path: np.ndarray) -> np.ndarray:
     row lies at least that far inside, so for every unit ``y`` its projection, rounded to about
     ``1e-16 |row|``, is below the largest kept one (and above the smallest): ``ptp`` over the kept
     rows is ``ptp`` over all rows to the last bit, and so after any rotation of both (the hull of
-    rotated points is the rotated hull, the margin rotation-invariant).
+    rotated points is the rotated hull, the margin rotation-invariant).  (numpy's matrix-vector
+    product rounds a row alike in any array of two rows or more, measured; a hull keeps at least 4.)
 
     Every row is kept where no such hull exists: at most 4 rows, a non-finite path, or one that
     qhull finds flat (collinear or coplanar rows: the width across a flat set is its rounding
@@ -347,7 +348,7 @@ _PAIRS = np.array([[0, 0], [0, 1], [0, 2], [1, 1], [1, 2], [2, 2]])
 _PAIR_POSITION = {(int(i), int(j)): number for number, (i, j) in enumerate(_PAIRS)}
 _THIRD_ENTRIES = np.array([3 * _PAIR_POSITION[min(i, j), max(i, j)] + k
                            for i in range(3) for j in range(3) for k in range(3)])
-#: Samples summed per step of :func:`_third_moment` (bounds its temporary arrays to ~3.5 MB).
+#: Samples summed per step of :func:`_third_moment` (bounds its temporary arrays to a few MB).
 _THIRD_CHUNK = 16384
 
 
