@@ -4,6 +4,12 @@ import shutil
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run (a function of the test, no example database), so
+# that a run of `make test` is repeatable: a failure found once is found again, never a flake in CI.
+settings.register_profile("repeatable", derandomize=True, database=None)
+settings.load_profile("repeatable")
 
 #: The tiny hand-made study of data/README.md (``tests/data/make_example_study.py`` writes it).
 EXAMPLE = Path(__file__).resolve().parent / "data" / "example_study"

@@ -105,6 +105,12 @@ def test_phase_warp_runs_zero_to_one_from_rest_to_rest():
     assert_exact_signal(w, name="phase_warp")
 
 
+#: How far the pulse may leave [0, 1] by rounding: it is the difference of two quintics of about ten
+#: floating-point operations each, so a few eps; 3000 random pulses reach 6 eps (-1.33e-15), where the
+#: earlier bound of 1e-15 (4.5 eps) failed for one of them.
+PULSE_ROUNDOFF = 16 * np.finfo(float).eps
+
+
 @settings(max_examples=30, deadline=None)
 @given(rise=st.floats(0.1, 1.5), hold=st.floats(0.0, 1.0), fall=st.floats(0.1, 1.5))
 def test_pulse_is_a_plateau_with_exact_derivatives(rise, hold, fall):
@@ -113,11 +119,11 @@ def test_pulse_is_a_plateau_with_exact_derivatives(rise, hold, fall):
     p = pulse(t, start, rise, hold, fall)
     assert_exact_signal(p, name="pulse")
     outside = (t <= start) | (t >= start + rise + hold + fall)
-    np.testing.assert_allclose(p.value[outside], 0.0, atol=1e-15)
+    np.testing.assert_allclose(p.value[outside], 0.0, atol=PULSE_ROUNDOFF)
     np.testing.assert_allclose(p.rate[outside], 0.0, atol=1e-12)
     plateau = (t >= start + rise) & (t <= start + rise + hold)
-    np.testing.assert_allclose(p.value[plateau], 1.0, atol=1e-15)
-    assert p.value.min() >= -1e-15 and p.value.max() <= 1.0 + 1e-15
+    np.testing.assert_allclose(p.value[plateau], 1.0, atol=PULSE_ROUNDOFF)
+    assert p.value.min() >= -PULSE_ROUNDOFF and p.value.max() <= 1.0 + PULSE_ROUNDOFF
 
 
 def test_linear_phase_is_exact():
