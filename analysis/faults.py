@@ -312,6 +312,11 @@ def _physical_limit(quantity: str) -> tuple[float, str, float]:
     return np.deg2rad(MAX_PHYSICAL_GYR_DPS), "deg/s", np.pi / 180.0
 
 
+def _beyond_physical(peak: float | np.ndarray, quantity: str) -> bool | np.ndarray:
+    """Whether a largest ``|value|`` (SI units; any shape) is beyond any IMU's full scale."""
+    return peak > _physical_limit(quantity)[0]
+
+
 def impossible_problems(values: np.ndarray, quantity: str, owner: str, columns: Sequence[str],
                         time_s: np.ndarray | None = None) -> list[str]:
     """Values beyond any IMU's full scale (:data:`MAX_PHYSICAL_ACC_G`, :data:`MAX_PHYSICAL_GYR_DPS`).
@@ -336,7 +341,7 @@ def impossible_problems(values: np.ndarray, quantity: str, owner: str, columns: 
     """
     limit, unit, per_unit = _physical_limit(quantity)
     magnitude = np.abs(values)
-    if not magnitude.size or magnitude.max() <= limit:
+    if not magnitude.size or not _beyond_physical(magnitude.max(), quantity):
         return []
     row, axis = np.unravel_index(int(np.argmax(magnitude)), magnitude.shape)
     count = int(np.count_nonzero((magnitude > limit).any(axis=1)))
@@ -348,8 +353,8 @@ def impossible_problems(values: np.ndarray, quantity: str, owner: str, columns: 
 
 
 def _varies(values: np.ndarray) -> np.ndarray:
-    """Whether any axis takes more than one value: (N, 3) -> bool, (N, S, 3) -> (S,) bool."""
-    return np.any(np.ptp(values, axis=0) > 0, axis=-1)
+    """Whether any axis takes more than one value: (N, 3) -> bool, (S, N, 3) -> (S,) bool."""
+    return np.any(np.ptp(values, axis=-2) > 0, axis=-1)
 
 
 def stuck_acc_problems(acc: np.ndarray, gyr: np.ndarray, owner: str, group: str, *,
@@ -437,26 +442,26 @@ def _clip_level(quantity: str) -> float:
     return CLIP_MIN_LEVEL_ACC_G * STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.deg2rad(CLIP_MIN_LEVEL_GYR_DPS)
 
 
-def _held_runs_of_columns(values: np.ndarray, min_length: int, level: float) -> tuple[np.ndarray, np.ndarray]:
-    """Runs of at least ``min_length`` samples of one repeated value in any column of an (N, K) array.
+def _held_runs_of_series(series: np.ndarray, min_length: int, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of at least ``min_length`` samples of one repeated value in any row of a (K, N) array of series.
 
-    Returns ``(runs, extreme)``: (R, 3) integer rows ``column, start, stop`` (ordered by column,
-    then start) and (R,) bool, whether the run holds its column's maximum or minimum with
-    ``|value| >= level``.  All columns at once (every instrument of a recording: one pass).
+    Returns ``(runs, extreme)``: (R, 3) integer rows ``series, start, stop`` (ordered by series,
+    then start) and (R,) bool, whether the run holds its series' maximum or minimum with
+    ``|value| >= level``.  All series at once (every channel of a recording: one pass).
     """
-    n, width = values.shape
+    width, n = series.shape
     if n < max(min_length, 2):
         return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
-    held = np.diff(values, axis=0) == 0  # (N-1, K): sample k+1 equals sample k
-    flat = np.concatenate([held.T, np.zeros((width, 1), dtype=bool)], axis=1).ravel()  # column-major
-    spans = runs(flat)
+    held = np.zeros((width, n), dtype=bool)
+    np.equal(np.diff(series, axis=1), 0, out=held[:, :-1])  # sample k+1 equals sample k; False after the last
+    spans = runs(held.ravel())
     column = spans[:, 0] // n
     start = spans[:, 0] - column * n
     stop = spans[:, 1] - column * n + 1  # n equal steps join n + 1 samples
     keep = stop - start >= min_length
     found = np.column_stack((column, start, stop))[keep]
-    value = values[found[:, 1], found[:, 0]]
-    extreme = ((value == values.max(axis=0)[found[:, 0]]) | (value == values.min(axis=0)[found[:, 0]])) & (
+    value = series[found[:, 0], found[:, 1]]
+    extreme = ((value == series.max(axis=1)[found[:, 0]]) | (value == series.min(axis=1)[found[:, 0]])) & (
         np.abs(value) >= level)
     return found, extreme
 
@@ -468,20 +473,35 @@ def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.n
     the run holds its channel's maximum or minimum with a magnitude that can be a range limit
     (:data:`CLIP_MIN_LEVEL_ACC_G`, :data:`CLIP_MIN_LEVEL_GYR_DPS`): clipping, not a flat line.
     """
-    return _held_runs_of_columns(values, min_length, _clip_level(quantity))
+    return _held_runs_of_series(values.T, min_length, _clip_level(quantity))
 
 
-def _held_runs_by_sensor(values: np.ndarray, min_length: int, quantity: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """:func:`_held_runs` of every sensor of an (N, S, 3) array of one instrument, in one pass."""
-    n, count = values.shape[:2]
-    found, extreme = _held_runs_of_columns(values.reshape(n, 3 * count), min_length, _clip_level(quantity))
-    bounds = np.searchsorted(found[:, 0], 3 * np.arange(count + 1))  # the rows are ordered by column
-    parts = []
-    for sensor, (low, high) in enumerate(zip(bounds[:-1], bounds[1:])):  # per sensor: slices, no samples
-        part = found[low:high].copy()
-        part[:, 0] -= 3 * sensor
-        parts.append((part, extreme[low:high]))
-    return parts
+def _held_runs_stacked(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_held_runs` of every sensor of an (S, N, 3) array of one instrument, in one pass.
+
+    The runs' first column is ``3 * sensor + axis`` (rows ordered by it, then by start).
+    """
+    count, n = values.shape[:2]
+    return _held_runs_of_series(values.transpose(0, 2, 1).reshape(3 * count, n), min_length, _clip_level(quantity))
+
+
+def _held_runs_of_sensor(held: tuple[np.ndarray, np.ndarray], sensor: int) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of one sensor (first column its axis) out of :func:`_held_runs_stacked`'s."""
+    found, extreme = held
+    low, high = np.searchsorted(found[:, 0], [3 * sensor, 3 * sensor + 3])  # the rows are ordered by column
+    part = found[low:high].copy()
+    part[:, 0] -= 3 * sensor
+    return part, extreme[low:high]
+
+
+def _flatline_candidates(values: np.ndarray, found: np.ndarray, extreme: np.ndarray) -> np.ndarray:
+    """Which held runs may be a flat line: long enough, not clipping, not exact zeros (:func:`flatline_problems`).
+
+    ``values`` is (N, 3) with ``found``'s first column the axis, or (S, N, 3) with it ``3 * sensor + axis``.
+    """
+    sensor, axis = np.divmod(found[:, 0], 3)
+    at_start = values[found[:, 1], axis] if values.ndim == 2 else values[sensor, found[:, 1], axis]
+    return (found[:, 2] - found[:, 1] >= FLATLINE_MIN_SAMPLES) & ~extreme & (at_start != 0.0)
 
 
 def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Sequence[str],
@@ -519,8 +539,7 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
     moving = FLATLINE_MIN_OTHER_RANGE_M_S2 if quantity == "acc" else FLATLINE_MIN_OTHER_RANGE_RAD_S
     unit = "m/s^2" if quantity == "acc" else "rad/s"
     found, extreme = _held_runs(values, FLATLINE_MIN_SAMPLES, quantity) if held is None else held
-    exact_zero = values[found[:, 1], found[:, 0]] == 0.0
-    long_enough = (found[:, 2] - found[:, 1] >= FLATLINE_MIN_SAMPLES) & ~extreme & ~exact_zero
+    long_enough = _flatline_candidates(values, found, extreme)
     longest: dict[int, tuple[int, int, float]] = {}
     for axis, start, stop in found[long_enough]:  # per run, not per sample
         others = [other for other in range(values.shape[1]) if other != axis]
@@ -539,8 +558,8 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
 
 
 def _median_norms(values: np.ndarray) -> np.ndarray:
-    """Median over the samples of the norm of the last axis: (N, 3) -> scalar, (N, S, 3) -> (S,)."""
-    return np.median(np.linalg.norm(values, axis=-1), axis=0)
+    """Median over the samples of the norm of the last axis: (N, 3) -> scalar, (S, N, 3) -> (S,)."""
+    return np.median(np.linalg.norm(values, axis=-1), axis=-1)
 
 
 def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray, *,
@@ -589,6 +608,11 @@ def _abs_percentiles(values: np.ndarray) -> np.ndarray:
     return np.percentile(np.abs(values), GYR_RAD_S_PERCENTILE, axis=0)
 
 
+def _looks_like_deg_s(value_rad_s: float | np.ndarray) -> bool | np.ndarray:
+    """Whether a :data:`GYR_RAD_S_PERCENTILE` percentile of ``|value|`` (or a bound above it) is beyond rad/s."""
+    return value_rad_s > GYR_RAD_S_MAX_PERCENTILE_RAD_S
+
+
 def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.ndarray, *,
                       percentiles: np.ndarray | None = None) -> list[str]:
     """Unit plausibility of one gyroscope from its magnitudes (declared rad/s but looks like deg/s).
@@ -615,13 +639,18 @@ def gyr_unit_problems(owner: str, columns: Sequence[str], unit: str, raw: np.nda
         return []
     percentile = _abs_percentiles(raw) if percentiles is None else percentiles
     axis = int(np.argmax(percentile))
-    if percentile[axis] > GYR_RAD_S_MAX_PERCENTILE_RAD_S:
+    if _looks_like_deg_s(percentile[axis]):
         return [
             f"{owner} ({columns[axis]}): {GYR_RAD_S_PERCENTILE:g}th percentile of |value| is "
             f"{percentile[axis]:.4g} rad/s (> {GYR_RAD_S_MAX_PERCENTILE_RAD_S:g}); gyr_unit is 'rad/s' but the "
             "data looks like deg/s"
         ]
     return []
+
+
+def _beyond_range(peak: float | np.ndarray, full_scale: float | np.ndarray) -> bool | np.ndarray:
+    """Whether a largest ``|value|`` exceeds the declared range by more than :data:`RANGE_TOLERANCE_FRACTION`."""
+    return peak > full_scale * (1.0 + RANGE_TOLERANCE_FRACTION)
 
 
 def range_problems(owner: str, columns: Sequence[str], values: np.ndarray, full_scale: float, unit_text: str,
@@ -651,7 +680,7 @@ def range_problems(owner: str, columns: Sequence[str], values: np.ndarray, full_
     magnitude = np.abs(values)
     row, axis = np.unravel_index(int(np.argmax(magnitude)), magnitude.shape)
     peak = float(magnitude[row, axis])
-    if peak > full_scale * (1.0 + RANGE_TOLERANCE_FRACTION):
+    if _beyond_range(peak, full_scale):
         return [
             f"{owner} ({columns[axis]}): |value| reaches {peak:.4g} {unit_text} at {row_text(row, time_s)}, "
             f"which exceeds the declared {range_column} {full_scale:g} by more than "
@@ -666,16 +695,21 @@ def saturated_rows(values: np.ndarray, full_scale: float) -> np.ndarray:
     Parameters
     ----------
     values : numpy.ndarray
-        (N, 3) values in the range's unit.
-    full_scale : float
-        The declared range.
+        (N, 3) values in the range's unit, or (S, N, 3) for S sensors.
+    full_scale : float or numpy.ndarray
+        The declared range (or the S ranges).
 
     Returns
     -------
     numpy.ndarray
-        (N,) bool.
+        (N,) bool (or (S, N)).
     """
-    return (np.abs(values) >= SATURATION_LEVEL_FRACTION * full_scale).any(axis=1)
+    return (np.abs(values) >= _saturation_level(full_scale)[..., None, None]).any(axis=-1)
+
+
+def _saturation_level(full_scale: float | np.ndarray) -> np.ndarray:
+    """The ``|value|`` from which a sample is saturated (:data:`SATURATION_LEVEL_FRACTION` of the range)."""
+    return SATURATION_LEVEL_FRACTION * np.asarray(full_scale, dtype=float)
 
 
 def array_problems(acc: np.ndarray | None, gyr: np.ndarray | None, owner_acc: str, owner_gyr: str) -> list[str]:
@@ -758,12 +792,24 @@ def clipping(values: np.ndarray, quantity: str, *, held: tuple | None = None) ->
         The runs, the rows they cover and their level.
     """
     found, extreme = _held_runs(values, CLIP_MIN_RUN_SAMPLES, quantity) if held is None else held
+    runs_found, samples, level = _clipped(values[None], found, extreme)
+    return Clipping(runs=int(runs_found[0]), samples=samples[0], level=float(level[0]))
+
+
+def _clipped(values: np.ndarray, found: np.ndarray, extreme: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`clipping` of S sensors at once: (S, N, 3) values, held runs whose first column is ``3 * sensor + axis``.
+
+    Returns the runs (S,), the rows inside any run (S, N) and the largest ``|value|`` of a run (S,; 0 without).
+    """
+    count, n = values.shape[:2]
     found = found[extreme & (found[:, 2] - found[:, 1] >= CLIP_MIN_RUN_SAMPLES)]
-    rows = np.zeros(values.shape[0] + 1, dtype=np.intp)
-    np.add.at(rows, found[:, 1], 1)
-    np.add.at(rows, found[:, 2], -1)
-    level = float(np.abs(values[found[:, 1], found[:, 0]]).max()) if found.size else 0.0
-    return Clipping(runs=int(found.shape[0]), samples=np.cumsum(rows)[:-1] > 0, level=level)
+    sensor, axis = np.divmod(found[:, 0], 3)
+    rows = np.zeros((count, n + 1), dtype=np.intp)
+    np.add.at(rows, (sensor, found[:, 1]), 1)
+    np.add.at(rows, (sensor, found[:, 2]), -1)
+    level = np.zeros(count)
+    np.maximum.at(level, sensor, np.abs(values[sensor, found[:, 1], axis]))
+    return np.bincount(sensor, minlength=count), np.cumsum(rows, axis=1)[:, :-1] > 0, level
 
 
 @dataclass(frozen=True)
@@ -878,32 +924,30 @@ class GyrUnitCheck:
         return self.verdict in _UNIT_SCALES and self.verdict != "declared"
 
 
-def _still_blocks_by_sensor(acc: np.ndarray, sampling_rate_hz: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`) per sensor.
+def _still_moments(acc: np.ndarray, sampling_rate_hz: float, one_g: np.ndarray | None = None) -> tuple:
+    """The still blocks (:data:`UNIT_STILL_BLOCK_S`) of S accelerometers, (S, N, 3) m/s^2, in one pass.
 
-    ``acc`` is (N, S, 3), the accelerometers of S sensors (m/s^2), all judged in one pass.
+    Returns ``(sensor, centres, directions)``: per still block its sensor, centre sample and unit
+    mean direction, ordered by sensor, then time.  ``one_g`` is each sensor's median norm
+    (``_median_norms(acc)``) if already known.
     """
     size = max(2, int(round(UNIT_STILL_BLOCK_S * sampling_rate_hz)))
-    count = acc.shape[0] // size
+    count = acc.shape[1] // size
     if count < 2:
-        return [(np.zeros(0, dtype=int), np.zeros((0, 3)))] * acc.shape[1]
-    blocks = acc[: count * size].reshape(count, size, *acc.shape[1:])
-    mean = blocks.mean(axis=1)  # (blocks, S, 3)
-    spread_g = np.linalg.norm(blocks.std(axis=1), axis=-1) / STANDARD_GRAVITY_M_S2
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros((0, 3))
+    blocks = acc[:, : count * size].reshape(acc.shape[0], count, size, 3)
+    mean = blocks.mean(axis=2)  # (S, blocks, 3)
+    spread_g = np.linalg.norm(blocks.std(axis=2), axis=-1) / STANDARD_GRAVITY_M_S2
     norm = np.linalg.norm(mean, axis=-1)
-    one_g = np.median(np.linalg.norm(acc, axis=-1), axis=0)  # (S,): each sensor's 1 g
-    steady = np.abs(norm / one_g - 1.0) <= UNIT_STILL_NORM_TOLERANCE
-    still = (spread_g <= UNIT_STILL_MAX_SD_G) & steady
-    found = []
-    for sensor in range(acc.shape[1]):  # per sensor: the blocks found, no samples
-        rows = np.flatnonzero(still[:, sensor])
-        found.append((rows * size + size // 2, mean[rows, sensor] / norm[rows, sensor, None]))
-    return found
+    one_g = _median_norms(acc) if one_g is None else one_g  # (S,): each sensor's 1 g
+    steady = np.abs(norm / one_g[:, None] - 1.0) <= UNIT_STILL_NORM_TOLERANCE
+    sensor, rows = np.nonzero((spread_g <= UNIT_STILL_MAX_SD_G) & steady)
+    return sensor, rows * size + size // 2, mean[sensor, rows] / norm[sensor, rows, None]
 
 
 def _still_blocks(acc: np.ndarray, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """Centre samples and unit mean directions of the still blocks (:data:`UNIT_STILL_BLOCK_S`)."""
-    return _still_blocks_by_sensor(acc[:, None, :], sampling_rate_hz)[0]
+    return _still_moments(acc[None], sampling_rate_hz)[1:]
 
 
 def _angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -944,38 +988,75 @@ def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float, *,
         best.
     """
     centres, directions = _still_blocks(acc, sampling_rate_hz) if still is None else still
-    if centres.size < 2:
-        return GyrUnitCheck("no verdict", None, {}, 0, f"fewer than 2 still moments ({UNIT_STILL_BLOCK_S:g} s, "
-                            f"accelerometer SD <= {UNIT_STILL_MAX_SD_G:g} g)")
-    tilt = _angles_deg(directions[:-1], directions[1:])
+    moments = (np.zeros(centres.shape[0], dtype=np.intp), centres, directions)
+    return _gyr_unit_checks(gyr[None], sampling_rate_hz, moments)[0]
+
+
+def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -> list[GyrUnitCheck]:
+    """:func:`gyr_unit_check` of S sensors at once: (S, N, 3) gyroscopes, their still moments (:func:`_still_moments`).
+
+    The pairs of still moments of every sensor are judged together: one angle computation, one
+    integration of every judged sensor's span (each from its own first sample, so the same
+    attitudes as one sensor at a time), one rotation of every pair under the three scales.
+    """
+    count, n = gyr.shape[:2]
+    sensor, centres, directions = moments
+    sizes = np.bincount(sensor, minlength=count)
+    offsets = np.cumsum(sizes) - sizes  # each sensor's first still moment
+    tilt = _angles_deg(directions[:-1], directions[1:])  # consecutive moments; a pair across two sensors is not used
     gap_s = np.diff(centres) / sampling_rate_hz
-    judged = np.flatnonzero((tilt >= UNIT_MIN_TILT_DEG) & (gap_s <= UNIT_MAX_GAP_S))
+    same = sensor[:-1] == sensor[1:]
+    judged = np.flatnonzero(same & (tilt >= UNIT_MIN_TILT_DEG) & (gap_s <= UNIT_MAX_GAP_S))
+    checks_found: list = [None] * count
+    for index in np.flatnonzero(sizes < 2):  # per sensor without two still moments
+        checks_found[index] = GyrUnitCheck("no verdict", None, {}, 0, f"fewer than 2 still moments "
+                                           f"({UNIT_STILL_BLOCK_S:g} s, accelerometer SD <= {UNIT_STILL_MAX_SD_G:g} g)")
+    judged_sensor = sensor[judged]
+    for index in np.flatnonzero((sizes >= 2) & (np.bincount(judged_sensor, minlength=count) == 0)):  # no pair
+        largest = tilt[offsets[index]: offsets[index] + sizes[index] - 1].max()
+        checks_found[index] = GyrUnitCheck("no verdict", None, {}, 0, f"too little rotation: no two still moments "
+                                           f"within {UNIT_MAX_GAP_S:g} s whose tilt differs by {UNIT_MIN_TILT_DEG:g} "
+                                           f"deg or more (largest {largest:.3g} deg)")
     if not judged.size:
-        return GyrUnitCheck("no verdict", None, {}, 0, f"too little rotation: no two still moments within "
-                            f"{UNIT_MAX_GAP_S:g} s whose tilt differs by {UNIT_MIN_TILT_DEG:g} deg or more "
-                            f"(largest {tilt.max():.3g} deg)")
+        return checks_found
+    spans, row = np.unique(judged_sensor, return_inverse=True)  # the judged sensors; each pair's row among them
     start, stop = centres[judged], centres[judged + 1]
-    before, after = directions[judged], directions[judged + 1]
-    first, last = int(start.min()), int(stop.max()) + 1  # integrate only what the pairs span
+    first = np.full(spans.size, n)
+    np.minimum.at(first, row, start)
+    last = np.zeros(spans.size, dtype=np.intp)
+    np.maximum.at(last, row, stop + 1)  # integrate only what each sensor's pairs span
+    samples = np.minimum(first[:, None] + np.arange(int((last - first).max())), n - 1)  # beyond a span: not used
     scales = np.array(list(_UNIT_SCALES.values()))
-    attitudes = attitude_quaternions(gyr[first:last] * scales[:, None, None], sampling_rate_hz)  # all scales at once
-    errors, predicted_tilt = {}, {}
-    for name, attitude in zip(_UNIT_SCALES, attitudes):  # three hypotheses
-        rotations = Rotation.from_quat(attitude)
-        predicted = (rotations[start - first].inv() * rotations[stop - first]).inv().apply(before)
-        errors[name] = float(np.median(_angles_deg(predicted, after)))
-        predicted_tilt[name] = float(np.sum(_angles_deg(before, predicted)))
-    ratio = predicted_tilt["declared"] / float(np.sum(tilt[judged]))
+    window = gyr[spans[:, None], samples]  # (judged sensors, longest span, 3)
+    attitudes = attitude_quaternions(window * scales[:, None, None, None], sampling_rate_hz)  # all scales at once
+    hypotheses = np.repeat(np.arange(scales.size), judged.size)
+    pair_row, pair_start, pair_stop = (np.tile(a, scales.size) for a in (row, start - first[row], stop - first[row]))
+    before, after = directions[judged], directions[judged + 1]
+    rotations = (Rotation.from_quat(attitudes[hypotheses, pair_row, pair_start]).inv()
+                 * Rotation.from_quat(attitudes[hypotheses, pair_row, pair_stop]))
+    predicted = rotations.inv().apply(np.tile(before, (scales.size, 1)))
+    error_deg = _angles_deg(predicted, np.tile(after, (scales.size, 1))).reshape(scales.size, -1)
+    turned_deg = _angles_deg(np.tile(before, (scales.size, 1)), predicted).reshape(scales.size, -1)
+    bounds = np.searchsorted(row, np.arange(spans.size + 1))  # the pairs are ordered by sensor
+    for index, low, high in zip(spans, bounds[:-1], bounds[1:]):  # per judged sensor: its pairs' figures
+        errors = {name: float(np.median(error_deg[k, low:high])) for k, name in enumerate(_UNIT_SCALES)}
+        ratio = float(np.sum(turned_deg[0, low:high])) / float(np.sum(tilt[judged[low:high]]))
+        checks_found[index] = _unit_verdict(errors, ratio, high - low)
+    return checks_found
+
+
+def _unit_verdict(errors: dict, ratio: float, pairs: int) -> GyrUnitCheck:
+    """The verdict of :func:`gyr_unit_check` from the median tilt errors of the three scales."""
     best = min(errors, key=errors.get)
     others = [errors[name] for name in errors if name != best]
     figures = ", ".join(f"{name} {value:.3g} deg" for name, value in errors.items())
     if all(UNIT_CLEAR_FACTOR * errors[best] <= other for other in others):
         verdict = "consistent" if best == "declared" else best
-        note = f"{judged.size} pair(s) of still moments; median tilt error {figures}"
+        note = f"{pairs} pair(s) of still moments; median tilt error {figures}"
     else:
         verdict = "no verdict"
         note = f"inconclusive: no scale fits {UNIT_CLEAR_FACTOR:g} times better ({figures})"
-    return GyrUnitCheck(verdict, ratio, errors, int(judged.size), note)
+    return GyrUnitCheck(verdict, ratio, errors, int(pairs), note)
 
 
 # --------------------------------------------------------------------------------------
@@ -1016,8 +1097,8 @@ class _SensorFigures:
     acc_held: tuple  # _held_runs of the accelerometer (m/s^2) and gyroscope (rad/s), CLIP_MIN_RUN_SAMPLES
     gyr_held: tuple
     acc_medians: tuple  # acc_unit_problems: median norms as stored and in g
-    gyr_percentiles: np.ndarray  # gyr_unit_problems: (3,) percentiles of |value| as stored
-    still: tuple  # gyr_unit_check: the still moments (centres, directions)
+    gyr_percentiles: np.ndarray | None  # gyr_unit_problems: (3,) percentiles of |value| as stored (None: computed)
+    still: tuple | None  # gyr_unit_check: the still moments (centres, directions)
     varies: tuple = (None, None)  # the stuck rules: whether the stored accelerometer and gyroscope vary
 
 
@@ -1086,50 +1167,68 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
     none = Clipping(0, np.zeros(n_samples, dtype=bool), 0.0)
     acc_clipped = clipping(acc_m_s2, "acc", held=acc_held) if not acc_problems else none
     gyr_clipped = clipping(gyr_rad_s, "gyr", held=gyr_held) if not gyr_problems else none
-    for quantity, saturated, clipped, found, limit, unit, per_unit in (
-        ("accelerometer", acc_saturated, acc_clipped, acc_problems, MAX_SATURATED_FRACTION, "g",
-         STANDARD_GRAVITY_M_S2),
-        ("gyroscope", gyr_saturated, gyr_clipped, gyr_problems, MAX_GYR_SATURATED_FRACTION, "deg/s", np.pi / 180),
-    ):
-        if found:
-            continue
-        count = int(saturated.sum())
-        if count / n_samples > limit:
-            found.append(
-                f"sensor {sensor_id!r}: {quantity} saturated in {count} of {n_samples} samples "
-                f"({count / n_samples:.2%} > {limit:.0%} allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x "
-                "declared range)"
-            )
-            continue
-        lost = int(np.count_nonzero(saturated | clipped.samples))
-        if lost / n_samples > limit:
-            found.append(
-                f"sensor {sensor_id!r}: {quantity} clipped: {clipped.runs} run(s) of {CLIP_MIN_RUN_SAMPLES} or more "
-                f"samples at one extreme value (up to {clipped.level / per_unit:.4g} {unit}, below the declared "
-                f"range), saturated or clipped in {lost} of {n_samples} samples ({lost / n_samples:.2%} > "
-                f"{limit:.0%} allowed); the device's range is lower than declared?"
-            )
+    for quantity, saturated, clipped, found in (("acc", acc_saturated, acc_clipped, acc_problems),
+                                                ("gyr", gyr_saturated, gyr_clipped, gyr_problems)):
+        if not found:
+            found += _saturation_problems(sensor_id, quantity, int(saturated.sum()),
+                                          int(np.count_nonzero(saturated | clipped.samples)), clipped.runs,
+                                          clipped.level, n_samples)
 
     unit = (gyr_unit_check(acc_m_s2, gyr_rad_s, sampling_rate_hz, still=figures.still) if valid
             else GyrUnitCheck("no verdict", None, {}, 0, "not checked (the sensor has another problem)"))
-    if unit.wrong:
-        otherwise = "reads 57.3 times too little" if unit.verdict == "x57.3" else "reads 57.3 times too much"
-        looks = {("deg/s", "x57.3"): "looks like rad/s", ("rad/s", "/57.3"): "looks like deg/s"}.get(
-            (gyr_unit, unit.verdict), otherwise)
-        gyr_problems.append(
-            f"{gyr_owner} ({gyr_group}): gyr_unit is {gyr_unit!r} but the data {looks}: between "
-            f"{unit.pairs} pair(s) of still moments the accelerometer's tilt changes by {UNIT_MIN_TILT_DEG:g} deg or "
-            f"more, and the gyroscope integrated as {gyr_unit} turns {unit.ratio:.3g} times as far (median tilt error "
-            f"{unit.errors_deg['declared']:.3g} deg; {unit.errors_deg[unit.verdict]:.3g} deg when scaled "
-            f"{unit.verdict})"
-        )
+    gyr_problems += _unit_problems(gyr_owner, gyr_group, gyr_unit, unit)
+    row = _fault_row(sensor_id, acc_clipped.runs, int(acc_clipped.samples.sum()), gyr_clipped.runs,
+                     int(gyr_clipped.samples.sum()), unit, gaps)
+    return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
 
-    row = {
+
+def _saturation_problems(sensor_id: str, quantity: str, saturated: int, lost: int, clipped_runs: int,
+                         clipped_level: float, n_samples: int) -> list[str]:
+    """Too many saturated (:data:`MAX_SATURATED_FRACTION`, ...) or saturated-or-clipped samples of an instrument."""
+    name, limit, unit, per_unit = (("accelerometer", MAX_SATURATED_FRACTION, "g", STANDARD_GRAVITY_M_S2)
+                                   if quantity == "acc" else
+                                   ("gyroscope", MAX_GYR_SATURATED_FRACTION, "deg/s", np.pi / 180))
+    if saturated / n_samples > limit:
+        return [
+            f"sensor {sensor_id!r}: {name} saturated in {saturated} of {n_samples} samples "
+            f"({saturated / n_samples:.2%} > {limit:.0%} allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x "
+            "declared range)"
+        ]
+    if lost / n_samples > limit:
+        return [
+            f"sensor {sensor_id!r}: {name} clipped: {clipped_runs} run(s) of {CLIP_MIN_RUN_SAMPLES} or more "
+            f"samples at one extreme value (up to {clipped_level / per_unit:.4g} {unit}, below the declared "
+            f"range), saturated or clipped in {lost} of {n_samples} samples ({lost / n_samples:.2%} > "
+            f"{limit:.0%} allowed); the device's range is lower than declared?"
+        ]
+    return []
+
+
+def _unit_problems(gyr_owner: str, gyr_group: str, gyr_unit: str, unit: GyrUnitCheck) -> list[str]:
+    """The error of a gyroscope whose unit check (:func:`gyr_unit_check`) says its declared unit is wrong."""
+    if not unit.wrong:
+        return []
+    otherwise = "reads 57.3 times too little" if unit.verdict == "x57.3" else "reads 57.3 times too much"
+    looks = {("deg/s", "x57.3"): "looks like rad/s", ("rad/s", "/57.3"): "looks like deg/s"}.get(
+        (gyr_unit, unit.verdict), otherwise)
+    return [
+        f"{gyr_owner} ({gyr_group}): gyr_unit is {gyr_unit!r} but the data {looks}: between "
+        f"{unit.pairs} pair(s) of still moments the accelerometer's tilt changes by {UNIT_MIN_TILT_DEG:g} deg or "
+        f"more, and the gyroscope integrated as {gyr_unit} turns {unit.ratio:.3g} times as far (median tilt error "
+        f"{unit.errors_deg['declared']:.3g} deg; {unit.errors_deg[unit.verdict]:.3g} deg when scaled "
+        f"{unit.verdict})"
+    ]
+
+
+def _fault_row(sensor_id: str, acc_runs: int, acc_samples: int, gyr_runs: int, gyr_samples: int,
+               unit: GyrUnitCheck, gaps: TimeGaps) -> dict:
+    """One row of :attr:`analysis.layout.Recording.faults` (:data:`FAULT_COLUMNS`)."""
+    return {
         "sensor_id": sensor_id,
-        "acc_clipped_runs": acc_clipped.runs,
-        "acc_clipped_samples": int(acc_clipped.samples.sum()),
-        "gyr_clipped_runs": gyr_clipped.runs,
-        "gyr_clipped_samples": int(gyr_clipped.samples.sum()),
+        "acc_clipped_runs": acc_runs,
+        "acc_clipped_samples": acc_samples,
+        "gyr_clipped_runs": gyr_runs,
+        "gyr_clipped_samples": gyr_samples,
         "gyr_unit_verdict": unit.verdict,
         "gyr_unit_ratio": unit.ratio,
         "gyr_unit_error_deg": unit.errors_deg.get("declared"),
@@ -1138,19 +1237,22 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
         "dropped_gaps": gaps.gaps,
         "dropped_samples": gaps.missing_samples,
         "longest_gap_s": gaps.longest_s,
-        "flagged": bool(acc_clipped.runs or gyr_clipped.runs or gaps.gaps),
+        "flagged": bool(acc_runs or gyr_runs or gaps.gaps),
     }
-    return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
 
 
-def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: Sequence[np.ndarray],
-                     gyr_rad_s: Sequence[np.ndarray], time_s: np.ndarray, sampling_rate_hz: float,
+def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: np.ndarray,
+                     gyr_rad_s: np.ndarray, time_s: np.ndarray, sampling_rate_hz: float,
                      gaps: TimeGaps) -> list[SensorChecks]:
-    """:func:`sensor_checks` of every sensor of a recording, the figures over samples computed for all at once.
+    """:func:`sensor_checks` of every sensor of a recording, each rule run once on all sensors at once.
 
-    The held runs, median norms, percentiles and still moments of all sensors come from one numpy
-    pass each over the recording's (N, S, 3) arrays; the rules, their order and their messages are
-    :func:`sensor_checks`' (the results are the same to the bit).
+    Every figure over samples (largest values, held runs, median norms, still moments, clipping,
+    saturation, the gyroscope-unit integration) comes from one numpy pass over the recording's
+    (S, N, 3) arrays, and each rule's decision is taken for all sensors from them.  A sensor that
+    any rule may find a problem in (a superset: e.g. a channel that never varies, a held run long
+    enough to be a flat line) is then checked by :func:`sensor_checks` itself, which writes the
+    messages; the others get their flags from the shared figures.  The results are
+    :func:`sensor_checks`' to the bit.
 
     Parameters
     ----------
@@ -1158,9 +1260,9 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
         One row per sensor with ``sensor_id``, ``acc_unit``, ``gyr_unit``, ``acc_range_g``,
         ``gyr_range_dps`` (e.g. the validated rows of ``sensors.csv``).
     acc_raw, gyr_raw : numpy.ndarray
-        (N, S, 3) values as stored in the file.
-    acc_m_s2, gyr_rad_s : sequence of numpy.ndarray
-        Per sensor, (N, 3) the same converted with the declared units.
+        (S, N, 3) values as stored in the file (or a sequence of S (N, 3) arrays).
+    acc_m_s2, gyr_rad_s : numpy.ndarray
+        (S, N, 3) the same converted with the declared units (or a sequence of S (N, 3) arrays).
     time_s : numpy.ndarray
         (N,) sample times, s.
     sampling_rate_hz : float
@@ -1173,29 +1275,77 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     list of SensorChecks
         One per sensor, in order.
     """
-    acc_all = np.stack(acc_m_s2, axis=1)  # (N, S, 3)
-    gyr_all = np.stack(gyr_rad_s, axis=1)
-    n, count = acc_all.shape[:2]
-    acc_held = _held_runs_by_sensor(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")
-    gyr_held = _held_runs_by_sensor(gyr_all, CLIP_MIN_RUN_SAMPLES, "gyr")
-    # for every sensor, also one with impossible values (1e200): its figures overflow, but only a sensor
-    # without such a problem uses them (the rules' order), so the overflow is no warning here
+    acc_raw, gyr_raw, acc_all, gyr_all = (np.ascontiguousarray(values, dtype=np.float64)
+                                          for values in (acc_raw, gyr_raw, acc_m_s2, gyr_rad_s))
+    count, n = acc_all.shape[:2]
+    acc_range = np.array([sensor.acc_range_g for sensor in sensors], dtype=np.float64)
+    gyr_range = np.array([sensor.gyr_range_dps for sensor in sensors], dtype=np.float64)
+    rad_s = np.array([sensor.gyr_unit == "rad/s" for sensor in sensors], dtype=bool)
+    # a sensor with impossible values (1e200) overflows the figures below; it is checked by sensor_checks, which
+    # reads them only in the rules' order, so the overflow is no warning here
     with np.errstate(over="ignore", invalid="ignore"):
-        raw_medians = _median_norms(acc_raw)
+        acc_high, acc_low, gyr_high, gyr_low = acc_all.max(axis=1), acc_all.min(axis=1), gyr_all.max(axis=1), \
+            gyr_all.min(axis=1)  # (S, 3)
+        acc_axis_peak, gyr_axis_peak = np.maximum(acc_high, -acc_low), np.maximum(gyr_high, -gyr_low)  # max |value|
+        acc_peak, gyr_peak = acc_axis_peak.max(axis=1), gyr_axis_peak.max(axis=1)  # (S,), m/s^2 and rad/s
+        # |x| / g and rad2deg(|x|) are monotonic: the largest converted value is the converted largest value
+        acc_peak_g, gyr_peak_dps = acc_peak / STANDARD_GRAVITY_M_S2, np.rad2deg(gyr_peak)
+        one_g = _median_norms(acc_all)
+        raw_medians = np.array([one_g[k] if sensor.acc_unit == "m/s^2" else _median_norms(acc_raw[k])
+                                for k, sensor in enumerate(sensors)])  # m/s^2 is stored as read (x 1.0)
         g_medians = _median_norms(acc_all / STANDARD_GRAVITY_M_S2)
-        percentiles = _abs_percentiles(gyr_raw.reshape(n, 3 * count)).reshape(count, 3)
-        still = _still_blocks_by_sensor(acc_all, sampling_rate_hz)
-        varies = _varies(acc_raw), _varies(gyr_raw)
+        moments = _still_moments(acc_all, sampling_rate_hz, one_g)
+        acc_held = _held_runs_stacked(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")
+        gyr_held = _held_runs_stacked(gyr_all, CLIP_MIN_RUN_SAMPLES, "gyr")
+        # which sensors a rule may find a problem in (a superset; sensor_checks decides and says what)
+        suspect = (_beyond_physical(acc_peak, "acc") | _beyond_physical(gyr_peak, "gyr")
+                   | (acc_high <= acc_low).all(axis=1) | (gyr_high <= gyr_low).all(axis=1)  # stuck: no axis varies
+                   | (rad_s & _looks_like_deg_s(gyr_peak))  # a percentile of |value| is at most its largest
+                   | _beyond_range(acc_peak_g, acc_range) | _beyond_range(gyr_peak_dps, gyr_range))
+        for held, values in ((acc_held, acc_all), (gyr_held, gyr_all)):
+            suspect[held[0][_flatline_candidates(values, *held), 0] // 3] = True
+        for index, sensor in enumerate(sensors):  # per sensor: the unit rule from its two median norms
+            suspect[index] |= bool(acc_unit_problems("", sensor.acc_unit, acc_raw[index], None,
+                                                     medians=(float(raw_medians[index]), float(g_medians[index]))))
+    acc_runs, acc_clipped, _ = _clipped(acc_all, *acc_held)
+    gyr_runs, gyr_clipped, _ = _clipped(gyr_all, *gyr_held)
+    acc_saturated = np.zeros((count, n), dtype=bool)
+    gyr_saturated = np.zeros((count, n), dtype=bool)
+    for saturated, peak, full_scale, values, convert in (
+        (acc_saturated, acc_peak_g, acc_range, acc_all, lambda v: v / STANDARD_GRAVITY_M_S2),
+        (gyr_saturated, gyr_peak_dps, gyr_range, gyr_all, np.rad2deg),
+    ):
+        reach = np.flatnonzero(~suspect & (peak >= _saturation_level(full_scale)))  # the others have none
+        saturated[reach] = saturated_rows(convert(values[reach]), full_scale[reach])
+    acc_counts, gyr_counts = acc_saturated.sum(axis=1), gyr_saturated.sum(axis=1)
+    acc_lost = np.count_nonzero(acc_saturated | acc_clipped, axis=1)
+    gyr_lost = np.count_nonzero(gyr_saturated | gyr_clipped, axis=1)
+    for index, sensor in enumerate(sensors):  # per sensor: the saturation rule from its counts
+        suspect[index] |= bool(
+            _saturation_problems(sensor.sensor_id, "acc", int(acc_counts[index]), int(acc_lost[index]), 0, 0.0, n)
+            or _saturation_problems(sensor.sensor_id, "gyr", int(gyr_counts[index]), int(gyr_lost[index]), 0, 0.0, n))
+    clean = np.flatnonzero(~suspect)
+    renumber = np.full(count, -1)
+    renumber[clean] = np.arange(clean.size)
+    keep = ~suspect[moments[0]]
+    units = dict(zip(clean, _gyr_unit_checks(gyr_all[clean], sampling_rate_hz,
+                                             (renumber[moments[0][keep]], moments[1][keep], moments[2][keep]))))
     found = []
-    for index, sensor in enumerate(sensors):  # per sensor: the rules and their messages
-        figures = _SensorFigures(acc_held[index], gyr_held[index],
-                                 (float(raw_medians[index]), float(g_medians[index])),
-                                 percentiles[index] if sensor.gyr_unit == "rad/s" else None, still[index],
-                                 (bool(varies[0][index]), bool(varies[1][index])))
+    for index, sensor in enumerate(sensors):  # per sensor: its flags, or sensor_checks where a rule may object
+        unit = units.get(index)
+        if unit is not None and not unit.wrong:
+            found.append(SensorChecks([], int(acc_counts[index]), int(gyr_counts[index]), _fault_row(
+                sensor.sensor_id, int(acc_runs[index]), int(acc_clipped[index].sum()), int(gyr_runs[index]),
+                int(gyr_clipped[index].sum()), unit, gaps)))
+            continue
+        mine = moments[0] == index
+        figures = _SensorFigures(_held_runs_of_sensor(acc_held, index), _held_runs_of_sensor(gyr_held, index),
+                                 (float(raw_medians[index]), float(g_medians[index])), None,
+                                 (moments[1][mine], moments[2][mine]))
         found.append(sensor_checks(
             sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
-            gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw[:, index], gyr_raw=gyr_raw[:, index],
-            acc_m_s2=acc_m_s2[index], gyr_rad_s=gyr_rad_s[index], time_s=time_s, sampling_rate_hz=sampling_rate_hz,
+            gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw[index], gyr_raw=gyr_raw[index],
+            acc_m_s2=acc_all[index], gyr_rad_s=gyr_all[index], time_s=time_s, sampling_rate_hz=sampling_rate_hz,
             gaps=gaps, figures=figures))
     return found
 

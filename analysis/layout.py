@@ -1211,15 +1211,17 @@ def _non_numeric_problem(path: Path, name: str, column: pa.ChunkedArray, kind: s
 
 def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positions: Sequence[int],
                    where: str) -> np.ndarray:
-    """The columns as one (N, M) float64 array (missing values NaN); raise on non-numeric columns."""
+    """The columns as one (M, N) float64 array, a row per column (missing values NaN); raise on non-numeric columns."""
     table = file.table
-    values = np.empty((table.num_rows, len(columns)), dtype=np.float64)
+    values = np.empty((len(columns), table.num_rows), dtype=np.float64)
     problems = []
     for index, (name, position) in enumerate(zip(columns, positions)):  # per column
         column = table.column(position)
         kind = column.type
-        if pa.types.is_null(kind):
-            values[:, index] = np.nan
+        if kind == pa.float64():  # as stored (missing values NaN)
+            values[index] = column.to_numpy()
+        elif pa.types.is_null(kind):
+            values[index] = np.nan
         elif pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_decimal(kind):
             try:
                 cast = pc.cast(column, pa.float64(), safe=False)
@@ -1227,7 +1229,7 @@ def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positio
                 problems.append(Problem(path, f"column {name!r} cannot be read as numbers ({kind}): "
                                               f"{_one_line(exc)}", column=name))
                 continue
-            values[:, index] = cast.to_numpy(zero_copy_only=False)
+            values[index] = cast.to_numpy(zero_copy_only=False)
         else:
             problems.append(_non_numeric_problem(path, name, column, f"type {kind}"))
     if problems:
@@ -1236,18 +1238,18 @@ def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positio
 
 
 def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, where: str) -> None:
-    """Raise if any value is NaN or infinite, describing the first gap per column."""
+    """Raise if any value of the (M, N) columns is NaN or infinite, describing the first gap per column."""
+    if np.isfinite(values).all():
+        return
     nan = np.isnan(values)
     inf = np.isinf(values)
-    if not (nan.any() or inf.any()):
-        return
-    time = values[:, 0]
+    time = values[0]
     bad = nan | inf
-    first_column = int(np.argmax(bad.any(axis=0)))
-    first_row = int(np.argmax(bad[:, first_column]))
+    first_column = int(np.argmax(bad.any(axis=1)))
+    first_row = int(np.argmax(bad[first_column]))
     problems = []
-    for index in np.flatnonzero(nan.any(axis=0)):  # per column
-        mask = nan[:, index]
+    for index in np.flatnonzero(nan.any(axis=1)):  # per column
+        mask = nan[index]
         start = int(np.argmax(mask))
         ends = np.flatnonzero(~mask[start:])
         length = int(ends[0]) if ends.size else int(mask.size - start)
@@ -1255,8 +1257,8 @@ def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, wher
             f"column {columns[index]!r} has {int(mask.sum())} NaN value(s), first gap "
             f"starts at {faults.row_text(start, time)} and lasts {length} sample(s)"
         )
-    for index in np.flatnonzero(inf.any(axis=0)):
-        mask = inf[:, index]
+    for index in np.flatnonzero(inf.any(axis=1)):
+        mask = inf[index]
         start = int(np.argmax(mask))
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} infinite value(s), first at "
@@ -1361,11 +1363,16 @@ class _Sensors(NamedTuple):
     """A sensors table validated for reading (:func:`_readable_sensors`): once per study, not per recording.
 
     ``rows`` are the table's validated rows (``sensor_id``, units, ranges, ...), in table order;
-    ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none.
+    ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none;
+    ``ids`` the sensor ids, and ``acc_to_m_s2``, ``gyr_to_rad_s`` each sensor's unit factors
+    (:data:`analysis.frames.ACC_UNIT_TO_M_S2`, :data:`analysis.frames.GYR_UNIT_TO_RAD_S`).
     """
 
     rows: tuple
     problems: tuple[Problem, ...]
+    ids: tuple[str, ...] = ()
+    acc_to_m_s2: np.ndarray = np.zeros(0)
+    gyr_to_rad_s: np.ndarray = np.zeros(0)
 
 
 def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
@@ -1373,7 +1380,10 @@ def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
     table, problems = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
     if problems:
         return _Sensors((), tuple(problems))
-    return _Sensors(tuple(table.itertuples(index=False)), ())
+    rows = tuple(table.itertuples(index=False))
+    return _Sensors(rows, (), tuple(row.sensor_id for row in rows),
+                    np.array([ACC_UNIT_TO_M_S2[row.acc_unit] for row in rows], dtype=np.float64),
+                    np.array([GYR_UNIT_TO_RAD_S[row.gyr_unit] for row in rows], dtype=np.float64))
 
 
 def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, subject_id: str | None,
@@ -1395,34 +1405,31 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
 
     file = _recording_table(path, where)
     _check_length(path, file.table.num_rows, rate, where)
-    sensor_ids = [sensor.sensor_id for sensor in sensors.rows]
-    columns, positions = _check_columns(file, sensor_ids, path, where)
-    values = _check_numeric(file, path, columns, positions, where)
+    columns, positions = _check_columns(file, sensors.ids, path, where)
+    values = _check_numeric(file, path, columns, positions, where)  # (M, N): a row per column
     del file
     _check_complete(values, columns, path, where)
-    time_s = np.ascontiguousarray(values[:, 0])
+    time_s = values[0].copy()
     _check_time(time_s, rate, path, where)
 
-    n_samples = values.shape[0]
-    acc: dict[str, np.ndarray] = {}
-    gyr: dict[str, np.ndarray] = {}
+    n_samples = values.shape[1]
     gaps = faults.time_gaps(time_s, rate)
     problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
-    channels = values[:, 1:].reshape(n_samples, len(sensors.rows), len(CHANNELS))  # (N, S, 6) views, as stored
-    acc_raw, gyr_raw = channels[:, :, :3], channels[:, :, 3:]
-    acc_m_s2 = [np.ascontiguousarray(acc_raw[:, index] * ACC_UNIT_TO_M_S2[sensor.acc_unit])  # new arrays
-                for index, sensor in enumerate(sensors.rows)]
-    gyr_rad_s = [np.ascontiguousarray(gyr_raw[:, index] * GYR_UNIT_TO_RAD_S[sensor.gyr_unit])
-                 for index, sensor in enumerate(sensors.rows)]
+    channels = values[1:].reshape(len(sensors.rows), len(CHANNELS), n_samples)  # (S, 6, N) views, as stored
+    acc_raw = np.ascontiguousarray(channels[:, :3].transpose(0, 2, 1))  # (S, N, 3): a sensor's samples in a block
+    gyr_raw = np.ascontiguousarray(channels[:, 3:].transpose(0, 2, 1))
+    del values, channels
+    acc_m_s2 = acc_raw * sensors.acc_to_m_s2[:, None, None]  # new arrays, each sensor's (N, 3) C-contiguous
+    gyr_rad_s = gyr_raw * sensors.gyr_to_rad_s[:, None, None]
     checked = faults.recording_checks(sensors.rows, acc_raw=acc_raw, gyr_raw=gyr_raw, acc_m_s2=acc_m_s2,
                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
+    acc_m_s2.setflags(write=False)  # and so every sensor's view
+    gyr_rad_s.setflags(write=False)
+    acc = dict(zip(sensors.ids, acc_m_s2))
+    gyr = dict(zip(sensors.ids, gyr_rad_s))
     saturation_rows, fault_rows = [], []
-    for sensor, found, acc_array, gyr_array in zip(sensors.rows, checked, acc_m_s2, gyr_rad_s):  # per sensor
+    for sensor, found in zip(sensors.rows, checked):  # per sensor
         problems += found.problems
-        acc_array.setflags(write=False)
-        gyr_array.setflags(write=False)
-        acc[sensor.sensor_id] = acc_array
-        gyr[sensor.sensor_id] = gyr_array
         saturation_rows.append(
             (
                 sensor.sensor_id,

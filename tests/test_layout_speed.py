@@ -142,8 +142,9 @@ def test_recording_checks_are_sensor_checks_per_sensor_with_faults_in_some_senso
     acc_m_s2 = [np.ascontiguousarray(stored_acc[:, k]) for k in range(sensors)]
     gyr_rad_s = [np.ascontiguousarray(stored_gyr[:, k]) for k in range(sensors)]
     gaps = faults.time_gaps(time_s, rate)
-    together = faults.recording_checks(_rows(sensors), acc_raw=stored_acc, gyr_raw=stored_gyr, acc_m_s2=acc_m_s2,
-                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
+    together = faults.recording_checks(_rows(sensors), acc_raw=stored_acc.transpose(1, 0, 2),
+                                       gyr_raw=stored_gyr.transpose(1, 0, 2), acc_m_s2=acc_m_s2, gyr_rad_s=gyr_rad_s,
+                                       time_s=time_s, sampling_rate_hz=rate, gaps=gaps)  # (S, N, 3) per sensor
     for k, sensor in enumerate(_rows(sensors)):
         alone = faults.sensor_checks(
             sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
