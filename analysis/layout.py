@@ -225,6 +225,36 @@ _SATURATION_COLUMNS: tuple[str, ...] = (
 # --------------------------------------------------------------------------------------
 
 
+class _Table:
+    """A :class:`Recording` table given as a DataFrame or as a function that builds it when first read.
+
+    The loader passes functions: building the two small pandas tables of a recording costs more
+    than reading and checking its samples, and most callers never read them.  A data descriptor
+    (a dataclass field: the instance's value is kept under ``_<name>``); without a value the table
+    is empty with ``columns``.
+    """
+
+    def __init__(self, columns: Sequence[str]) -> None:
+        self._columns = tuple(columns)
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._slot = f"_{name}"
+
+    def __get__(self, instance: object, owner: type | None = None) -> pd.DataFrame | None:
+        if instance is None:
+            return None  # the dataclass field's default: an empty table
+        value = instance.__dict__[self._slot]
+        if value is None:
+            value = pd.DataFrame(columns=list(self._columns))
+        elif callable(value):
+            value = value()
+        instance.__dict__[self._slot] = value  # built once
+        return value
+
+    def __set__(self, instance: object, value: pd.DataFrame | Callable[[], pd.DataFrame] | None) -> None:
+        instance.__dict__[self._slot] = value
+
+
 @dataclass(frozen=True, eq=False)
 class Recording:
     """One recording of one subject: time, converted IMU data and saturation counts.
@@ -250,7 +280,8 @@ class Recording:
         One row per sensor: ``sensor_id``, ``acc_saturated_samples``,
         ``gyr_saturated_samples``, ``n_samples``, ``acc_saturated_fraction``,
         ``gyr_saturated_fraction``, ``flagged`` (any saturated sample).  See
-        :data:`SATURATION_LEVEL_FRACTION`.
+        :data:`SATURATION_LEVEL_FRACTION`.  (Built when first read; the constructor also takes
+        a function returning the table.)
     faults
         One row per sensor, the flags of the signal checks (:data:`analysis.faults.FAULT_COLUMNS`):
         clipping runs and the samples in them per instrument (:func:`analysis.faults.clipping`), the
@@ -258,7 +289,7 @@ class Recording:
         with ``gyr_unit_note`` saying why; ``gyr_unit_ratio``, the gyroscope's tilt change over the
         accelerometer's; :func:`analysis.faults.gyr_unit_check`), the recording's dropped samples
         (``dropped_gaps``, ``dropped_samples``, ``longest_gap_s``; :func:`analysis.faults.time_gaps`)
-        and ``flagged`` (any clipping run or gap).
+        and ``flagged`` (any clipping run or gap).  (Built when first read, like ``saturation``.)
     """
 
     subject_id: str | None
@@ -269,8 +300,8 @@ class Recording:
     time_s: np.ndarray
     acc: dict[str, np.ndarray]
     gyr: dict[str, np.ndarray]
-    saturation: pd.DataFrame
-    faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
+    saturation: pd.DataFrame = _Table(_SATURATION_COLUMNS)
+    faults: pd.DataFrame = _Table(FAULT_COLUMNS)
 
     @property
     def n_samples(self) -> int:
@@ -304,8 +335,8 @@ class Recording:
     def _fresh_copy(self) -> Recording:
         """Same read-only arrays, new containers (so the caller cannot alter a cache)."""
         return replace(
-            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=self.saturation.copy(),
-            faults=self.faults.copy(),
+            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=lambda: self.saturation.copy(),
+            faults=lambda: self.faults.copy(),
         )
 
 
@@ -1427,26 +1458,12 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     gyr_rad_s.setflags(write=False)
     acc = dict(zip(sensors.ids, acc_m_s2))
     gyr = dict(zip(sensors.ids, gyr_rad_s))
-    saturation_rows, fault_rows = [], []
-    for sensor, found in zip(sensors.rows, checked):  # per sensor
+    for found in checked:  # per sensor
         problems += found.problems
-        saturation_rows.append(
-            (
-                sensor.sensor_id,
-                found.acc_saturated,
-                found.gyr_saturated,
-                n_samples,
-                found.acc_saturated / n_samples,
-                found.gyr_saturated / n_samples,
-                bool(found.acc_saturated or found.gyr_saturated),
-            )
-        )
-        fault_rows.append(found.faults)
     if problems:
         raise StudyError(f"{where}: " + "; ".join(problems))
 
     time_s.setflags(write=False)
-    saturation = pd.DataFrame(saturation_rows, columns=list(_SATURATION_COLUMNS))
     return Recording(
         subject_id=subject_id,
         test=test,
@@ -1456,9 +1473,18 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
         time_s=time_s,
         acc=acc,
         gyr=gyr,
-        saturation=saturation,
-        faults=pd.DataFrame(fault_rows, columns=list(FAULT_COLUMNS)),
+        saturation=lambda: _saturation_table(sensors.ids, checked, n_samples),
+        faults=lambda: pd.DataFrame([found.faults for found in checked], columns=list(FAULT_COLUMNS)),
     )
+
+
+def _saturation_table(sensor_ids: Sequence[str], checked: Sequence[faults.SensorChecks],
+                      n_samples: int) -> pd.DataFrame:
+    """:attr:`Recording.saturation` from the checks of its sensors."""
+    return pd.DataFrame([(sensor_id, found.acc_saturated, found.gyr_saturated, n_samples,
+                          found.acc_saturated / n_samples, found.gyr_saturated / n_samples,
+                          bool(found.acc_saturated or found.gyr_saturated))
+                         for sensor_id, found in zip(sensor_ids, checked)], columns=list(_SATURATION_COLUMNS))
 
 
 # --------------------------------------------------------------------------------------
