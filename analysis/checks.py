@@ -277,10 +277,10 @@ def runs(mask: object) -> np.ndarray:
     array = np.asarray(mask)
     if array.ndim != 1:
         raise InputError(f"mask must be 1-D, got shape {array.shape}")
-    edges = np.diff(np.concatenate(([0], array.astype(bool).astype(np.int8), [0])))
-    starts = np.flatnonzero(edges == 1)
-    stops = np.flatnonzero(edges == -1)
-    return np.column_stack((starts, stops)).astype(np.intp, copy=False).reshape(-1, 2)
+    padded = np.zeros(array.shape[0] + 2, dtype=bool)
+    padded[1:-1] = array
+    edges = np.flatnonzero(padded[1:] != padded[:-1])  # alternately a run's start and its stop
+    return edges.astype(np.intp, copy=False).reshape(-1, 2)
 
 
 def row_number(index: int) -> int:

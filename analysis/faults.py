@@ -485,6 +485,16 @@ def _held_runs_stacked(values: np.ndarray, min_length: int, quantity: str) -> tu
     return _held_runs_of_series(values.transpose(0, 2, 1).reshape(3 * count, n), min_length, _clip_level(quantity))
 
 
+def _constant(held: tuple[np.ndarray, np.ndarray], n: int, count: int) -> np.ndarray:
+    """Which of ``count`` sensors hold one value on every axis over all ``n`` samples, from :func:`_held_runs_stacked`.
+
+    The same as ``~_varies(values)`` of the values the runs were found in.
+    """
+    found = held[0]
+    whole = found[(found[:, 1] == 0) & (found[:, 2] == n), 0]
+    return np.bincount(whole // 3, minlength=count) == 3
+
+
 def _held_runs_of_sensor(held: tuple[np.ndarray, np.ndarray], sensor: int) -> tuple[np.ndarray, np.ndarray]:
     """The runs of one sensor (first column its axis) out of :func:`_held_runs_stacked`'s."""
     found, extreme = held
@@ -935,9 +945,11 @@ def _still_moments(acc: np.ndarray, sampling_rate_hz: float, one_g: np.ndarray |
     count = acc.shape[1] // size
     if count < 2:
         return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros((0, 3))
-    blocks = acc[:, : count * size].reshape(acc.shape[0], count, size, 3)
-    mean = blocks.mean(axis=2)  # (S, blocks, 3)
-    spread_g = np.linalg.norm(blocks.std(axis=2), axis=-1) / STANDARD_GRAVITY_M_S2
+    # (samples of a block, S, blocks, 3): the sums over a block's samples run one sample after the other, as in an
+    # (N, 3) array of one sensor, over every sensor and block at once
+    by_sample = np.ascontiguousarray(acc[:, : count * size].reshape(acc.shape[0], count, size, 3).transpose(2, 0, 1, 3))
+    mean = by_sample.mean(axis=0)  # (S, blocks, 3)
+    spread_g = np.linalg.norm(by_sample.std(axis=0), axis=-1) / STANDARD_GRAVITY_M_S2
     norm = np.linalg.norm(mean, axis=-1)
     one_g = _median_norms(acc) if one_g is None else one_g  # (S,): each sensor's 1 g
     steady = np.abs(norm / one_g[:, None] - 1.0) <= UNIT_STILL_NORM_TOLERANCE
@@ -1241,6 +1253,29 @@ def _fault_row(sensor_id: str, acc_runs: int, acc_samples: int, gyr_runs: int, g
     }
 
 
+def _g_medians(acc: np.ndarray, one_g: np.ndarray) -> np.ndarray:
+    """Median norms in g of S accelerometers, (S, N, 3) m/s^2, as :func:`acc_unit_problems` decides on them.
+
+    The median of the norms of ``acc / g`` and the median of the norms of ``acc`` (``one_g``,
+    :func:`_median_norms`) over g differ by a few units of round-off (each norm is computed to a
+    few ulps and a median is an order statistic): where ``one_g / g`` is further than
+    :data:`_DECIDES_ALIKE` (relative) from the bounds of :data:`ACC_MEDIAN_NORM_MIN_G`,
+    :data:`ACC_MEDIAN_NORM_MAX_G`, the rule decides alike on both, so only the other sensors'
+    exact medians are computed.
+    """
+    near = one_g / STANDARD_GRAVITY_M_S2
+    clear = ((near >= ACC_MEDIAN_NORM_MIN_G * (1.0 + _DECIDES_ALIKE))
+             & (near <= ACC_MEDIAN_NORM_MAX_G * (1.0 - _DECIDES_ALIKE)))
+    close = np.flatnonzero(~clear)
+    near[close] = _median_norms(acc[close] / STANDARD_GRAVITY_M_S2)
+    return near
+
+
+#: Relative distance from a threshold beyond which two computations of one figure that differ by
+#: round-off only (a few 1e-16) decide alike (:func:`_g_medians`).
+_DECIDES_ALIKE: float = 1e-9
+
+
 def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndarray, acc_m_s2: np.ndarray,
                      gyr_rad_s: np.ndarray, time_s: np.ndarray, sampling_rate_hz: float,
                      gaps: TimeGaps) -> list[SensorChecks]:
@@ -1284,22 +1319,20 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     # a sensor with impossible values (1e200) overflows the figures below; it is checked by sensor_checks, which
     # reads them only in the rules' order, so the overflow is no warning here
     with np.errstate(over="ignore", invalid="ignore"):
-        acc_high, acc_low, gyr_high, gyr_low = acc_all.max(axis=1), acc_all.min(axis=1), gyr_all.max(axis=1), \
-            gyr_all.min(axis=1)  # (S, 3)
-        acc_axis_peak, gyr_axis_peak = np.maximum(acc_high, -acc_low), np.maximum(gyr_high, -gyr_low)  # max |value|
-        acc_peak, gyr_peak = acc_axis_peak.max(axis=1), gyr_axis_peak.max(axis=1)  # (S,), m/s^2 and rad/s
+        acc_peak, gyr_peak = (np.maximum(flat.max(axis=1), -flat.min(axis=1))  # (S,) largest |value|, m/s^2, rad/s
+                              for flat in (acc_all.reshape(count, -1), gyr_all.reshape(count, -1)))
         # |x| / g and rad2deg(|x|) are monotonic: the largest converted value is the converted largest value
         acc_peak_g, gyr_peak_dps = acc_peak / STANDARD_GRAVITY_M_S2, np.rad2deg(gyr_peak)
         one_g = _median_norms(acc_all)
         raw_medians = np.array([one_g[k] if sensor.acc_unit == "m/s^2" else _median_norms(acc_raw[k])
                                 for k, sensor in enumerate(sensors)])  # m/s^2 is stored as read (x 1.0)
-        g_medians = _median_norms(acc_all / STANDARD_GRAVITY_M_S2)
+        g_medians = _g_medians(acc_all, one_g)
         moments = _still_moments(acc_all, sampling_rate_hz, one_g)
         acc_held = _held_runs_stacked(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")
         gyr_held = _held_runs_stacked(gyr_all, CLIP_MIN_RUN_SAMPLES, "gyr")
         # which sensors a rule may find a problem in (a superset; sensor_checks decides and says what)
         suspect = (_beyond_physical(acc_peak, "acc") | _beyond_physical(gyr_peak, "gyr")
-                   | (acc_high <= acc_low).all(axis=1) | (gyr_high <= gyr_low).all(axis=1)  # stuck: no axis varies
+                   | _constant(acc_held, n, count) | _constant(gyr_held, n, count)  # the stuck rules: no axis varies
                    | (rad_s & _looks_like_deg_s(gyr_peak))  # a percentile of |value| is at most its largest
                    | _beyond_range(acc_peak_g, acc_range) | _beyond_range(gyr_peak_dps, gyr_range))
         for held, values in ((acc_held, acc_all), (gyr_held, gyr_all)):
@@ -1339,9 +1372,10 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
                 int(gyr_clipped[index].sum()), unit, gaps)))
             continue
         mine = moments[0] == index
+        with np.errstate(over="ignore", invalid="ignore"):  # exact, for the message (used in the rules' order)
+            g_median = float(_median_norms(acc_all[index] / STANDARD_GRAVITY_M_S2))
         figures = _SensorFigures(_held_runs_of_sensor(acc_held, index), _held_runs_of_sensor(gyr_held, index),
-                                 (float(raw_medians[index]), float(g_medians[index])), None,
-                                 (moments[1][mine], moments[2][mine]))
+                                 (float(raw_medians[index]), g_median), None, (moments[1][mine], moments[2][mine]))
         found.append(sensor_checks(
             sensor.sensor_id, acc_unit=sensor.acc_unit, gyr_unit=sensor.gyr_unit, acc_range_g=sensor.acc_range_g,
             gyr_range_dps=sensor.gyr_range_dps, acc_raw=acc_raw[index], gyr_raw=gyr_raw[index],

@@ -1187,9 +1187,14 @@ def _check_length(path: Path, n_rows: int, sampling_rate_hz: float, where: str) 
                                       f"at {sampling_rate_hz:g} Hz needs ({why})")], where)
 
 
+def _expected_columns(sensor_ids: Sequence[str]) -> list[str]:
+    """The columns of a recording file of these sensors, in order: ``time_s``, then each sensor's :data:`CHANNELS`."""
+    return [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+
+
 def _check_columns(file: _FileTable, sensor_ids: Sequence[str], path: Path, where: str) -> tuple[list[str], list[int]]:
     """The expected columns in order and their positions in the table; raise on missing or extra columns."""
-    expected = [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+    expected = _expected_columns(sensor_ids)
     wanted = set(expected)
     present = {name: position for position, name in enumerate(file.names)
                if name not in file.index or name in wanted}  # a saved pandas index is data only by its name
@@ -1241,9 +1246,19 @@ def _non_numeric_problem(path: Path, name: str, column: pa.ChunkedArray, kind: s
 
 
 def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positions: Sequence[int],
-                   where: str) -> np.ndarray:
-    """The columns as one (M, N) float64 array, a row per column (missing values NaN); raise on non-numeric columns."""
+                   where: str, schema: pa.Schema | None = None) -> np.ndarray:
+    """The columns as one (M, N) float64 array, a row per column (missing values NaN); raise on non-numeric columns.
+
+    ``schema``, the columns all float64 (:attr:`_Sensors.schema`): a table that has it (every
+    Parquet file the package writes) is converted in one Arrow call.
+    """
     table = file.table
+    if schema is not None:
+        selected = table.select(positions)
+        if selected.schema.equals(schema):
+            batches = selected.to_batches()
+            if len(batches) == 1:  # one chunk per column
+                return np.asarray(batches[0].to_tensor(null_to_nan=True, row_major=False)).T
     values = np.empty((len(columns), table.num_rows), dtype=np.float64)
     problems = []
     for index, (name, position) in enumerate(zip(columns, positions)):  # per column
@@ -1395,8 +1410,9 @@ class _Sensors(NamedTuple):
 
     ``rows`` are the table's validated rows (``sensor_id``, units, ranges, ...), in table order;
     ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none;
-    ``ids`` the sensor ids, and ``acc_to_m_s2``, ``gyr_to_rad_s`` each sensor's unit factors
-    (:data:`analysis.frames.ACC_UNIT_TO_M_S2`, :data:`analysis.frames.GYR_UNIT_TO_RAD_S`).
+    ``ids`` the sensor ids, ``acc_to_m_s2``, ``gyr_to_rad_s`` each sensor's unit factors
+    (:data:`analysis.frames.ACC_UNIT_TO_M_S2`, :data:`analysis.frames.GYR_UNIT_TO_RAD_S`), and
+    ``schema`` the columns of a recording file, in order, all float64 (:func:`_check_numeric`).
     """
 
     rows: tuple
@@ -1404,6 +1420,7 @@ class _Sensors(NamedTuple):
     ids: tuple[str, ...] = ()
     acc_to_m_s2: np.ndarray = np.zeros(0)
     gyr_to_rad_s: np.ndarray = np.zeros(0)
+    schema: pa.Schema | None = None
 
 
 def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
@@ -1412,9 +1429,11 @@ def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
     if problems:
         return _Sensors((), tuple(problems))
     rows = tuple(table.itertuples(index=False))
-    return _Sensors(rows, (), tuple(row.sensor_id for row in rows),
+    ids = tuple(row.sensor_id for row in rows)
+    return _Sensors(rows, (), ids,
                     np.array([ACC_UNIT_TO_M_S2[row.acc_unit] for row in rows], dtype=np.float64),
-                    np.array([GYR_UNIT_TO_RAD_S[row.gyr_unit] for row in rows], dtype=np.float64))
+                    np.array([GYR_UNIT_TO_RAD_S[row.gyr_unit] for row in rows], dtype=np.float64),
+                    pa.schema([pa.field(name, pa.float64()) for name in _expected_columns(ids)]))
 
 
 def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, subject_id: str | None,
@@ -1437,7 +1456,7 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     file = _recording_table(path, where)
     _check_length(path, file.table.num_rows, rate, where)
     columns, positions = _check_columns(file, sensors.ids, path, where)
-    values = _check_numeric(file, path, columns, positions, where)  # (M, N): a row per column
+    values = _check_numeric(file, path, columns, positions, where, sensors.schema)  # (M, N): a row per column
     del file
     _check_complete(values, columns, path, where)
     time_s = values[0].copy()
