@@ -569,7 +569,17 @@ def flatline_problems(values: np.ndarray, quantity: str, owner: str, columns: Se
 
 def _median_norms(values: np.ndarray) -> np.ndarray:
     """Median over the samples of the norm of the last axis: (N, 3) -> scalar, (S, N, 3) -> (S,)."""
-    return np.median(np.linalg.norm(values, axis=-1), axis=-1)
+    return np.median(_norms(values), axis=-1)
+
+
+def _norms(values: np.ndarray) -> np.ndarray:
+    """Norms of the last axis (3), ``sqrt((x^2 + y^2) + z^2)``: ``numpy.linalg.norm(values, axis=-1)`` to the bit.
+
+    Written out, the three squares and sums run over every row at once instead of one short
+    reduction per row (ten times faster on a recording).
+    """
+    x, y, z = values[..., 0], values[..., 1], values[..., 2]
+    return np.sqrt((x * x + y * y) + z * z)
 
 
 def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray, *,
@@ -949,8 +959,8 @@ def _still_moments(acc: np.ndarray, sampling_rate_hz: float, one_g: np.ndarray |
     # (N, 3) array of one sensor, over every sensor and block at once
     by_sample = np.ascontiguousarray(acc[:, : count * size].reshape(acc.shape[0], count, size, 3).transpose(2, 0, 1, 3))
     mean = by_sample.mean(axis=0)  # (S, blocks, 3)
-    spread_g = np.linalg.norm(by_sample.std(axis=0), axis=-1) / STANDARD_GRAVITY_M_S2
-    norm = np.linalg.norm(mean, axis=-1)
+    spread_g = _norms(by_sample.std(axis=0)) / STANDARD_GRAVITY_M_S2
+    norm = _norms(mean)
     one_g = _median_norms(acc) if one_g is None else one_g  # (S,): each sensor's 1 g
     steady = np.abs(norm / one_g[:, None] - 1.0) <= UNIT_STILL_NORM_TOLERANCE
     sensor, rows = np.nonzero((spread_g <= UNIT_STILL_MAX_SD_G) & steady)
@@ -964,7 +974,9 @@ def _still_blocks(acc: np.ndarray, sampling_rate_hz: float) -> tuple[np.ndarray,
 
 def _angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise angles between two (K, 3) arrays of vectors, deg."""
-    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1)))
+    (a0, a1, a2), (b0, b1, b2) = a.T, b.T
+    cross = np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)  # numpy.cross, written out
+    return np.degrees(np.arctan2(_norms(cross), (a0 * b0 + a1 * b1) + a2 * b2))
 
 
 def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float, *,
