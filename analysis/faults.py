@@ -582,6 +582,21 @@ def _norms(values: np.ndarray) -> np.ndarray:
     return np.sqrt((x * x + y * y) + z * z)
 
 
+def _acc_unit_cases(unit: np.ndarray, raw_norm: float | np.ndarray,
+                    norm_g: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three cases of :func:`acc_unit_problems`, for one accelerometer or (arrays) several at once.
+
+    Declared m/s^2 with a raw median norm that looks like g; declared g with one that looks like
+    m/s^2; a median norm in g outside [:data:`ACC_MEDIAN_NORM_MIN_G`, :data:`ACC_MEDIAN_NORM_MAX_G`].
+    """
+    low, high = ACC_WRONG_UNIT_BAND_G
+    looks_like_g = (unit == "m/s^2") & (low <= raw_norm) & (raw_norm <= high)
+    looks_like_m_s2 = ((unit == "g") & (low * STANDARD_GRAVITY_M_S2 <= raw_norm)
+                       & (raw_norm <= high * STANDARD_GRAVITY_M_S2))
+    outside = np.logical_not((ACC_MEDIAN_NORM_MIN_G <= norm_g) & (norm_g <= ACC_MEDIAN_NORM_MAX_G))
+    return looks_like_g, looks_like_m_s2, outside
+
+
 def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray, *,
                       medians: tuple[float, float] | None = None) -> list[str]:
     """Unit plausibility of one accelerometer from its median norm.
@@ -602,19 +617,19 @@ def acc_unit_problems(owner: str, unit: str, raw: np.ndarray, acc_g: np.ndarray,
     list of str
         One problem, or none.
     """
-    low, high = ACC_WRONG_UNIT_BAND_G
     raw_norm, norm_g = (float(_median_norms(raw)), float(_median_norms(acc_g))) if medians is None else medians
-    if unit == "m/s^2" and low <= raw_norm <= high:
+    looks_like_g, looks_like_m_s2, outside = _acc_unit_cases(np.asarray(unit), raw_norm, norm_g)
+    if looks_like_g:
         return [
             f"{owner}: median accelerometer norm is {raw_norm:.4g} m/s^2 but about "
             f"{STANDARD_GRAVITY_M_S2:.2f} is expected; acc_unit is 'm/s^2' but the data looks like g"
         ]
-    if unit == "g" and low * STANDARD_GRAVITY_M_S2 <= raw_norm <= high * STANDARD_GRAVITY_M_S2:
+    if looks_like_m_s2:
         return [
             f"{owner}: median accelerometer norm is {raw_norm:.4g} g but about 1 is "
             "expected; acc_unit is 'g' but the data looks like m/s^2"
         ]
-    if not ACC_MEDIAN_NORM_MIN_G <= norm_g <= ACC_MEDIAN_NORM_MAX_G:
+    if outside:
         return [
             f"{owner}: median accelerometer norm {norm_g:.4g} g (after conversion from "
             f"{unit!r}) is outside [{ACC_MEDIAN_NORM_MIN_G:g}, {ACC_MEDIAN_NORM_MAX_G:g}] g; "
@@ -1206,19 +1221,24 @@ def sensor_checks(sensor_id: str, *, acc_unit: str, gyr_unit: str, acc_range_g: 
     return SensorChecks(acc_problems + gyr_problems, int(acc_saturated.sum()), int(gyr_saturated.sum()), row)
 
 
+def _too_many(samples: int | np.ndarray, n_samples: int, quantity: str) -> bool | np.ndarray:
+    """Whether more than :data:`MAX_SATURATED_FRACTION` (:data:`MAX_GYR_SATURATED_FRACTION`) of the samples are lost."""
+    return samples / n_samples > (MAX_SATURATED_FRACTION if quantity == "acc" else MAX_GYR_SATURATED_FRACTION)
+
+
 def _saturation_problems(sensor_id: str, quantity: str, saturated: int, lost: int, clipped_runs: int,
                          clipped_level: float, n_samples: int) -> list[str]:
     """Too many saturated (:data:`MAX_SATURATED_FRACTION`, ...) or saturated-or-clipped samples of an instrument."""
     name, limit, unit, per_unit = (("accelerometer", MAX_SATURATED_FRACTION, "g", STANDARD_GRAVITY_M_S2)
                                    if quantity == "acc" else
                                    ("gyroscope", MAX_GYR_SATURATED_FRACTION, "deg/s", np.pi / 180))
-    if saturated / n_samples > limit:
+    if _too_many(saturated, n_samples, quantity):
         return [
             f"sensor {sensor_id!r}: {name} saturated in {saturated} of {n_samples} samples "
             f"({saturated / n_samples:.2%} > {limit:.0%} allowed; |value| >= {SATURATION_LEVEL_FRACTION:g} x "
             "declared range)"
         ]
-    if lost / n_samples > limit:
+    if _too_many(lost, n_samples, quantity):
         return [
             f"sensor {sensor_id!r}: {name} clipped: {clipped_runs} run(s) of {CLIP_MIN_RUN_SAMPLES} or more "
             f"samples at one extreme value (up to {clipped_level / per_unit:.4g} {unit}, below the declared "
@@ -1327,6 +1347,7 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     count, n = acc_all.shape[:2]
     acc_range = np.array([sensor.acc_range_g for sensor in sensors], dtype=np.float64)
     gyr_range = np.array([sensor.gyr_range_dps for sensor in sensors], dtype=np.float64)
+    acc_unit = np.array([sensor.acc_unit for sensor in sensors])
     rad_s = np.array([sensor.gyr_unit == "rad/s" for sensor in sensors], dtype=bool)
     # a sensor with impossible values (1e200) overflows the figures below; it is checked by sensor_checks, which
     # reads them only in the rules' order, so the overflow is no warning here
@@ -1336,8 +1357,9 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
         # |x| / g and rad2deg(|x|) are monotonic: the largest converted value is the converted largest value
         acc_peak_g, gyr_peak_dps = acc_peak / STANDARD_GRAVITY_M_S2, np.rad2deg(gyr_peak)
         one_g = _median_norms(acc_all)
-        raw_medians = np.array([one_g[k] if sensor.acc_unit == "m/s^2" else _median_norms(acc_raw[k])
-                                for k, sensor in enumerate(sensors)])  # m/s^2 is stored as read (x 1.0)
+        raw_medians = one_g.copy()  # m/s^2 is stored as read (x 1.0)
+        other = np.flatnonzero(acc_unit != "m/s^2")
+        raw_medians[other] = _median_norms(acc_raw[other])
         g_medians = _g_medians(acc_all, one_g)
         moments = _still_moments(acc_all, sampling_rate_hz, one_g)
         acc_held = _held_runs_stacked(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")
@@ -1349,9 +1371,7 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
                    | _beyond_range(acc_peak_g, acc_range) | _beyond_range(gyr_peak_dps, gyr_range))
         for held, values in ((acc_held, acc_all), (gyr_held, gyr_all)):
             suspect[held[0][_flatline_candidates(values, *held), 0] // 3] = True
-        for index, sensor in enumerate(sensors):  # per sensor: the unit rule from its two median norms
-            suspect[index] |= bool(acc_unit_problems("", sensor.acc_unit, acc_raw[index], None,
-                                                     medians=(float(raw_medians[index]), float(g_medians[index]))))
+        suspect |= np.logical_or.reduce(_acc_unit_cases(acc_unit, raw_medians, g_medians))
     acc_runs, acc_clipped, _ = _clipped(acc_all, *acc_held)
     gyr_runs, gyr_clipped, _ = _clipped(gyr_all, *gyr_held)
     acc_saturated = np.zeros((count, n), dtype=bool)
@@ -1365,10 +1385,8 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     acc_counts, gyr_counts = acc_saturated.sum(axis=1), gyr_saturated.sum(axis=1)
     acc_lost = np.count_nonzero(acc_saturated | acc_clipped, axis=1)
     gyr_lost = np.count_nonzero(gyr_saturated | gyr_clipped, axis=1)
-    for index, sensor in enumerate(sensors):  # per sensor: the saturation rule from its counts
-        suspect[index] |= bool(
-            _saturation_problems(sensor.sensor_id, "acc", int(acc_counts[index]), int(acc_lost[index]), 0, 0.0, n)
-            or _saturation_problems(sensor.sensor_id, "gyr", int(gyr_counts[index]), int(gyr_lost[index]), 0, 0.0, n))
+    suspect |= (_too_many(acc_counts, n, "acc") | _too_many(acc_lost, n, "acc") | _too_many(gyr_counts, n, "gyr")
+                | _too_many(gyr_lost, n, "gyr"))
     clean = np.flatnonzero(~suspect)
     renumber = np.full(count, -1)
     renumber[clean] = np.arange(clean.size)
@@ -1376,12 +1394,12 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     units = dict(zip(clean, _gyr_unit_checks(gyr_all[clean], sampling_rate_hz,
                                              (renumber[moments[0][keep]], moments[1][keep], moments[2][keep]))))
     found = []
-    for index, sensor in enumerate(sensors):  # per sensor: its flags, or sensor_checks where a rule may object
+    figures = zip(acc_counts.tolist(), gyr_counts.tolist(), acc_runs.tolist(), acc_clipped.sum(axis=1).tolist(),
+                  gyr_runs.tolist(), gyr_clipped.sum(axis=1).tolist())
+    for index, (sensor, (acc_count, gyr_count, *clipped)) in enumerate(zip(sensors, figures)):  # per sensor
         unit = units.get(index)
-        if unit is not None and not unit.wrong:
-            found.append(SensorChecks([], int(acc_counts[index]), int(gyr_counts[index]), _fault_row(
-                sensor.sensor_id, int(acc_runs[index]), int(acc_clipped[index].sum()), int(gyr_runs[index]),
-                int(gyr_clipped[index].sum()), unit, gaps)))
+        if unit is not None and not unit.wrong:  # its flags; else sensor_checks, where a rule may object
+            found.append(SensorChecks([], acc_count, gyr_count, _fault_row(sensor.sensor_id, *clipped, unit, gaps)))
             continue
         mine = moments[0] == index
         with np.errstate(over="ignore", invalid="ignore"):  # exact, for the message (used in the rules' order)
