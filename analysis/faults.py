@@ -973,8 +973,10 @@ def _still_moments(acc: np.ndarray, sampling_rate_hz: float, one_g: np.ndarray |
     # (samples of a block, S, blocks, 3): the sums over a block's samples run one sample after the other, as in an
     # (N, 3) array of one sensor, over every sensor and block at once
     by_sample = np.ascontiguousarray(acc[:, : count * size].reshape(acc.shape[0], count, size, 3).transpose(2, 0, 1, 3))
-    mean = by_sample.mean(axis=0)  # (S, blocks, 3)
-    spread_g = _norms(by_sample.std(axis=0)) / STANDARD_GRAVITY_M_S2
+    mean = np.add.reduce(by_sample, axis=0) / size  # (S, blocks, 3); by_sample.mean(axis=0) to the bit
+    deviation = by_sample - mean
+    np.multiply(deviation, deviation, out=deviation)
+    spread_g = _norms(np.sqrt(np.add.reduce(deviation, axis=0) / size)) / STANDARD_GRAVITY_M_S2  # by_sample.std
     norm = _norms(mean)
     one_g = _median_norms(acc) if one_g is None else one_g  # (S,): each sensor's 1 g
     steady = np.abs(norm / one_g[:, None] - 1.0) <= UNIT_STILL_NORM_TOLERANCE
@@ -1342,8 +1344,8 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
     list of SensorChecks
         One per sensor, in order.
     """
-    acc_raw, gyr_raw, acc_all, gyr_all = (np.ascontiguousarray(values, dtype=np.float64)
-                                          for values in (acc_raw, gyr_raw, acc_m_s2, gyr_rad_s))
+    acc_raw, gyr_raw = np.asarray(acc_raw, dtype=np.float64), np.asarray(gyr_raw, dtype=np.float64)  # read rarely
+    acc_all, gyr_all = (np.ascontiguousarray(values, dtype=np.float64) for values in (acc_m_s2, gyr_rad_s))
     count, n = acc_all.shape[:2]
     acc_range = np.array([sensor.acc_range_g for sensor in sensors], dtype=np.float64)
     gyr_range = np.array([sensor.gyr_range_dps for sensor in sensors], dtype=np.float64)

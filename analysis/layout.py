@@ -1466,11 +1466,10 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     gaps = faults.time_gaps(time_s, rate)
     problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
     channels = values[1:].reshape(len(sensors.rows), len(CHANNELS), n_samples)  # (S, 6, N) views, as stored
-    acc_raw = np.ascontiguousarray(channels[:, :3].transpose(0, 2, 1))  # (S, N, 3): a sensor's samples in a block
-    gyr_raw = np.ascontiguousarray(channels[:, 3:].transpose(0, 2, 1))
-    del values, channels
-    acc_m_s2 = acc_raw * sensors.acc_to_m_s2[:, None, None]  # new arrays, each sensor's (N, 3) C-contiguous
-    gyr_rad_s = gyr_raw * sensors.gyr_to_rad_s[:, None, None]
+    acc_raw, gyr_raw = channels[:, :3].transpose(0, 2, 1), channels[:, 3:].transpose(0, 2, 1)  # (S, N, 3) views
+    shape = (len(sensors.rows), n_samples, 3)  # converted into new arrays, each sensor's (N, 3) C-contiguous
+    acc_m_s2 = np.multiply(acc_raw, sensors.acc_to_m_s2[:, None, None], out=np.empty(shape))
+    gyr_rad_s = np.multiply(gyr_raw, sensors.gyr_to_rad_s[:, None, None], out=np.empty(shape))
     checked = faults.recording_checks(sensors.rows, acc_raw=acc_raw, gyr_raw=gyr_raw, acc_m_s2=acc_m_s2,
                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
     acc_m_s2.setflags(write=False)  # and so every sensor's view
