@@ -1468,8 +1468,10 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     channels = values[1:].reshape(len(sensors.rows), len(CHANNELS), n_samples)  # (S, 6, N) views, as stored
     acc_raw, gyr_raw = channels[:, :3].transpose(0, 2, 1), channels[:, 3:].transpose(0, 2, 1)  # (S, N, 3) views
     shape = (len(sensors.rows), n_samples, 3)  # converted into new arrays, each sensor's (N, 3) C-contiguous
-    acc_m_s2 = np.multiply(acc_raw, sensors.acc_to_m_s2[:, None, None], out=np.empty(shape))
-    gyr_rad_s = np.multiply(gyr_raw, sensors.gyr_to_rad_s[:, None, None], out=np.empty(shape))
+    acc_m_s2, gyr_rad_s = np.empty(shape), np.empty(shape)
+    for stored, factors, out in ((channels[:, :3], sensors.acc_to_m_s2, acc_m_s2),
+                                 (channels[:, 3:], sensors.gyr_to_rad_s, gyr_rad_s)):
+        np.multiply(stored, factors[:, None, None], out=out.transpose(0, 2, 1))  # read along the stored columns
     checked = faults.recording_checks(sensors.rows, acc_raw=acc_raw, gyr_raw=gyr_raw, acc_m_s2=acc_m_s2,
                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
     acc_m_s2.setflags(write=False)  # and so every sensor's view
