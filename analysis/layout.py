@@ -225,6 +225,36 @@ _SATURATION_COLUMNS: tuple[str, ...] = (
 # --------------------------------------------------------------------------------------
 
 
+class _Table:
+    """A :class:`Recording` table given as a DataFrame or as a function that builds it when first read.
+
+    The loader passes functions: building the two small pandas tables of a recording costs more
+    than reading and checking its samples, and most callers never read them.  A data descriptor
+    (a dataclass field: the instance's value is kept under ``_<name>``); without a value the table
+    is empty with ``columns``.
+    """
+
+    def __init__(self, columns: Sequence[str]) -> None:
+        self._columns = tuple(columns)
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._slot = f"_{name}"
+
+    def __get__(self, instance: object, owner: type | None = None) -> pd.DataFrame | None:
+        if instance is None:
+            return None  # the dataclass field's default: an empty table
+        value = instance.__dict__[self._slot]
+        if value is None:
+            value = pd.DataFrame(columns=list(self._columns))
+        elif callable(value):
+            value = value()
+        instance.__dict__[self._slot] = value  # built once
+        return value
+
+    def __set__(self, instance: object, value: pd.DataFrame | Callable[[], pd.DataFrame] | None) -> None:
+        instance.__dict__[self._slot] = value
+
+
 @dataclass(frozen=True, eq=False)
 class Recording:
     """One recording of one subject: time, converted IMU data and saturation counts.
@@ -250,7 +280,8 @@ class Recording:
         One row per sensor: ``sensor_id``, ``acc_saturated_samples``,
         ``gyr_saturated_samples``, ``n_samples``, ``acc_saturated_fraction``,
         ``gyr_saturated_fraction``, ``flagged`` (any saturated sample).  See
-        :data:`SATURATION_LEVEL_FRACTION`.
+        :data:`SATURATION_LEVEL_FRACTION`.  (Built when first read; the constructor also takes
+        a function returning the table.)
     faults
         One row per sensor, the flags of the signal checks (:data:`analysis.faults.FAULT_COLUMNS`):
         clipping runs and the samples in them per instrument (:func:`analysis.faults.clipping`), the
@@ -258,7 +289,7 @@ class Recording:
         with ``gyr_unit_note`` saying why; ``gyr_unit_ratio``, the gyroscope's tilt change over the
         accelerometer's; :func:`analysis.faults.gyr_unit_check`), the recording's dropped samples
         (``dropped_gaps``, ``dropped_samples``, ``longest_gap_s``; :func:`analysis.faults.time_gaps`)
-        and ``flagged`` (any clipping run or gap).
+        and ``flagged`` (any clipping run or gap).  (Built when first read, like ``saturation``.)
     """
 
     subject_id: str | None
@@ -269,8 +300,8 @@ class Recording:
     time_s: np.ndarray
     acc: dict[str, np.ndarray]
     gyr: dict[str, np.ndarray]
-    saturation: pd.DataFrame
-    faults: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=list(FAULT_COLUMNS)))
+    saturation: pd.DataFrame = _Table(_SATURATION_COLUMNS)
+    faults: pd.DataFrame = _Table(FAULT_COLUMNS)
 
     @property
     def n_samples(self) -> int:
@@ -304,8 +335,8 @@ class Recording:
     def _fresh_copy(self) -> Recording:
         """Same read-only arrays, new containers (so the caller cannot alter a cache)."""
         return replace(
-            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=self.saturation.copy(),
-            faults=self.faults.copy(),
+            self, acc=dict(self.acc), gyr=dict(self.gyr), saturation=lambda: self.saturation.copy(),
+            faults=lambda: self.faults.copy(),
         )
 
 
@@ -1156,9 +1187,14 @@ def _check_length(path: Path, n_rows: int, sampling_rate_hz: float, where: str) 
                                       f"at {sampling_rate_hz:g} Hz needs ({why})")], where)
 
 
+def _expected_columns(sensor_ids: Sequence[str]) -> list[str]:
+    """The columns of a recording file of these sensors, in order: ``time_s``, then each sensor's :data:`CHANNELS`."""
+    return [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+
+
 def _check_columns(file: _FileTable, sensor_ids: Sequence[str], path: Path, where: str) -> tuple[list[str], list[int]]:
     """The expected columns in order and their positions in the table; raise on missing or extra columns."""
-    expected = [TIME_COLUMN] + [f"{s}.{ch}" for s in sensor_ids for ch in CHANNELS]
+    expected = _expected_columns(sensor_ids)
     wanted = set(expected)
     present = {name: position for position, name in enumerate(file.names)
                if name not in file.index or name in wanted}  # a saved pandas index is data only by its name
@@ -1210,16 +1246,28 @@ def _non_numeric_problem(path: Path, name: str, column: pa.ChunkedArray, kind: s
 
 
 def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positions: Sequence[int],
-                   where: str) -> np.ndarray:
-    """The columns as one (N, M) float64 array (missing values NaN); raise on non-numeric columns."""
+                   where: str, schema: pa.Schema | None = None) -> np.ndarray:
+    """The columns as one (M, N) float64 array, a row per column (missing values NaN); raise on non-numeric columns.
+
+    ``schema``, the columns all float64 (:attr:`_Sensors.schema`): a table that has it (every
+    Parquet file the package writes) is converted in one Arrow call.
+    """
     table = file.table
-    values = np.empty((table.num_rows, len(columns)), dtype=np.float64)
+    if schema is not None:
+        selected = table.select(positions)
+        if selected.schema.equals(schema):
+            batches = selected.to_batches()
+            if len(batches) == 1:  # one chunk per column
+                return np.asarray(batches[0].to_tensor(null_to_nan=True, row_major=False)).T
+    values = np.empty((len(columns), table.num_rows), dtype=np.float64)
     problems = []
     for index, (name, position) in enumerate(zip(columns, positions)):  # per column
         column = table.column(position)
         kind = column.type
-        if pa.types.is_null(kind):
-            values[:, index] = np.nan
+        if kind == pa.float64():  # as stored (missing values NaN)
+            values[index] = column.to_numpy()
+        elif pa.types.is_null(kind):
+            values[index] = np.nan
         elif pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_decimal(kind):
             try:
                 cast = pc.cast(column, pa.float64(), safe=False)
@@ -1227,7 +1275,7 @@ def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positio
                 problems.append(Problem(path, f"column {name!r} cannot be read as numbers ({kind}): "
                                               f"{_one_line(exc)}", column=name))
                 continue
-            values[:, index] = cast.to_numpy(zero_copy_only=False)
+            values[index] = cast.to_numpy(zero_copy_only=False)
         else:
             problems.append(_non_numeric_problem(path, name, column, f"type {kind}"))
     if problems:
@@ -1236,18 +1284,18 @@ def _check_numeric(file: _FileTable, path: Path, columns: Sequence[str], positio
 
 
 def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, where: str) -> None:
-    """Raise if any value is NaN or infinite, describing the first gap per column."""
+    """Raise if any value of the (M, N) columns is NaN or infinite, describing the first gap per column."""
+    if np.isfinite(values).all():
+        return
     nan = np.isnan(values)
     inf = np.isinf(values)
-    if not (nan.any() or inf.any()):
-        return
-    time = values[:, 0]
+    time = values[0]
     bad = nan | inf
-    first_column = int(np.argmax(bad.any(axis=0)))
-    first_row = int(np.argmax(bad[:, first_column]))
+    first_column = int(np.argmax(bad.any(axis=1)))
+    first_row = int(np.argmax(bad[first_column]))
     problems = []
-    for index in np.flatnonzero(nan.any(axis=0)):  # per column
-        mask = nan[:, index]
+    for index in np.flatnonzero(nan.any(axis=1)):  # per column
+        mask = nan[index]
         start = int(np.argmax(mask))
         ends = np.flatnonzero(~mask[start:])
         length = int(ends[0]) if ends.size else int(mask.size - start)
@@ -1255,8 +1303,8 @@ def _check_complete(values: np.ndarray, columns: Sequence[str], path: Path, wher
             f"column {columns[index]!r} has {int(mask.sum())} NaN value(s), first gap "
             f"starts at {faults.row_text(start, time)} and lasts {length} sample(s)"
         )
-    for index in np.flatnonzero(inf.any(axis=0)):
-        mask = inf[:, index]
+    for index in np.flatnonzero(inf.any(axis=1)):
+        mask = inf[index]
         start = int(np.argmax(mask))
         problems.append(
             f"column {columns[index]!r} has {int(mask.sum())} infinite value(s), first at "
@@ -1361,11 +1409,18 @@ class _Sensors(NamedTuple):
     """A sensors table validated for reading (:func:`_readable_sensors`): once per study, not per recording.
 
     ``rows`` are the table's validated rows (``sensor_id``, units, ranges, ...), in table order;
-    ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none.
+    ``problems`` what reading a recording with it raises (:func:`_raise_first`), empty when none;
+    ``ids`` the sensor ids, ``acc_to_m_s2``, ``gyr_to_rad_s`` each sensor's unit factors
+    (:data:`analysis.frames.ACC_UNIT_TO_M_S2`, :data:`analysis.frames.GYR_UNIT_TO_RAD_S`), and
+    ``schema`` the columns of a recording file, in order, all float64 (:func:`_check_numeric`).
     """
 
     rows: tuple
     problems: tuple[Problem, ...]
+    ids: tuple[str, ...] = ()
+    acc_to_m_s2: np.ndarray = np.zeros(0)
+    gyr_to_rad_s: np.ndarray = np.zeros(0)
+    schema: pa.Schema | None = None
 
 
 def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
@@ -1373,7 +1428,12 @@ def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
     table, problems = _validate_sensors(sensors, "sensors table", _READ_SENSOR_COLUMNS)
     if problems:
         return _Sensors((), tuple(problems))
-    return _Sensors(tuple(table.itertuples(index=False)), ())
+    rows = tuple(table.itertuples(index=False))
+    ids = tuple(row.sensor_id for row in rows)
+    return _Sensors(rows, (), ids,
+                    np.array([ACC_UNIT_TO_M_S2[row.acc_unit] for row in rows], dtype=np.float64),
+                    np.array([GYR_UNIT_TO_RAD_S[row.gyr_unit] for row in rows], dtype=np.float64),
+                    pa.schema([pa.field(name, pa.float64()) for name in _expected_columns(ids)]))
 
 
 def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, subject_id: str | None,
@@ -1395,51 +1455,35 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
 
     file = _recording_table(path, where)
     _check_length(path, file.table.num_rows, rate, where)
-    sensor_ids = [sensor.sensor_id for sensor in sensors.rows]
-    columns, positions = _check_columns(file, sensor_ids, path, where)
-    values = _check_numeric(file, path, columns, positions, where)
+    columns, positions = _check_columns(file, sensors.ids, path, where)
+    values = _check_numeric(file, path, columns, positions, where, sensors.schema)  # (M, N): a row per column
     del file
     _check_complete(values, columns, path, where)
-    time_s = np.ascontiguousarray(values[:, 0])
+    time_s = values[0].copy()
     _check_time(time_s, rate, path, where)
 
-    n_samples = values.shape[0]
-    acc: dict[str, np.ndarray] = {}
-    gyr: dict[str, np.ndarray] = {}
+    n_samples = values.shape[1]
     gaps = faults.time_gaps(time_s, rate)
     problems: list[str] = faults.gap_problems(gaps, n_samples, time_s, TIME_COLUMN)
-    channels = values[:, 1:].reshape(n_samples, len(sensors.rows), len(CHANNELS))  # (N, S, 6) views, as stored
-    acc_raw, gyr_raw = channels[:, :, :3], channels[:, :, 3:]
-    acc_m_s2 = [np.ascontiguousarray(acc_raw[:, index] * ACC_UNIT_TO_M_S2[sensor.acc_unit])  # new arrays
-                for index, sensor in enumerate(sensors.rows)]
-    gyr_rad_s = [np.ascontiguousarray(gyr_raw[:, index] * GYR_UNIT_TO_RAD_S[sensor.gyr_unit])
-                 for index, sensor in enumerate(sensors.rows)]
+    channels = values[1:].reshape(len(sensors.rows), len(CHANNELS), n_samples)  # (S, 6, N) views, as stored
+    acc_raw, gyr_raw = channels[:, :3].transpose(0, 2, 1), channels[:, 3:].transpose(0, 2, 1)  # (S, N, 3) views
+    shape = (len(sensors.rows), n_samples, 3)  # converted into new arrays, each sensor's (N, 3) C-contiguous
+    acc_m_s2, gyr_rad_s = np.empty(shape), np.empty(shape)
+    for stored, factors, out in ((channels[:, :3], sensors.acc_to_m_s2, acc_m_s2),
+                                 (channels[:, 3:], sensors.gyr_to_rad_s, gyr_rad_s)):
+        np.multiply(stored, factors[:, None, None], out=out.transpose(0, 2, 1))  # read along the stored columns
     checked = faults.recording_checks(sensors.rows, acc_raw=acc_raw, gyr_raw=gyr_raw, acc_m_s2=acc_m_s2,
                                       gyr_rad_s=gyr_rad_s, time_s=time_s, sampling_rate_hz=rate, gaps=gaps)
-    saturation_rows, fault_rows = [], []
-    for sensor, found, acc_array, gyr_array in zip(sensors.rows, checked, acc_m_s2, gyr_rad_s):  # per sensor
+    acc_m_s2.setflags(write=False)  # and so every sensor's view
+    gyr_rad_s.setflags(write=False)
+    acc = dict(zip(sensors.ids, acc_m_s2))
+    gyr = dict(zip(sensors.ids, gyr_rad_s))
+    for found in checked:  # per sensor
         problems += found.problems
-        acc_array.setflags(write=False)
-        gyr_array.setflags(write=False)
-        acc[sensor.sensor_id] = acc_array
-        gyr[sensor.sensor_id] = gyr_array
-        saturation_rows.append(
-            (
-                sensor.sensor_id,
-                found.acc_saturated,
-                found.gyr_saturated,
-                n_samples,
-                found.acc_saturated / n_samples,
-                found.gyr_saturated / n_samples,
-                bool(found.acc_saturated or found.gyr_saturated),
-            )
-        )
-        fault_rows.append(found.faults)
     if problems:
         raise StudyError(f"{where}: " + "; ".join(problems))
 
     time_s.setflags(write=False)
-    saturation = pd.DataFrame(saturation_rows, columns=list(_SATURATION_COLUMNS))
     return Recording(
         subject_id=subject_id,
         test=test,
@@ -1449,9 +1493,18 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
         time_s=time_s,
         acc=acc,
         gyr=gyr,
-        saturation=saturation,
-        faults=pd.DataFrame(fault_rows, columns=list(FAULT_COLUMNS)),
+        saturation=lambda: _saturation_table(sensors.ids, checked, n_samples),
+        faults=lambda: pd.DataFrame([found.faults for found in checked], columns=list(FAULT_COLUMNS)),
     )
+
+
+def _saturation_table(sensor_ids: Sequence[str], checked: Sequence[faults.SensorChecks],
+                      n_samples: int) -> pd.DataFrame:
+    """:attr:`Recording.saturation` from the checks of its sensors."""
+    return pd.DataFrame([(sensor_id, found.acc_saturated, found.gyr_saturated, n_samples,
+                          found.acc_saturated / n_samples, found.gyr_saturated / n_samples,
+                          bool(found.acc_saturated or found.gyr_saturated))
+                         for sensor_id, found in zip(sensor_ids, checked)], columns=list(_SATURATION_COLUMNS))
 
 
 # --------------------------------------------------------------------------------------
