@@ -77,6 +77,8 @@ endif
 # under `analysis.notebooks paper` (notebooks/README.md): in a mirror of the repository whose PAPER_FOLDERS are
 # staging copies, swapped in only when every notebook succeeded; a stop signal ends every process of the run.
 # One simple command per line (no shell), so that make passes SIGTERM straight on to it.
+# the notebooks share one cache of the reduced study (analysis/study/cache.py): the repository's, not the mirror's
+paper: export KONG_REDUCED_CACHE_DIR ?= $(CURDIR)/build/cache/reduced
 paper: $(STAMP) $(if $(filter $(DEFAULT_STUDY),$(STUDY_DIR)),data,$(STUDY_DIR)) build/notebooks.mk ## Run every notebook: figures/, build/notebooks/ (STUDY=data/<s>: build/studies/<s>/); all or nothing
 	@$(PY) -m analysis.notebooks paper --root $(CURDIR) $(PAPER_FOLDERS:%=--folder %) -- $(MAKE) --no-print-directory \
 		-Otarget $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) STUDY=$(STUDY_DIR) BOX_STUDY=$(BOX_STUDY_DIR) \

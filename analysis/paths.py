@@ -22,6 +22,8 @@ DEFAULT_BOX_STUDY = Path(os.environ.get("KONG_BOX_STUDY", DATA_DIR / "kong2016-s
 FIGURES_DIR = Path(os.environ.get("KONG_FIGURES_DIR", ROOT / "figures"))
 #: Executed notebooks and other build products.
 BUILD_DIR = Path(os.environ.get("KONG_BUILD_DIR", ROOT / "build"))
+#: Cached reductions of studies (:mod:`analysis.study.cache`), one ``<key>.pickle`` each; ``make clean`` removes them.
+REDUCED_CACHE_DIR = Path(os.environ.get("KONG_REDUCED_CACHE_DIR", BUILD_DIR / "cache" / "reduced"))
 #: Third-party material shared beside the repository (never copied into it).
 SHARED_DIR = Path(os.environ.get("KONG_SHARED_DIR", ROOT.parent / "shared"))
 #: Real recordings with their provenance.

@@ -12,7 +12,8 @@ Every notebook of the paper starts with the same cell::
 
 :func:`setup` sets the notebook-wide options (warnings, pandas display, the figure
 style), resolves the output folders against the repository root, prepares the study
-(:func:`analysis.study.pipeline.prepare`) and prints one line describing it.
+(:func:`analysis.study.pipeline.prepare`; its reduction from the on-disk cache,
+:mod:`analysis.study.cache`, unless ``IMU_CALIB_CACHE=0``) and prints one line describing it.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import pandas as pd
 
 from analysis import paths
 from analysis.layout import Study, load_study
+from analysis.study.cache import cache_enabled
 from analysis.study.figures import use_style
 from analysis.study.pipeline import Prepared, prepare, resolve
 
@@ -88,7 +90,8 @@ def apply_display_options(**extra: int) -> None:
     use_style()
 
 
-def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Path) -> NotebookSetup:
+def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Path, *,
+          cache: bool | None = None) -> NotebookSetup:
     """Set up a study notebook: options, output folders, the prepared study; print :func:`describe`.
 
     Parameters
@@ -96,6 +99,10 @@ def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Pat
     study_dir, figures_dir, results_dir
         The notebook's parameters; relative paths are resolved against the repository root
         (:func:`analysis.study.pipeline.resolve`).
+    cache : bool, optional
+        Use the cache of the reduced study (:mod:`analysis.study.cache`); default: on unless
+        ``IMU_CALIB_CACHE=0`` (:func:`analysis.study.cache.cache_enabled`), so that the notebooks
+        of one ``make paper`` reduce the study once.
 
     Returns
     -------
@@ -103,7 +110,7 @@ def setup(study_dir: str | Path, figures_dir: str | Path, results_dir: str | Pat
         ``figures``, ``results``, ``prepared`` and ``study``.
     """
     apply_display_options()
-    prepared = prepare(study_dir)
+    prepared = prepare(study_dir, cache=cache_enabled() if cache is None else cache)
     print(describe(prepared.study))
     return NotebookSetup(figures=resolve(figures_dir), results=resolve(results_dir), prepared=prepared,
                          study=prepared.study)

@@ -21,6 +21,7 @@ import pandas as pd
 
 from analysis import paths
 from analysis.layout import Study, load_study
+from analysis.study.cache import cached_reduce_study
 from analysis.study.objectives import StudyCalibrations, calibrate_study, correlation_table
 from analysis.study.reduce import ReducedStudy, reduce_study
 
@@ -55,10 +56,38 @@ class Prepared:
 
 
 def prepare(study_dir: str | Path, *, extraction: Mapping[tuple[str, str], Iterable[str]] | None = None,
-            progress: bool = False) -> Prepared:
-    """Load and validate a study (lazily), reduce every recording, set up the calibrations."""
+            progress: bool = False, cache: bool = False) -> Prepared:
+    """Load and validate a study (lazily), reduce every recording, set up the calibrations.
+
+    Parameters
+    ----------
+    study_dir : str or Path
+        The study folder (relative to the repository root or absolute).
+    extraction : Mapping, optional
+        The tests each ``(segment, side)`` is calibrated from
+        (:func:`analysis.study.objectives.calibrate_study`).
+    progress : bool
+        Show a progress bar while reducing.
+    cache : bool
+        Read the reduction from the on-disk cache when the study's files, the settings and the
+        code are unchanged, and store it there otherwise
+        (:func:`analysis.study.cache.cached_reduce_study`, which says why the validation still
+        holds: the metadata are checked here on every call, a hit stands for recordings that
+        passed their checks).  The notebooks pass :func:`analysis.study.cache.cache_enabled`
+        (on unless ``IMU_CALIB_CACHE=0``).
+
+    Returns
+    -------
+    Prepared
+        The study, its reduction and its calibrations.
+
+    Raises
+    ------
+    StudyError, CalibrationError
+        The study or one of its recordings is invalid, or cannot be calibrated.
+    """
     study = load_study(resolve(study_dir), load_recordings=False)
-    reduced = reduce_study(study, progress=progress)
+    reduced = (cached_reduce_study if cache else reduce_study)(study, progress=progress)
     return Prepared(study, reduced, calibrate_study(study, reduced, extraction=extraction))
 
 
