@@ -4,7 +4,7 @@ Usage (``imu-calib`` is installed by the package; ``python -m analysis`` is the 
 
     imu-calib check STUDY
     imu-calib calibrate STUDY --out cal.json --static T0 --motion T5 [T6 ...]
-                        [--subject S ...] [--sensor ID ...] [--repetitions N ...]
+                        [--subject S ...] [--sensor ID ...] [--repetitions N ...] [--scheduler ADDRESS|local]
     imu-calib calibrate STUDY --auto --out cal.json [--subject S ...] [--sensor ID ...]
     imu-calib apply STUDY cal.json --out OUT_DIR [--force]
     imu-calib report cal.json
@@ -24,6 +24,7 @@ Nothing in an input folder is ever written; every output appears whole or not at
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from collections.abc import Sequence
@@ -183,14 +184,67 @@ def _write_calibrations(out: Path, study, inputs, run_options: dict, entries: li
     return EXIT_OK
 
 
+def _calibration_job(study, sensors: Sequence[str], options, static_test: str, key: tuple[str, str, int]) -> tuple:
+    """One recording of ``calibrate`` (labelled tests), here or in a Dask worker (``--scheduler``).
+
+    Parameters
+    ----------
+    study : Study
+        The study (lazily loaded: the recording is read here).
+    sensors : sequence of str
+        The chosen sensors (verticals are estimated for these).
+    options : CalibrationOptions
+        The calibration options (the static estimator and its minimum of samples).
+    static_test : str
+        The quiet-stance test.
+    key : tuple
+        ``(subject_id, test, repetition)``.
+
+    Returns
+    -------
+    tuple
+        ``(file record, verticals, vertical failures, moments, note)``: the calibration file's
+        ``inputs`` record of the recording; for the static test ``(subject, sensor) -> i_z0`` and
+        ``(subject, sensor) -> reason``; for a motion test the reduction's moments, or a note
+        saying why the repetition is not used (``None`` when it is).
+
+    Raises
+    ------
+    StudyError
+        The recording is invalid.
+    """
+    from analysis import calfile
+    from analysis.method.calibration import estimate_vertical
+    from analysis.study.reduce import reduce_recording
+
+    subject, test, repetition = key
+    recording = study.load_recording(subject, test, repetition)
+    record = calfile.file_record(recording.file, study.root)
+    if test == static_test:
+        verticals, failures = {}, {}
+        for sensor_id in sensors:
+            try:
+                verticals[(subject, sensor_id)] = estimate_vertical(
+                    recording.acc[sensor_id], estimator=options.static_estimator,
+                    min_samples=options.min_static_samples)
+            except CalibrationError as error:
+                failures[(subject, sensor_id)] = f"{recording.file}: static test {test}: {error}"
+        return record, verticals, failures, {}, None
+    try:
+        reduced = reduce_recording(recording, study.sensors, static_test=static_test)
+    except CalibrationError as error:
+        return record, {}, {}, {}, f"{test} repetition {repetition} not used: {_one_line(error)}"
+    return record, {}, {}, dict(reduced.moments), None
+
+
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     if args.auto:
         return _cmd_calibrate_auto(args)
     from analysis import calfile
     from analysis.layout import load_study
-    from analysis.method.calibration import CalibrationOptions, estimate_vertical
+    from analysis.method.calibration import CalibrationOptions
     from analysis.method.uncertainty import calibration_uncertainty
-    from analysis.study.reduce import SegmentationSettings, reduce_recording
+    from analysis.study.reduce import SegmentationSettings
 
     options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
                                  sign_rule=args.sign_rule, require_requirements=args.require_requirements)
@@ -203,26 +257,26 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     vertical_failures: dict[tuple[str, str], str] = {}
     moments: dict[tuple[str, str], dict] = {}
     notes: dict[str, list[str]] = {s: [] for s in subjects}
-    for number, (subject, test, repetition) in enumerate(jobs, start=1):
+    job = functools.partial(_calibration_job, study, tuple(sensors), options, args.static)
+    if args.scheduler:  # one task per recording on Dask workers, which read the files; results in job order
+        from analysis.study.parallel import map_over_workers
+
         if not args.quiet:
-            _say(f"calibrate {number}/{len(jobs)}: {subject} {test} repetition {repetition}")
-        recording = study.load_recording(subject, test, repetition)
-        inputs.append(calfile.file_record(recording.file, study.root))
-        if test == args.static:
-            for sensor_id in sensors:
-                try:
-                    verticals[(subject, sensor_id)] = estimate_vertical(
-                        recording.acc[sensor_id], estimator=options.static_estimator,
-                        min_samples=options.min_static_samples)
-                except CalibrationError as error:
-                    vertical_failures[(subject, sensor_id)] = f"{recording.file}: static test {test}: {error}"
-            continue
-        try:
-            reduced = reduce_recording(recording, study.sensors, static_test=args.static)
-        except CalibrationError as error:
-            notes[subject].append(f"{test} repetition {repetition} not used: {_one_line(error)}")
-            continue
-        for (subj, sensor_id, test_, rep), moment in reduced.moments.items():
+            _say(f"calibrate: {len(jobs)} recording(s) on {args.scheduler} (Dask)")
+        results = map_over_workers(job, jobs, scheduler=args.scheduler)
+    else:
+        results = []
+        for number, key in enumerate(jobs, start=1):
+            if not args.quiet:
+                _say(f"calibrate {number}/{len(jobs)}: {key[0]} {key[1]} repetition {key[2]}")
+            results.append(job(key))
+    for (subject, _, _), (record, found, failures, reduced, note) in zip(jobs, results):
+        inputs.append(record)
+        verticals.update(found)
+        vertical_failures.update(failures)
+        if note:
+            notes[subject].append(note)
+        for (subj, sensor_id, test_, rep), moment in reduced.items():
             moments.setdefault((subj, sensor_id), {})[(test_, rep)] = moment
 
     entries = []
@@ -599,6 +653,10 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
                      help="with --auto: treat every sensor alone, instead of sharing what the synchronous sensors "
                           "of a set show (strides cut on a shank, kept where the pelvis walks straight; a quiet "
                           "stance lent to a sensor never still alone: analysis.study.synchronous)")
+    cal.add_argument("--scheduler", metavar="ADDRESS|local",
+                     help="labelled tests: read and reduce the recordings on Dask workers, 'local' for a local "
+                          "cluster of one worker process per core, else a scheduler's address (tcp://host:8786; "
+                          "its workers must see the study at the same path); the same calibrations as without")
     cal.set_defaults(handler=_cmd_calibrate)
 
     app = command("apply", "Write the study rotated into the body frame (d_body = R d_sensor) in the same layout.")
@@ -656,6 +714,8 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "imu-calib") -> int:
         missing = [flag for flag, value in needed if not value]
         if missing:
             parser.error(f"calibrate: {' and '.join(missing)} required (e.g. --out cal.json --motion T5 T6)")
+        if args.auto and args.scheduler:
+            parser.error("calibrate: --scheduler applies to labelled tests (the reduction), not to --auto")
     try:
         return args.handler(args)
     except BrokenPipeError:  # the reader of our output went away (e.g. `imu-calib report cal.json | head`)

@@ -13,6 +13,7 @@ gives the same result wherever its kernel was started.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,7 @@ from analysis import paths
 from analysis.layout import Study, load_study
 from analysis.study.cache import cached_reduce_study
 from analysis.study.objectives import StudyCalibrations, calibrate_study, correlation_table
+from analysis.study.parallel import reduce_study_parallel
 from analysis.study.reduce import ReducedStudy, reduce_study
 
 #: The box experiment's extraction: every IMU on the box calibrated from B1 (around one edge).
@@ -56,7 +58,7 @@ class Prepared:
 
 
 def prepare(study_dir: str | Path, *, extraction: Mapping[tuple[str, str], Iterable[str]] | None = None,
-            progress: bool = False, cache: bool = False) -> Prepared:
+            progress: bool = False, cache: bool = False, scheduler=None) -> Prepared:
     """Load and validate a study (lazily), reduce every recording, set up the calibrations.
 
     Parameters
@@ -75,6 +77,10 @@ def prepare(study_dir: str | Path, *, extraction: Mapping[tuple[str, str], Itera
         holds: the metadata are checked here on every call, a hit stands for recordings that
         passed their checks).  The notebooks pass :func:`analysis.study.cache.cache_enabled`
         (on unless ``IMU_CALIB_CACHE=0``).
+    scheduler : None, str or distributed.Client
+        ``None``: reduce in this process; else reduce on Dask workers
+        (:func:`analysis.study.parallel.reduce_study_parallel`: ``"local"`` for a new local
+        cluster, a scheduler's address, or a client), with the identical result.
 
     Returns
     -------
@@ -87,7 +93,11 @@ def prepare(study_dir: str | Path, *, extraction: Mapping[tuple[str, str], Itera
         The study or one of its recordings is invalid, or cannot be calibrated.
     """
     study = load_study(resolve(study_dir), load_recordings=False)
-    reduced = (cached_reduce_study if cache else reduce_study)(study, progress=progress)
+    reduce = reduce_study if scheduler is None else functools.partial(reduce_study_parallel, scheduler=scheduler)
+    if cache:
+        reduced = cached_reduce_study(study, progress=progress, reduce=reduce)
+    else:
+        reduced = reduce(study, progress=progress)
     return Prepared(study, reduced, calibrate_study(study, reduced, extraction=extraction))
 
 
