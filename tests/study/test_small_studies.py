@@ -114,7 +114,8 @@ def ran(request, tmp_path_factory):
     out = root / "out"
     parameters = parameters_for(study, out)
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(notebook_setup, "prepare", lambda study_dir: prepared)  # prepared once, as every setup would
+        # prepared once, as every setup would (whatever it passes besides the folder: the cache switch)
+        patch.setattr(notebook_setup, "prepare", lambda study_dir, **options: prepared)
         runs = {name: run_notebook(name, parameters, skip=STUDY_FREE_CELLS.get(name, ())) for name in NOTEBOOKS}
     return spec, out, runs
 
