@@ -265,6 +265,48 @@ def _fit(formula: str, data: pd.DataFrame, vc: dict) -> tuple:
     return best[1], scale, best[2]
 
 
+#: Significant digits of every statistic of a mixed-model fit.  The optimisers stop where the REML
+#: likelihood is flat to ~1e-11, so the fitted variances (and all that follows from them) are known to
+#: about 1e-4 relative: the same fit on two CPUs (OpenBLAS's Intel and AMD kernels) gave SE 0.008491 and
+#: 0.008492, p 0.188120 and 0.188127, chi2 3747.4922 and 3747.4929 on the default study.
+MIXED_MODEL_SIGNIFICANT_DIGITS = 3
+#: A standard deviation of a random effect below this share of the residual's is on the boundary (zero):
+#: what the optimiser leaves there (3e-6 or 4e-6 against a residual 0.17 on the two CPUs above) is noise.
+BOUNDARY_SD_RATIO = 1e-3
+
+
+def reported(values, digits: int = MIXED_MODEL_SIGNIFICANT_DIGITS):
+    """``values`` to ``digits`` significant digits (a float, or an array / Series, NaN kept).
+
+    Parameters
+    ----------
+    values : float or array-like
+        The statistics.
+    digits : int
+        Significant digits kept.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The rounded values (a float for a float).
+    """
+    array = np.asarray(values, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        magnitude = np.where(np.isfinite(array) & (array != 0), np.floor(np.log10(np.abs(array))), 0.0)
+    scale = 10.0 ** (digits - 1 - magnitude)
+    out = np.where(np.isfinite(array), np.round(array * scale) / scale, array)
+    return float(out) if out.ndim == 0 else out
+
+
+def _boundary_sd(sd: float, residual_sd: float, digits: int | None) -> float:
+    """``sd``, or 0 when it is below :data:`BOUNDARY_SD_RATIO` of ``residual_sd`` (only when reporting)."""
+    return 0.0 if digits is not None and sd < BOUNDARY_SD_RATIO * residual_sd else sd
+
+
+def _reporter(digits: int | None):
+    return (lambda values: values) if digits is None else (lambda values: reported(values, digits))
+
+
 #: The optimisers tried for every mixed model; the converged fit of highest REML likelihood is kept
 #: (each alone stops short of the optimum on some of the study's comparisons).
 _OPTIMISERS = ("bfgs", "lbfgs", "powell", "nm")
@@ -291,7 +333,8 @@ def _intercept_se(data: pd.DataFrame, columns_of: dict[str, str], fit) -> float:
 
 
 def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition: str, value: str,
-                       first: str, second: str, subject: str = "subject_id", nested: Sequence = ()) -> dict:
+                       first: str, second: str, subject: str = "subject_id", nested: Sequence = (),
+                       significant_digits: int | None = MIXED_MODEL_SIGNIFICANT_DIGITS) -> dict:
     """Effect of ``condition`` (first - second) on ``value`` in the mixed model of this module.
 
     Parameters
@@ -310,6 +353,11 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
         Variance components within the subject, nested or crossed: each a column or a tuple
         of columns of ``pair_on`` (e.g. ``"side"``, ``("side", "tex")``,
         ``("side", "tap", "repetition")``).
+
+    significant_digits
+        Significant digits of the reported statistics (:data:`MIXED_MODEL_SIGNIFICANT_DIGITS`,
+        the precision the optimiser determines; random-effect SDs below :data:`BOUNDARY_SD_RATIO`
+        of the residual's reported as 0); ``None``: every digit of the fit, nothing set to 0.
 
     Returns
     -------
@@ -371,10 +419,14 @@ def mixed_model_effect(frame: pd.DataFrame, *, pair_on: Sequence[str], condition
     t = effect / se if se > 0 else np.nan
     p = float(2.0 * sps.t.sf(abs(t), df)) if np.isfinite(t) else np.nan
     half = float(sps.t.ppf(1.0 - ALPHA / 2.0, df)) * se
-    result.update(effect=effect, se=se, df=float(df), ci_low=effect - half, ci_high=effect + half, t=float(t),
-                  p_value=p, label=significance_label(p),
-                  sd_subject=scale * float(np.sqrt(max(fit.cov_re.iloc[0, 0], 0.0))),
-                  sd_residual=scale * float(np.sqrt(fit.scale)), converged=bool(fit.converged), warnings=messages)
+    sd_residual = scale * float(np.sqrt(fit.scale))
+    sd_subject = _boundary_sd(scale * float(np.sqrt(max(fit.cov_re.iloc[0, 0], 0.0))), sd_residual, significant_digits)
+    report = _reporter(significant_digits)
+    result.update({name: report(number) for name, number in (
+        ("effect", effect), ("se", se), ("ci_low", effect - half), ("ci_high", effect + half), ("t", float(t)),
+        ("p_value", p), ("sd_subject", sd_subject), ("sd_residual", sd_residual))})
+    # the label from the unrounded p value (MIXED_MODEL_SIGNIFICANT_DIGITS is for what is reported)
+    result.update(df=float(df), label=significance_label(p), converged=bool(fit.converged), warnings=messages)
     if not np.isfinite(p):
         result.update(label=NOT_COMPUTABLE, reason="the fit gives the effect no standard error (se = 0)")
     return result
@@ -416,7 +468,8 @@ def mixed_model_terms_reason(frame: pd.DataFrame, fixed_formula: str, *, value: 
 
 
 def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, subject: str = "subject_id",
-                      nested: Sequence = ()) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+                      nested: Sequence = (), significant_digits: int | None = MIXED_MODEL_SIGNIFICANT_DIGITS
+                      ) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """Wald test of every fixed term of a mixed model, in place of an OLS ANOVA.
 
     ``value ~ fixed_formula``, grouped by ``subject`` (random intercept), with a variance
@@ -437,6 +490,11 @@ def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, su
     nested
         Variance components within the subject: each a column or a tuple of columns
         (e.g. ``("segment", "side")``: the site; ``("tap", "repetition")``: the recording).
+
+    significant_digits
+        Significant digits of the reported statistics (:data:`MIXED_MODEL_SIGNIFICANT_DIGITS`,
+        the precision the optimiser determines; random-effect SDs below :data:`BOUNDARY_SD_RATIO`
+        of the residual's reported as 0); ``None``: every digit of the fit, nothing set to 0.
 
     Returns
     -------
@@ -479,20 +537,25 @@ def mixed_model_terms(frame: pd.DataFrame, fixed_formula: str, *, value: str, su
         warnings.simplefilter("ignore")
         wald = fit.wald_test_terms(scalar=True)
     table = wald.table.reset_index().rename(columns={"index": "term"})
-    table = pd.DataFrame({"term": table["term"], "chi2": table["statistic"].astype(float),
-                          "df": table["df_constraint"].astype(int), "p_value": table["pvalue"].astype(float)})
+    report = _reporter(significant_digits)
+    table = pd.DataFrame({"term": table["term"], "chi2": report(table["statistic"].to_numpy(float)),
+                          "df": table["df_constraint"].astype(int), "p_value": report(table["pvalue"].to_numpy(float))})
     table = table[table["term"] != "Intercept"].reset_index(drop=True)
     names = [n for n in fit.fe_params.index if n != "Intercept"]
     z = float(sps.norm.ppf(1.0 - ALPHA / 2.0))
     estimate, bse = scale * fit.fe_params[names], scale * fit.bse_fe[names]
-    coefficients = pd.DataFrame({"coefficient": names, "estimate": estimate.to_numpy(), "se": bse.to_numpy(),
-                                 "ci_low": (estimate - z * bse).to_numpy(), "ci_high": (estimate + z * bse).to_numpy(),
-                                 "p_value": fit.pvalues[names].to_numpy()})
-    variance = scale**2
+    coefficients = pd.DataFrame({"coefficient": names, "estimate": report(estimate.to_numpy()),
+                                 "se": report(bse.to_numpy()), "ci_low": report((estimate - z * bse).to_numpy()),
+                                 "ci_high": report((estimate + z * bse).to_numpy()),
+                                 "p_value": report(fit.pvalues[names].to_numpy())})
+    variance, residual = scale**2, scale**2 * float(fit.scale)
     components = {"subject (variance)": variance * float(fit.cov_re.iloc[0, 0]),
-                  **{f"{name} (variance)": variance * float(v) for name, v in zip(fit.model.exog_vc.names, fit.vcomp)},
-                  "residual (variance)": variance * float(fit.scale)}
-    components = pd.DataFrame({"coefficient": list(components), "estimate": list(components.values())})
+                  **{f"{name} (variance)": variance * float(v) for name, v in zip(fit.model.exog_vc.names, fit.vcomp)}}
+    components = {name: _boundary_sd(np.sqrt(max(v, 0.0)), np.sqrt(residual), significant_digits) ** 2
+                  if significant_digits is not None else v for name, v in components.items()}
+    components["residual (variance)"] = residual
+    components = pd.DataFrame({"coefficient": list(components),
+                               "estimate": report(np.array(list(components.values()), dtype=float))})
     return table, pd.concat([coefficients, components], ignore_index=True), messages
 
 

@@ -10,13 +10,16 @@ from scipy import stats as sps
 from analysis.errors import InputError
 from analysis.study.objectives import set_comparison, set_comparison_models
 from analysis.study.stats import (
+    BOUNDARY_SD_RATIO,
     NOT_COMPUTABLE,
+    _boundary_sd,
     conclusions_differ,
     mixed_model_effect,
     mixed_model_reason,
     mixed_model_terms,
     mixed_model_terms_reason,
     paired_t_test,
+    reported,
     t_test_reason,
 )
 from analysis.study.tables import notes, table01_subjects, table_by_segment, table_models, table_sets
@@ -56,7 +59,7 @@ def test_paired_t_test_averages_rows_equal_on_pair_on_and_drops_unpaired():
 def test_mixed_model_with_one_unit_per_subject_is_the_paired_t_test():
     """The sleep data as a random-intercept model (lme4: group effect 1.58, SE 0.389, t 4.06)."""
     result = mixed_model_effect(SLEEP, pair_on=["subject_id"], condition="drug", value="extra", first="A",
-                                second="B")
+                                second="B", significant_digits=None)
     d = np.subtract(DRUG_A, DRUG_B)
     assert result["n_subjects"] == 10 and result["df"] == 9
     assert result["effect"] == pytest.approx(-1.58, abs=1e-9)
@@ -87,7 +90,7 @@ def test_balanced_mixed_model_effect_is_the_mean_of_subject_differences():
     """Balanced random-intercept model of the differences: effect = mean, SE = SD / sqrt(n)."""
     frame = _balanced()
     result = mixed_model_effect(frame, pair_on=["subject_id", "side", "unit"], condition="set", value="y",
-                                first="frontal", second="lateral")
+                                first="frontal", second="lateral", significant_digits=None)
     means = frame.pivot_table(index="subject_id", columns="set", values="y")
     d = means["frontal"] - means["lateral"]
     assert result["n_subjects"] == 6 and result["n_units"] == 60 and result["df"] == 5
@@ -198,7 +201,8 @@ def test_set_comparison_models_and_where_the_conclusions_differ():
     table = set_comparison_models(frame, value="y", pair_on=["subject_id", "side", "unit"], nested=["side"])
     assert list(table["segment"]) == ["head", "waist"]
     for row in table.itertuples(index=False):
-        assert row.t_effect == pytest.approx(row.mixed_effect, rel=1e-6)  # balanced: the same point estimate
+        # balanced: the same point estimate (the mixed model's reported to MIXED_MODEL_SIGNIFICANT_DIGITS)
+        assert row.mixed_effect == pytest.approx(reported(row.t_effect), rel=1e-9)
         assert row.mixed_ci_high - row.mixed_ci_low > row.t_ci_high - row.t_ci_low  # wider: 6 subjects, not 60
     differ = conclusions_differ(table)
     expected = (table["t_p_value"] < 0.05) != (table["mixed_p_value"] < 0.05)
@@ -298,3 +302,24 @@ def test_table01_of_one_subject_says_why_it_has_no_sd():
     assert layout["SD"].isna().all() and notes(layout) == ["SD: needs at least 2 subjects; this study has 1"]
     _, layout = table01_subjects(pd.concat([subjects, subjects.assign(subject_id="S2")]))
     assert notes(layout) == []
+
+
+def test_reported_keeps_significant_digits():
+    assert reported(0.008491) == 0.00849 and reported(0.0084915) == 0.00849
+    assert reported(3747.4929) == 3750.0 and reported(-0.188127) == -0.188
+    assert reported(0.0) == 0.0 and np.isnan(reported(np.nan))
+    np.testing.assert_array_equal(reported([51506.4489, 1e-9, np.inf], digits=2), [52000.0, 1e-9, np.inf])
+
+
+def test_a_random_effect_on_the_boundary_is_reported_as_zero():
+    assert _boundary_sd(3e-6, 0.17, 3) == 0.0 and _boundary_sd(3e-6, 0.17, None) == 3e-6
+    assert _boundary_sd(0.01, 0.17, 3) == 0.01
+    frame = _balanced(sd_subject=0.0)
+    options = dict(pair_on=["subject_id", "side", "unit"], condition="set", value="y", first="frontal",
+                   second="lateral", nested=["side"])
+    every_digit = mixed_model_effect(frame, significant_digits=None, **options)
+    shown = mixed_model_effect(frame, **options)
+    on_boundary = every_digit["sd_subject"] < BOUNDARY_SD_RATIO * every_digit["sd_residual"]
+    assert shown["sd_subject"] == (0.0 if on_boundary else reported(every_digit["sd_subject"]))
+    assert shown["se"] == reported(every_digit["se"]) and shown["p_value"] == reported(every_digit["p_value"])
+    assert shown["label"] == every_digit["label"]
