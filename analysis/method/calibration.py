@@ -377,12 +377,12 @@ def reduce_repetition(
     sampling_rate_hz: float | None = None,
     min_samples: int = 1,
     max_directions: int = MAX_DIRECTIONS_PER_REPETITION,
-    compact: bool = True,
+    compact: bool | str = "directions",
 ) -> MotionMoments:
     """Reduce the (already trimmed) samples of one repetition to :class:`MotionMoments`.
 
-    The state is of constant size (see the module notes): with a rotation path, only its rows of
-    :func:`_hull_points` and no accelerometer direction; without, the directions.
+    With a rotation path, no accelerometer direction is kept (the range is judged from the path);
+    with ``compact="hull"`` only the path's rows of :func:`_hull_points` (see the module notes).
 
     Parameters
     ----------
@@ -398,14 +398,20 @@ def reduce_repetition(
     max_directions
         Most block averages (directions, rows of the rotation path) for the range-of-motion figure.
     compact
-        ``False`` keeps every block average of the rotation path and the directions beside it
-        (the state before issue 13: the same figures, about four times the memory).
+        ``"directions"`` (default): no direction beside a rotation path (half the state of
+        before, no cost); ``"hull"`` (or ``True``): also only the path's convex-hull rows (a
+        quarter of the path, the same ranges to the bit, but qhull makes the reduction about
+        3x slower: 0.61 s against 1.99 s on the default study, AMD EPYC, 2026-12-22);
+        ``"none"`` (or ``False``): every block average and direction, as before issue 13.
 
     Returns
     -------
     MotionMoments
         The repetition's moments.
     """
+    mode = {True: "hull", False: "none"}.get(compact, compact) if isinstance(compact, bool) else compact
+    if mode not in ("directions", "hull", "none"):
+        raise CalibrationError(f"compact must be 'directions', 'hull', 'none' or a bool, got {compact!r}")
     acc = checks.vectors(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
     gyr_moment = None
     gyr_third = None
@@ -418,11 +424,11 @@ def reduce_repetition(
             if not sampling_rate_hz > 0:
                 raise CalibrationError(f"sampling_rate_hz must be positive, got {sampling_rate_hz}")
             path = _block_means(np.cumsum(gyr, axis=0) / sampling_rate_hz, max_directions)
-            paths = (_hull_points(path) if compact else path,)
+            paths = (_hull_points(path) if mode == "hull" else path,)
     return MotionMoments(
         acc_second_moment=acc.T @ acc,
         n_samples=acc.shape[0],
-        directions=_NO_DIRECTIONS if paths and compact else _block_directions(acc, max_directions),
+        directions=_NO_DIRECTIONS if paths and mode != "none" else _block_directions(acc, max_directions),
         gyr_second_moment=gyr_moment,
         rotation_paths=paths,
         acc_sum=acc.sum(axis=0),

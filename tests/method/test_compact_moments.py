@@ -62,7 +62,7 @@ def swing(rng, n=300, amplitude_deg=35.0, noise=0.02, mounting=None):
 def both_states(rng, count=5, **kwargs):
     """The compact moments and the moments as before (``compact=False``) of ``count`` repetitions."""
     data = [swing(rng, **kwargs) for _ in range(count)]
-    compact = [reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ) for acc, gyr in data]
+    compact = [reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ, compact="hull") for acc, gyr in data]
     full = [reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ, compact=False) for acc, gyr in data]
     return compact, full
 
@@ -118,7 +118,7 @@ def test_a_flat_path_through_reduce_repetition_gives_the_same_range():
     acc, _ = swing(rng)
     rate = np.radians(40.0) * np.cos(np.linspace(0.0, 2.0 * np.pi, 300))
     hinge = np.column_stack([np.zeros(300), rate, np.zeros(300)])  # exactly one axis: a collinear path
-    compact = reduce_repetition(acc, hinge, sampling_rate_hz=RATE_HZ)
+    compact = reduce_repetition(acc, hinge, sampling_rate_hz=RATE_HZ, compact="hull")
     full = reduce_repetition(acc, hinge, sampling_rate_hz=RATE_HZ, compact=False)
     np.testing.assert_array_equal(compact.rotation_paths[0], full.rotation_paths[0])
     assert compact.directions.shape == (0, 3)
@@ -253,6 +253,7 @@ def test_default_study_ranges_are_those_of_the_whole_paths(monkeypatch):
     subject = study.subjects["subject_id"].iloc[0]
     rows = study.recordings[study.recordings["subject_id"] == subject]
     recordings = [study.load_recording(row.subject_id, row.test, row.repetition) for row in rows.itertuples()]
+    monkeypatch.setattr(reduce_module, "reduce_repetition", partial(reduce_repetition, compact="hull"))
     compact = reduce_module.ReducedStudy.concat(reduce_module.reduce_recording(r, study.sensors) for r in recordings)
     monkeypatch.setattr(reduce_module, "reduce_repetition", partial(reduce_repetition, compact=False))
     full = reduce_module.ReducedStudy.concat(reduce_module.reduce_recording(r, study.sensors) for r in recordings)
@@ -280,3 +281,16 @@ def test_default_study_ranges_are_those_of_the_whole_paths(monkeypatch):
                 assert a.quality() == b.quality(), (subject_id, sensor_id, test, subset)
                 compared += 1
     assert compared > 500
+
+
+def test_the_default_state_drops_only_the_directions_beside_a_path():
+    rng = np.random.default_rng(7)
+    acc, gyr = rng.normal(size=(400, 3)), rng.normal(size=(400, 3))
+    default = reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ)
+    full = reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ, compact="none")
+    hull = reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ, compact=True)
+    assert default.directions.shape == (0, 3) and full.directions.shape[0] > 0
+    np.testing.assert_array_equal(default.rotation_paths[0], full.rotation_paths[0])  # every block kept
+    assert len(hull.rotation_paths[0]) < len(full.rotation_paths[0])
+    with pytest.raises(CalibrationError, match="compact must be"):
+        reduce_repetition(acc, gyr, sampling_rate_hz=RATE_HZ, compact="smallest")
