@@ -64,6 +64,7 @@ from analysis.protocol import STATIC_TEST
 from analysis.study.naive import naive_angle_tables
 from analysis.study.objectives import calibrate_study, convergence_table, cross_test_table
 from analysis.study.reduce import ReducedStudy, reduce_recording, segmentation_plan
+from analysis.study.stream import stream_angle_tables
 
 #: The columns of ``figures/benchmark.csv``, in order.
 COLUMNS = ("kind", "name", "subjects", "recordings", "sensor_samples", "seconds", "x_io_floor", "peak_rss_mb",
@@ -216,8 +217,9 @@ def cohort_worker(study_dir: Path) -> dict:
     """Load, reduce and analyse one study in this process; its times and peak memory.
 
     Run in a fresh process per cohort (``--cohort-worker DIR``), so that the peak resident
-    memory is this study's (imports included).  Recordings are streamed: each is read,
-    reduced and dropped.
+    memory is this study's (imports included).  The cohort is streamed subject by subject
+    (:func:`analysis.study.stream.stream_angle_tables`): a subject's recordings are read and
+    reduced, its Objectives 3-5 tables written to a temporary Parquet file, and the subject dropped.
 
     Parameters
     ----------
@@ -231,21 +233,12 @@ def cohort_worker(study_dir: Path) -> dict:
         ``peak_rss_mb`` (:func:`peak_rss_mb`).
     """
     study = load_study(study_dir, load_recordings=False)
-    t_load = t_reduce = 0.0
-    parts, plan = [], segmentation_plan(study.sensors)
-    for row in study.recordings.itertuples(index=False):
-        start = time.perf_counter()
-        recording = study.load_recording(row.subject_id, row.test, row.repetition)
-        middle = time.perf_counter()
-        parts.append(reduce_recording(recording, study.sensors, plan=plan))
-        t_load, t_reduce = t_load + middle - start, t_reduce + time.perf_counter() - middle
-        del recording
-    start = time.perf_counter()
-    _project_tables(study, ReducedStudy.concat(parts))
-    t_compare = time.perf_counter() - start
-    return {"load_seconds": t_load, "reduce_seconds": t_reduce, "compare_seconds": t_compare,
-            "recordings": len(study.recordings), "subjects": len(study.subjects),
-            "peak_rss_mb": peak_rss_mb()}
+    seconds: dict = {}
+    with tempfile.TemporaryDirectory(prefix="bench-tables-") as folder:
+        stream_angle_tables(study, Path(folder) / "tables", seconds=seconds)
+    return {"load_seconds": seconds.get("load", 0.0), "reduce_seconds": seconds.get("reduce", 0.0),
+            "compare_seconds": seconds.get("compare", 0.0), "recordings": len(study.recordings),
+            "subjects": len(study.subjects), "peak_rss_mb": peak_rss_mb()}
 
 
 def peak_rss_mb() -> float:
