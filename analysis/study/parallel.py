@@ -46,7 +46,7 @@ import numpy as np
 from analysis.errors import AnalysisError
 from analysis.layout import Study
 from analysis.protocol import STATIC_TEST
-from analysis.study.reduce import ReducedStudy, SegmentationSettings, _require_segmentable, reduce_study
+from analysis.study.reduce import ReducedStudy, SegmentationSettings, recordings_to_reduce, reduce_study
 
 __all__ = ["LOCAL", "connect", "map_over_workers", "reduce_study_parallel"]
 
@@ -148,14 +148,6 @@ def map_over_workers(function: Callable, items: Iterable, *, scheduler: Any = No
     return results
 
 
-def _selected(study: Study, tests: Iterable[str] | None, static_test: str):
-    """The rows of ``recordings.csv`` that ``reduce_study(study, tests=tests)`` reduces, checked as it checks them."""
-    keys = study.recordings
-    if tests is not None:
-        keys = keys[keys["test"].isin(set(tests) | {static_test})]
-    return keys
-
-
 #: Tasks per worker thread: small enough parts to balance the load, few enough that what each task
 #: sets up once (the study's validated sensors, :meth:`Study.load_recording`) stays small.
 TASKS_PER_WORKER = 4
@@ -208,8 +200,7 @@ def reduce_study_parallel(study: Study, *, scheduler: Any = None, n_workers: int
     StudyError, CalibrationError
         As the serial reduction: the first failing recording's, with the same message.
     """
-    keys = _selected(study, tests, static_test)
-    _require_segmentable(study, keys, settings, static_test)
+    keys = recordings_to_reduce(study, tests=tests, settings=settings, static_test=static_test)
     positions = [study.recordings.index.get_loc(label) for label in keys.index]
     if not positions:
         return ReducedStudy.concat([])

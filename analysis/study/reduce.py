@@ -447,11 +447,7 @@ def reduce_study(
     progress
         Show a progress bar (tqdm).
     """
-    keys = study.recordings
-    if tests is not None:
-        wanted = set(tests) | {static_test}
-        keys = keys[keys["test"].isin(wanted)]
-    _require_segmentable(study, keys, settings, static_test)
+    keys = recordings_to_reduce(study, tests=tests, settings=settings, static_test=static_test)
     plan = segmentation_plan(study.sensors, settings)
     iterator = keys.itertuples(index=False)
     if progress:
@@ -468,6 +464,39 @@ def reduce_study(
         )
         for row in iterator
     )
+
+
+def recordings_to_reduce(study: Study, *, tests: Iterable[str] | None = None,
+                         settings: SegmentationSettings = SegmentationSettings(),
+                         static_test: str = STATIC_TEST) -> pd.DataFrame:
+    """The rows of ``recordings.csv`` that :func:`reduce_study` reduces, checked as it checks them.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    tests : iterable of str, optional
+        Motion tests to keep (the static test is always kept); all by default.
+    settings : SegmentationSettings
+        The segmentation whose rules every kept motion test needs.
+    static_test : str
+        Name of the quiet-stance test.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows, with their index in ``study.recordings``.
+
+    Raises
+    ------
+    StudyError
+        A kept test has no segmentation rule (naming ``recordings.csv`` and its rows).
+    """
+    keys = study.recordings
+    if tests is not None:
+        keys = keys[keys["test"].isin(set(tests) | {static_test})]
+    _require_segmentable(study, keys, settings, static_test)
+    return keys
 
 
 def _require_segmentable(study: Study, keys: pd.DataFrame, settings: SegmentationSettings, static_test: str) -> None:
