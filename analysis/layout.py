@@ -423,6 +423,17 @@ class Study:
         row = self._sensor_row(sensor_id)
         return parse_axis(row["right_axis"])
 
+    def right_axis_vectors(self) -> dict[str, np.ndarray]:
+        """:meth:`right_axis_vector` of every sensor, in table order (one pass over the table).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``sensor_id -> `` signed unit vector in the sensor frame, shape (3,).
+        """
+        return {sensor_id: parse_axis(axis)
+                for sensor_id, axis in zip(self.sensors["sensor_id"], self.sensors["right_axis"])}
+
     def sensors_of(
         self,
         segment: str | None = None,

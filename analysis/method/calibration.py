@@ -282,16 +282,11 @@ def _joined(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _block_means(samples: np.ndarray, max_blocks: int) -> np.ndarray:
-    n_blocks = min(max_blocks, samples.shape[0])
-    block = samples.shape[0] // n_blocks
-    return samples[: block * n_blocks].reshape(n_blocks, block, 3).mean(axis=1)
-
-
-def _block_directions(samples: np.ndarray, max_directions: int) -> np.ndarray:
-    means = _block_means(samples, max_directions)
-    norms = np.linalg.norm(means, axis=1)
-    keep = norms > 0
-    return means[keep] / norms[keep, None]
+    """Means of at most ``max_blocks`` equal consecutive blocks of samples, (..., M, 3) -> (..., K, 3)."""
+    n_blocks = min(max_blocks, samples.shape[-2])
+    block = samples.shape[-2] // n_blocks
+    lead = samples.shape[:-2]
+    return samples[..., : block * n_blocks, :].reshape(*lead, n_blocks, block, 3).mean(axis=-2)
 
 
 def _hull_points(path: np.ndarray) -> np.ndarray:
@@ -348,26 +343,21 @@ _PAIRS = np.array([[0, 0], [0, 1], [0, 2], [1, 1], [1, 2], [2, 2]])
 _PAIR_POSITION = {(int(i), int(j)): number for number, (i, j) in enumerate(_PAIRS)}
 _THIRD_ENTRIES = np.array([3 * _PAIR_POSITION[min(i, j), max(i, j)] + k
                            for i in range(3) for j in range(3) for k in range(3)])
-#: Samples summed per step of :func:`_third_moment` (bounds its temporary arrays to a few MB).
-_THIRD_CHUNK = 16384
 
 
 def _third_moment(samples: np.ndarray) -> np.ndarray:
-    """``sum(w ⊗ w ⊗ w)`` of (M, 3) samples, bit for bit ``numpy.einsum("ni,nj,nk->ijk", w, w, w)``.
+    """``sum(w ⊗ w ⊗ w)`` of (..., M, 3) samples: ``numpy.einsum("ni,nj,nk->ijk", w, w, w)`` of each.
 
-    The same products ``(w_i w_j) w_k``, summed in sample order as ``einsum`` sums them (a running
-    sum: ``numpy.add.accumulate``), but only the 18 distinct ones, in contiguous rows.
+    Only the 18 distinct sums ``sum((w_i w_j) w_k)`` (``i <= j``) are formed, as one matrix
+    product of the six pair products with the samples per sensor (a stack of sensors at once); the
+    sums agree with ``einsum``'s to rounding (a few units in the last place relative to
+    ``sum(|w|^3)``, ``tests/method/test_compact_moments.py``), not bit for bit: BLAS sums in
+    another order.
     """
-    columns = np.ascontiguousarray(samples.T)
-    total = np.zeros(18)
-    for start in range(0, columns.shape[1], _THIRD_CHUNK):  # chunks of samples, carrying the running sum
-        part = columns[:, start:start + _THIRD_CHUNK]
-        pairs = part[_PAIRS[:, 0]] * part[_PAIRS[:, 1]]
-        products = (pairs[:, None, :] * part[None, :, :]).reshape(18, -1)
-        if start:
-            products = np.concatenate([total[:, None], products], axis=1)
-        total = np.add.accumulate(products, axis=1)[:, -1]
-    return total[_THIRD_ENTRIES].reshape(3, 3, 3)
+    lead = samples.shape[:-2]
+    pairs = samples[..., _PAIRS[:, 0]] * samples[..., _PAIRS[:, 1]]  # (..., M, 6)
+    sums = np.swapaxes(pairs, -1, -2) @ samples  # (..., 6, 3): row = pair, column = k
+    return sums.reshape(*lead, 18)[..., _THIRD_ENTRIES].reshape(*lead, 3, 3, 3)
 
 
 def reduce_repetition(
@@ -409,31 +399,107 @@ def reduce_repetition(
     MotionMoments
         The repetition's moments.
     """
+    mode = _compact_mode(compact)
+    acc = checks.vectors(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
+    gyr = None
+    if motion_gyr is not None:
+        gyr = checks.vectors(motion_gyr, "motion_gyr", min_samples=1, error=CalibrationError)
+    return _reduce_stack(acc[None], None if gyr is None else gyr[None], sampling_rate_hz, max_directions, mode)[0]
+
+
+def _compact_mode(compact: bool | str) -> str:
     mode = {True: "hull", False: "none"}.get(compact, compact) if isinstance(compact, bool) else compact
     if mode not in ("directions", "hull", "none"):
         raise CalibrationError(f"compact must be 'directions', 'hull', 'none' or a bool, got {compact!r}")
-    acc = checks.vectors(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
-    gyr_moment = None
-    gyr_third = None
-    paths: tuple = ()
-    if motion_gyr is not None:
-        gyr = checks.vectors(motion_gyr, "motion_gyr", min_samples=1, error=CalibrationError)
-        gyr_moment = gyr.T @ gyr
-        gyr_third = _third_moment(gyr)
+    return mode
+
+
+def reduce_repetitions(
+    motion_acc,
+    motion_gyr=None,
+    *,
+    sampling_rate_hz: float | None = None,
+    min_samples: int = 1,
+    max_directions: int = MAX_DIRECTIONS_PER_REPETITION,
+    compact: bool | str = "directions",
+) -> list[MotionMoments]:
+    """:func:`reduce_repetition` of several sensors with the same samples (one activity mask), at once.
+
+    Each sensor's moments are those of :func:`reduce_repetition` on its own samples to the last
+    bit (the same sums in the same order, on a stack: ``tests/method/test_reduce_stack.py``); the
+    cost is a few array operations for the whole stack instead of per sensor.
+
+    Parameters
+    ----------
+    motion_acc
+        (S, M, 3) specific force of S sensors, each in its own sensor frame, m/s^2.
+    motion_gyr
+        Optional (S, M', 3) angular velocity of the same sensors, rad/s.
+    sampling_rate_hz, min_samples, max_directions, compact
+        As :func:`reduce_repetition`.
+
+    Returns
+    -------
+    list of MotionMoments
+        One per sensor, in stack order.
+
+    Raises
+    ------
+    CalibrationError
+        A stack of the wrong shape, or a sensor with too few or non-finite samples (the message
+        names its position, ``motion_acc[s]``).
+    """
+    mode = _compact_mode(compact)
+    acc = _checked_stack(motion_acc, "motion_acc", max(min_samples, 1))
+    gyr = None if motion_gyr is None else _checked_stack(motion_gyr, "motion_gyr", 1)
+    if gyr is not None and gyr.shape[0] != acc.shape[0]:
+        raise CalibrationError(f"motion_gyr: {gyr.shape[0]} sensors, motion_acc has {acc.shape[0]}")
+    return _reduce_stack(acc, gyr, sampling_rate_hz, max_directions, mode)
+
+
+def _checked_stack(data, name: str, min_samples: int) -> np.ndarray:
+    """A finite float (S, M, 3) stack with ``M >= min_samples``; a bad sensor named by its position."""
+    array = np.asarray(data, dtype=float)
+    if array.ndim != 3 or array.shape[2] != 3:
+        raise CalibrationError(f"{name}: expected an (S, M, 3) array, got shape {array.shape}")
+    if array.shape[1] < min_samples or not np.isfinite(array).all():
+        for number, sensor in enumerate(array):  # the first bad sensor's message
+            checks.vectors(sensor, f"{name}[{number}]", min_samples=min_samples, error=CalibrationError)
+    return array
+
+
+def _reduce_stack(acc: np.ndarray, gyr: np.ndarray | None, sampling_rate_hz: float | None, max_directions: int,
+                  mode: str) -> list[MotionMoments]:
+    """The moments of checked (S, M, 3) (and (S, M', 3)) stacks, one :class:`MotionMoments` per sensor."""
+    n_sensors = acc.shape[0]
+    gyr_moments = gyr_thirds = None
+    paths: list[tuple] = [()] * n_sensors
+    if gyr is not None:
+        gyr_moments = np.swapaxes(gyr, 1, 2) @ gyr
+        gyr_thirds = _third_moment(gyr)
         if sampling_rate_hz is not None:
             if not sampling_rate_hz > 0:
                 raise CalibrationError(f"sampling_rate_hz must be positive, got {sampling_rate_hz}")
-            path = _block_means(np.cumsum(gyr, axis=0) / sampling_rate_hz, max_directions)
-            paths = (_hull_points(path) if mode == "hull" else path,)
-    return MotionMoments(
-        acc_second_moment=acc.T @ acc,
-        n_samples=acc.shape[0],
-        directions=_NO_DIRECTIONS if paths and mode != "none" else _block_directions(acc, max_directions),
-        gyr_second_moment=gyr_moment,
-        rotation_paths=paths,
-        acc_sum=acc.sum(axis=0),
-        gyr_third_moment=gyr_third,
-    )
+            blocks = _block_means(np.cumsum(gyr, axis=1) / sampling_rate_hz, max_directions)
+            paths = [(_hull_points(path) if mode == "hull" else path,) for path in blocks]
+    acc_moments = np.swapaxes(acc, 1, 2) @ acc
+    acc_sums = acc.sum(axis=1)
+    with_paths = sampling_rate_hz is not None and gyr is not None
+    if with_paths and mode != "none":
+        directions = [_NO_DIRECTIONS] * n_sensors
+    else:
+        means = _block_means(acc, max_directions)
+        norms = np.linalg.norm(means, axis=2)
+        directions = [mean[norm > 0] / norm[norm > 0, None] for mean, norm in zip(means, norms)]
+    return [MotionMoments(
+        acc_second_moment=acc_moments[s],
+        n_samples=acc.shape[1],
+        directions=directions[s],
+        gyr_second_moment=None if gyr_moments is None else gyr_moments[s],
+        rotation_paths=paths[s],
+        acc_sum=acc_sums[s],
+        gyr_third_moment=None if gyr_thirds is None else gyr_thirds[s],
+    ) for s in range(n_sensors)]
 
 
 def combine(moments: Iterable[MotionMoments]) -> MotionMoments:

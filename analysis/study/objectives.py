@@ -120,9 +120,10 @@ def calibrate_study(study: Study, reduced: ReducedStudy, *,
     require_quiet_stance(study, reduced)
     result = StudyCalibrations(study=study, reduced=reduced, extraction=extraction)
     tests_present = set(study.recordings["test"])
-    right_axes = {sensor_id: study.right_axis_vector(sensor_id) for sensor_id in study.sensors["sensor_id"]}
+    right_axes = study.right_axis_vectors()
+    sensor_rows = list(study.sensors.itertuples(index=False))
     for subject in study.subjects["subject_id"]:
-        for row in study.sensors.itertuples(index=False):
+        for row in sensor_rows:
             vertical = reduced.verticals.get((subject, row.sensor_id))
             for test in extraction.get(_site(row), ()):
                 key = (subject, row.sensor_id, test)
@@ -497,12 +498,13 @@ def cross_test_table(calibrations: StudyCalibrations) -> pd.DataFrame:
     """
     study = calibrations.study
     sensor_meta = _sensor_meta(study)
+    sensor_rows = list(study.sensors.itertuples(index=False))
     wanted = [(subject, row.sensor_id, test) for subject in study.subjects["subject_id"]
-              for row in study.sensors.itertuples(index=False) for test in calibrations.extraction.get(_site(row), ())]
+              for row in sensor_rows for test in calibrations.extraction.get(_site(row), ())]
     matrices = _full_matrices(calibrations, wanted)
     rows, first, second = [], [], []
     for subject in study.subjects["subject_id"]:
-        for row in study.sensors.itertuples(index=False):
+        for row in sensor_rows:
             available = sorted(test for test in calibrations.extraction.get(_site(row), ())
                                if (subject, row.sensor_id, test) in matrices)
             for test_a, test_b in combinations(available, 2):

@@ -34,7 +34,7 @@ import pandas as pd
 from analysis import checks
 from analysis.errors import StudyError
 from analysis.layout import RECORDINGS_FILE, Recording, Study
-from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetition
+from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetitions
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
@@ -370,6 +370,11 @@ def _masks_in_table_order(recording: Recording, plan: SegmentationPlan) -> dict[
     return {sensor_id: by_sensor[sensor_id] for sensor_id, _segment, _side in plan.rows}
 
 
+def _stack(signals: Mapping[str, np.ndarray], sensor_ids: Iterable[str], active: np.ndarray) -> np.ndarray:
+    """The active samples of some sensors as one (S, M, 3) array (one copy)."""
+    return np.stack([signals[sensor_id].take(active, axis=0) for sensor_id in sensor_ids])
+
+
 def reduce_recording(
     recording: Recording,
     sensors: pd.DataFrame,
@@ -413,18 +418,21 @@ def reduce_recording(
 
     moments: dict[MomentsKey, MotionMoments] = {}
     fractions: dict[MomentsKey, float] = {}
-    kept: dict[int, tuple[np.ndarray, float]] = {}  # id(mask) -> (active samples, share): one per group
-    for sensor_id, mask in _masks_in_table_order(recording, _checked_plan(sensors, settings, plan)).items():
-        if id(mask) not in kept:
-            kept[id(mask)] = (np.flatnonzero(mask), float(mask.mean()))
-        active, share = kept[id(mask)]
-        key = (subject, sensor_id, recording.test, int(recording.repetition))
-        moments[key] = reduce_repetition(
-            recording.acc[sensor_id].take(active, axis=0),  # = [mask], a copy, faster
-            recording.gyr[sensor_id].take(active, axis=0),
-            sampling_rate_hz=recording.sampling_rate_hz,
-        )
-        fractions[key] = share
+    rate = recording.sampling_rate_hz
+    plan = _checked_plan(sensors, settings, plan)
+    for group, mask in _group_masks(recording, plan):
+        active = np.flatnonzero(mask)
+        ids = group.sensor_ids  # one mask: their samples reduced as one stack
+        stacked = reduce_repetitions(_stack(recording.acc, ids, active), _stack(recording.gyr, ids, active),
+                                     sampling_rate_hz=rate)
+        share = float(mask.mean())
+        for sensor_id, reduced in zip(ids, stacked):
+            key = (subject, sensor_id, recording.test, int(recording.repetition))
+            moments[key] = reduced
+            fractions[key] = share
+    keys = [(subject, sensor_id, recording.test, int(recording.repetition)) for sensor_id, _segment, _side in plan.rows]
+    moments = {key: moments[key] for key in keys}  # in table order
+    fractions = {key: fractions[key] for key in keys}
     return ReducedStudy(verticals={}, moments=moments, active_fraction=fractions)
 
 

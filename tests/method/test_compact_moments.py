@@ -17,7 +17,6 @@ from scipy.spatial.transform import Rotation
 
 from analysis import paths
 from analysis.frames import STANDARD_GRAVITY_M_S2 as G
-from analysis.method import calibration
 from analysis.method.calibration import (
     MAX_DIRECTIONS_PER_REPETITION,
     CalibrationError,
@@ -29,6 +28,7 @@ from analysis.method.calibration import (
     combine,
     fit_plane,
     reduce_repetition,
+    reduce_repetitions,
 )
 
 RATE_HZ = 100.0
@@ -230,14 +230,28 @@ def test_the_state_is_small():
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 300, 5000])
-def test_third_moment_is_einsums_to_the_last_bit(n, monkeypatch):
+def test_third_moment_is_einsums_to_rounding(n):
     rng = np.random.default_rng(n)
     gyr = rng.normal(scale=3.0, size=(n, 3))
     expected = np.einsum("ni,nj,nk->ijk", gyr, gyr, gyr)
-    np.testing.assert_array_equal(_third_moment(gyr), expected)
-    monkeypatch.setattr(calibration, "_THIRD_CHUNK", 3)  # the running sum carried across chunks
-    np.testing.assert_array_equal(_third_moment(gyr), expected)
-    np.testing.assert_array_equal(_third_moment(np.asfortranarray(gyr)), expected)
+    scale = float((np.abs(gyr) ** 3).sum())  # the sums' rounding is relative to the sum of magnitudes
+    for samples in (gyr, np.asfortranarray(gyr)):
+        np.testing.assert_allclose(_third_moment(samples), expected, rtol=0, atol=64 * np.finfo(float).eps * scale)
+    # symmetric in its three indices, as the tensor is (to rounding: (w_i w_j) w_k and (w_i w_k) w_j differ)
+    third = _third_moment(gyr)
+    for axes in ((1, 0, 2), (0, 2, 1), (2, 1, 0)):
+        np.testing.assert_allclose(third, third.transpose(axes), rtol=0, atol=64 * np.finfo(float).eps * scale)
+
+
+def test_third_moment_of_a_stack_is_each_sensors():
+    rng = np.random.default_rng(5)
+    stack = rng.normal(size=(4, 250, 3))
+    together = _third_moment(stack)
+    for sensor, expected in zip(stack, together):
+        np.testing.assert_array_equal(_third_moment(sensor), expected)
+    # a known answer: one sample (1, 2, 3) gives w_i w_j w_k
+    w = np.array([[1.0, 2.0, 3.0]])
+    np.testing.assert_array_equal(_third_moment(w), np.einsum("i,j,k->ijk", w[0], w[0], w[0]))
 
 
 # --- the default study ----------------------------------------------------------------
@@ -253,9 +267,9 @@ def test_default_study_ranges_are_those_of_the_whole_paths(monkeypatch):
     subject = study.subjects["subject_id"].iloc[0]
     rows = study.recordings[study.recordings["subject_id"] == subject]
     recordings = [study.load_recording(row.subject_id, row.test, row.repetition) for row in rows.itertuples()]
-    monkeypatch.setattr(reduce_module, "reduce_repetition", partial(reduce_repetition, compact="hull"))
+    monkeypatch.setattr(reduce_module, "reduce_repetitions", partial(reduce_repetitions, compact="hull"))
     compact = reduce_module.ReducedStudy.concat(reduce_module.reduce_recording(r, study.sensors) for r in recordings)
-    monkeypatch.setattr(reduce_module, "reduce_repetition", partial(reduce_repetition, compact=False))
+    monkeypatch.setattr(reduce_module, "reduce_repetitions", partial(reduce_repetitions, compact=False))
     full = reduce_module.ReducedStudy.concat(reduce_module.reduce_recording(r, study.sensors) for r in recordings)
     assert compact.moments.keys() == full.moments.keys() and len(compact.moments) > 100
     kept = np.array([len(m.rotation_paths[0]) for m in compact.moments.values()])
