@@ -247,7 +247,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from analysis.study.reduce import SegmentationSettings
 
     options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
-                                 sign_rule=args.sign_rule, require_requirements=args.require_requirements)
+                                 sign_rule=args.sign_rule, require_requirements=args.require_requirements,
+                                 repetition_weighting=args.repetition_weighting)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
     subjects, sensors, static, motion = _selection(args, study)
@@ -340,7 +341,8 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         raise InputError("calibrate --auto searches every recording as unlabelled: --static, --motion and "
                          "--repetitions do not apply")
     options = AutoOptions(calibration=CalibrationOptions(
-        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule),
+        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule,
+        repetition_weighting=args.repetition_weighting),
         walking_direction=args.walking_direction, foot_travel=args.foot_travel, quiet_window_s=args.quiet_window_s)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
@@ -598,6 +600,7 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
         Each subcommand sets ``handler``.
     """
     from analysis.method.bouts import QUIET_WINDOW_S
+    from analysis.method.calibration import PLANE_SOURCES, REPETITION_WEIGHTINGS
     from analysis.study.auto import HINGE_MODES  # the one list of modes (the package is imported anyway)
 
     parser = argparse.ArgumentParser(
@@ -626,8 +629,13 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
                      help="only these repetitions of each motion test (default all)")
     cal.add_argument("--static-estimator", default="median", choices=("median", "mean", "geometric_median"),
                      help="vertical from quiet stance (default the paper's coordinate-wise median)")
-    cal.add_argument("--plane-source", default="acc", choices=("acc", "gyr"),
-                     help="plane normal from the accelerations (paper) or the gyroscope's rotation axis")
+    cal.add_argument("--plane-source", default="acc", choices=PLANE_SOURCES,
+                     help="plane normal from the accelerations and their negatives (acc: the paper), the centred "
+                          "accelerations (acc_centred), the gyroscope's rotation axis (gyr) or both weighted by "
+                          "their quality (combined); analysis.method.calibration.CalibrationOptions")
+    cal.add_argument("--repetition-weighting", default="equal", choices=REPETITION_WEIGHTINGS,
+                     help="every repetition alike (equal: the paper) or repetitions leaving the plane "
+                          "down-weighted (robust)")
     cal.add_argument("--sign-rule", choices=("forward_lean", "forward_swing"),
                      help="fix the sign of the right axis by this rule instead of the sensors.csv right_axis hint")
     cal.add_argument("--require-requirements", action="store_true",

@@ -220,3 +220,24 @@ def test_unreadable_and_non_json_files(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(InputError, match="not JSON"):
         read_calibration_file(bad)
+
+
+def test_the_schema_lists_every_calibration_option_value():
+    """The schema is a second copy of the options' values: it must list each (issue 11 added some)."""
+    from dataclasses import fields
+
+    from analysis.method.calibration import (
+        PLANE_SOURCES,
+        REPETITION_WEIGHTINGS,
+        SIGN_RULES,
+        STATIC_ESTIMATORS,
+        CalibrationOptions,
+    )
+
+    schema = json.loads(SCHEMA.read_text())
+    options = schema["properties"]["options"]["properties"]["calibration"]["properties"]
+    assert set(options) == {f.name for f in fields(CalibrationOptions)}
+    assert options["plane_source"]["enum"] == list(PLANE_SOURCES)
+    assert options["repetition_weighting"]["enum"] == list(REPETITION_WEIGHTINGS)
+    assert options["static_estimator"]["enum"] == list(STATIC_ESTIMATORS)
+    assert options["sign_rule"]["enum"] == [*SIGN_RULES, None]

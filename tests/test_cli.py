@@ -323,3 +323,24 @@ def test_a_bug_or_a_stop_is_one_line_not_a_traceback(monkeypatch, capsys, tmp_pa
         monkeypatch.setenv("IMU_CALIB_TRACEBACK", "1")
         with pytest.raises(KeyError):
             cli.main(["report", str(tmp_path / "c.json")])
+
+
+def test_every_estimator_is_an_option_and_is_recorded(calibrated, study):
+    """Issue 11: each plane source and the robust weighting from the command line, recorded in the file."""
+    from analysis.method.rotations import angle_between
+
+    paper = {e["sensor_id"]: e for e in read_calibration_file(calibrated["cal"]).calibrations}
+    out = calibrated["work"] / "combined.json"
+    result = run("calibrate", study, "--out", out, "--motion", "T1", "--plane-source", "combined",
+                 "--repetition-weighting", "robust", "--sensor", "fb_head", "--quiet")
+    assert result.returncode == 0, result.stderr
+    written = json.loads(out.read_text())
+    assert written["options"]["calibration"]["plane_source"] == "combined"
+    assert written["options"]["calibration"]["repetition_weighting"] == "robust"
+    (entry,) = read_calibration_file(out).calibrations
+    assert entry["quality"]["plane_source"] == "combined"
+    # another estimator of the same motion: close to the paper's, not the same numbers
+    difference = float(angle_between(np.array(entry["matrix"]), np.array(paper["fb_head"]["matrix"])))
+    assert 0.0 < difference < 10.0
+    bad = run("calibrate", study, "--out", calibrated["work"] / "x.json", "--repetition-weighting", "huber")
+    assert_one_line_error(bad, "repetition-weighting")

@@ -99,8 +99,22 @@ RANGE_OF_MOTION_PERCENTILES = (2.5, 97.5)
 HULL_MARGIN = 1e-9
 
 STATIC_ESTIMATORS = ("median", "mean", "geometric_median")
-#: Plane sources: the paper's accelerometer plane, or the gyroscope's principal rotation axis.
-PLANE_SOURCES = ("acc", "gyr")
+#: Plane sources (issue 11; :class:`CalibrationOptions`): the paper's accelerometer plane (samples and
+#: their negatives, eq. 3), the plane of the centred accelerations (Figure 2a), the gyroscope's
+#: principal rotation axis, and both of the first and third weighted by their quality figures.
+PLANE_SOURCES = ("acc", "acc_centred", "gyr", "combined")
+#: How the repetitions (or strides, bouts) of one calibration are weighted in the plane fit: all alike
+#: (the paper), or down-weighted where their motion leaves the fitted plane (:data:`ROBUST_CUTOFF`).
+REPETITION_WEIGHTINGS = ("equal", "robust")
+#: ``"robust"`` weighting: a repetition whose out-of-plane energy per sample is above this many times
+#: the median of the repetitions' gets the weight ``ROBUST_CUTOFF * median / its energy`` (Huber's
+#: weights on an energy; 2 keeps the usual spread of good repetitions, measured on the default study:
+#: the out-of-plane energy of its repetitions varies by a factor of 1.3-1.9 around its median).
+ROBUST_CUTOFF = 2.0
+#: Iterations of the ``"robust"`` reweighting (it stops earlier when the normal no longer moves).
+ROBUST_ITERATIONS = 20
+#: A ratio (planarity, gyroscope axis) below this counts as this in the ``"combined"`` weights.
+COMBINED_MIN_RATIO = 1e-6
 #: Sign rules without a right-axis hint (see :func:`calibrate_from_moments`).
 SIGN_RULES = ("forward_lean", "forward_swing")
 #: Above this ratio λ2/λ1 of the gyroscope's second moment there is no dominant rotation axis.
@@ -696,10 +710,31 @@ class CalibrationOptions:
     min_motion_samples : int
         Fewest motion samples accepted for the plane fit.
     plane_source : str
-        ``"acc"`` (the paper: normal of the predominant plane of the accelerations) or
-        ``"gyr"``: the gyroscope's principal rotation axis (eigenvector of the largest
-        eigenvalue of ``sum(w w^T)``), refused when there is no dominant axis (``λ2/λ1 >``
-        :data:`MAX_GYR_AXIS_RATIO`).  Both planes' quality figures are reported either way.
+        Which estimate of the motion plane's normal (:data:`PLANE_SOURCES`):
+
+        * ``"acc"`` (the paper, eq. 3): normal of the predominant plane of the accelerations and
+          their negatives (the eigenvector of the smallest eigenvalue of ``sum(a a^T)``);
+        * ``"acc_centred"``: the same of the accelerations minus their mean (the centred PCA of
+          Figure 2a, which the paper argues against: it is here to be measured);
+        * ``"gyr"``: the gyroscope's principal rotation axis (eigenvector of the largest
+          eigenvalue of ``sum(w w^T)``), refused when there is no dominant axis (``λ2/λ1 >``
+          :data:`MAX_GYR_AXIS_RATIO`), as gaitmap's ``PcaAlignment`` does on the foot;
+        * ``"combined"``: the principal axis of ``w_acc n_acc n_acc^T + w_gyr n_gyr n_gyr^T``,
+          each plane weighted by the inverse of its quality ratio (``1 / (λ3/λ2)`` of the
+          accelerations, ``1 / (λ2/λ1)`` of the gyroscope, at least :data:`COMBINED_MIN_RATIO`);
+          a plane its own rule refuses gets no weight, and the calibration is refused only when
+          both are.
+
+        Both planes' quality figures are reported either way; the eigenvalues, planarity and
+        sagittal share are those of the accelerations' fit that was used (centred for
+        ``"acc_centred"``).
+    repetition_weighting : str
+        ``"equal"`` (the paper: every repetition's samples summed alike) or ``"robust"``: the
+        repetitions (strides, bouts: each :class:`MotionMoments` given) are reweighted
+        iteratively, a repetition whose mean out-of-plane energy (``n^T S_k n / n_k`` of the
+        accelerations; of the angular velocity off the axis for ``"gyr"``) is above
+        :data:`ROBUST_CUTOFF` times the median getting ``ROBUST_CUTOFF * median / energy``.  With
+        fewer than 3 repetitions it is ``"equal"``.
     sign_rule : str or None
         Without a ``right_axis`` hint, a rule that fixes the sign from the motion itself:
 
@@ -724,12 +759,16 @@ class CalibrationOptions:
     plane_source: str = "acc"
     sign_rule: str | None = None
     require_requirements: bool = False
+    repetition_weighting: str = "equal"
 
     def __post_init__(self) -> None:
         if self.static_estimator not in STATIC_ESTIMATORS:
             raise InputError(f"static_estimator must be one of {STATIC_ESTIMATORS}, got {self.static_estimator!r}")
         if self.plane_source not in PLANE_SOURCES:
             raise InputError(f"plane_source must be one of {PLANE_SOURCES}, got {self.plane_source!r}")
+        if self.repetition_weighting not in REPETITION_WEIGHTINGS:
+            raise InputError(f"repetition_weighting must be one of {REPETITION_WEIGHTINGS}, "
+                             f"got {self.repetition_weighting!r}")
         if self.sign_rule is not None and self.sign_rule not in SIGN_RULES:
             raise InputError(f"sign_rule must be one of {SIGN_RULES} or None, got {self.sign_rule!r}")
         checks.non_negative_int(self.min_static_samples, "min_static_samples")
@@ -781,10 +820,27 @@ class _Plane:
     agreement_deg: float | None
 
 
-def _choose_plane(moments: MotionMoments, plane_source: str) -> _Plane:
-    """Fit both planes (eq. 3 on the accelerations, principal rotation axis) and pick one."""
-    eigenvalues, eigenvectors = fit_plane(moments.acc_second_moment / moments.n_samples)
+def _acc_plane_problem(eigenvalues: np.ndarray) -> str | None:
+    """Why the accelerations define no plane (too little motion, no predominant plane), or ``None``."""
     lam1, lam2, lam3 = eigenvalues
+    if lam1 <= 0 or lam2 <= MIN_IN_PLANE_SPREAD_RATIO * lam1:
+        return (f"motion: too little motion to define a plane (eigenvalue ratio λ2/λ1 = "
+                f"{lam2 / lam1 if lam1 > 0 else 0.0:.2e} <= {MIN_IN_PLANE_SPREAD_RATIO:g})")
+    if lam3 / lam2 > MAX_PLANARITY_RATIO:
+        return (f"motion: no predominant plane (planarity ratio λ3/λ2 = {lam3 / lam2:.3f} > "
+                f"{MAX_PLANARITY_RATIO}); the motion is not confined to a plane")
+    return None
+
+
+def _choose_plane(moments: MotionMoments, plane_source: str) -> _Plane:
+    """Fit the planes (eq. 3 on the accelerations, the principal rotation axis) and pick or combine them."""
+    second = moments.acc_second_moment / moments.n_samples
+    if plane_source == "acc_centred":
+        if moments.acc_sum is None:
+            raise CalibrationError("plane_source 'acc_centred' needs the accelerometer sum (moments too old?)")
+        mean = moments.acc_sum / moments.n_samples
+        second = second - np.outer(mean, mean)
+    eigenvalues, eigenvectors = fit_plane(second)
     acc_normal = eigenvectors[:, 2]
     gyr_axis = gyr_ratio = agreement = None
     if moments.gyr_second_moment is not None and np.trace(moments.gyr_second_moment) > 0:
@@ -792,27 +848,82 @@ def _choose_plane(moments: MotionMoments, plane_source: str) -> _Plane:
         gyr_axis = gyr_vectors[:, 0]
         gyr_ratio = float(gyr_values[1] / gyr_values[0])
         agreement = float(np.degrees(np.arccos(min(1.0, abs(float(gyr_axis @ acc_normal))))))
-    if plane_source == "acc":
-        if lam1 <= 0 or lam2 <= MIN_IN_PLANE_SPREAD_RATIO * lam1:
-            raise CalibrationError(
-                f"motion: too little motion to define a plane (eigenvalue ratio λ2/λ1 = "
-                f"{lam2 / lam1 if lam1 > 0 else 0.0:.2e} <= {MIN_IN_PLANE_SPREAD_RATIO:g})"
-            )
-        if lam3 / lam2 > MAX_PLANARITY_RATIO:
-            raise CalibrationError(
-                f"motion: no predominant plane (planarity ratio λ3/λ2 = {lam3 / lam2:.3f} > "
-                f"{MAX_PLANARITY_RATIO}); the motion is not confined to a plane"
-            )
-        normal = acc_normal
+    acc_problem = _acc_plane_problem(eigenvalues) if plane_source != "gyr" else None
+    if gyr_axis is None:
+        gyr_problem = f"motion: plane_source {plane_source!r} needs gyroscope data with some rotation"
+    elif gyr_ratio > MAX_GYR_AXIS_RATIO:
+        gyr_problem = f"motion: no dominant rotation axis (gyroscope λ2/λ1 = {gyr_ratio:.3f} > {MAX_GYR_AXIS_RATIO})"
     else:
-        if gyr_axis is None:
-            raise CalibrationError("motion: plane_source 'gyr' needs gyroscope data with some rotation")
-        if gyr_ratio > MAX_GYR_AXIS_RATIO:
-            raise CalibrationError(
-                f"motion: no dominant rotation axis (gyroscope λ2/λ1 = {gyr_ratio:.3f} > {MAX_GYR_AXIS_RATIO})"
-            )
+        gyr_problem = None
+    if plane_source in ("acc", "acc_centred"):
+        if acc_problem:
+            raise CalibrationError(acc_problem)
+        normal = acc_normal
+    elif plane_source == "gyr":
+        if gyr_problem:
+            raise CalibrationError(gyr_problem)
         normal = gyr_axis
+    else:  # combined: each usable plane weighted by the inverse of its quality ratio
+        if acc_problem and gyr_problem:
+            raise CalibrationError(f"{acc_problem}; and {gyr_problem}")
+        projector = np.zeros((3, 3))
+        if not acc_problem:
+            ratio = float(eigenvalues[2] / eigenvalues[1])
+            projector += np.outer(acc_normal, acc_normal) / max(ratio, COMBINED_MIN_RATIO)
+        if not gyr_problem:
+            projector += np.outer(gyr_axis, gyr_axis) / max(gyr_ratio, COMBINED_MIN_RATIO)
+        normal = fit_plane(projector)[1][:, 0]
     return _Plane(normal, eigenvalues, acc_normal, gyr_ratio, agreement)
+
+
+def _out_of_plane_energy(parts: Sequence[MotionMoments], normal: np.ndarray, plane_source: str) -> np.ndarray:
+    """Each part's mean energy off the fitted plane (or off the rotation axis for ``"gyr"``)."""
+    if plane_source == "gyr":
+        return np.array([(np.trace(p.gyr_second_moment) - normal @ p.gyr_second_moment @ normal) / p.n_samples
+                         for p in parts])
+    return np.array([normal @ p.acc_second_moment @ normal / p.n_samples for p in parts])
+
+
+def _weighted(parts: Sequence[MotionMoments], weights: np.ndarray) -> MotionMoments:
+    """The parts' moments summed with weights (the plane's data; the sample count stays the parts' total).
+
+    Each part's sums are scaled so that the weighted sums keep the total sample count: the means
+    (``sum / n``) of the result are the weighted means of the parts.
+    """
+    total = sum(p.n_samples for p in parts)
+    scale = weights * total / float(np.dot(weights, [p.n_samples for p in parts]))
+    with_gyr = all(p.gyr_second_moment is not None for p in parts)
+    with_sum = all(p.acc_sum is not None for p in parts)
+    return MotionMoments(
+        acc_second_moment=sum(w * p.acc_second_moment for w, p in zip(scale, parts)),
+        n_samples=total,
+        directions=_NO_DIRECTIONS,  # not read by the plane fit
+        gyr_second_moment=sum(w * p.gyr_second_moment for w, p in zip(scale, parts)) if with_gyr else None,
+        acc_sum=sum(w * p.acc_sum for w, p in zip(scale, parts)) if with_sum else None,
+    )
+
+
+def _robust_plane(parts: Sequence[MotionMoments], total: MotionMoments, plane_source: str) -> tuple[_Plane, np.ndarray]:
+    """The plane of :func:`_choose_plane` with the repetitions reweighted (``repetition_weighting="robust"``).
+
+    Returns the plane and the final weights (one per part, 1 for the repetitions kept whole).
+    """
+    plane = _choose_plane(total, plane_source)
+    weights = np.ones(len(parts))
+    for _ in range(ROBUST_ITERATIONS):
+        energy = _out_of_plane_energy(parts, plane.normal, plane_source)
+        typical = float(np.median(energy))
+        if not typical > 0:
+            break
+        new = np.minimum(1.0, ROBUST_CUTOFF * typical / np.maximum(energy, np.finfo(float).tiny))
+        if np.array_equal(new, weights):
+            break
+        weights = new
+        previous = plane.normal
+        plane = _choose_plane(_weighted(parts, weights), plane_source)
+        if abs(float(previous @ plane.normal)) >= 1.0 - 1e-15:
+            break
+    return plane, weights
 
 
 def _normal_vertical_angle_deg(normal: np.ndarray, vertical: np.ndarray) -> float:
@@ -969,13 +1080,19 @@ def calibrate_from_moments(
                 f"moments[{wrong[0]}] is a {type(moments[wrong[0]]).__name__}, not MotionMoments "
                 "(reduce each repetition with reduce_repetition)"
             )
+        parts = moments
         moments = combine(moments)
+    else:
+        parts = [moments]
     _check_finite_moments(moments)
     if moments.n_samples < opts.min_motion_samples:
         raise CalibrationError(
             f"motion: {moments.n_samples} samples, fewer than the {opts.min_motion_samples} needed"
         )
-    plane = _choose_plane(moments, opts.plane_source)
+    if opts.repetition_weighting == "robust" and len(parts) >= 3:
+        plane, _weights = _robust_plane(parts, moments, opts.plane_source)
+    else:
+        plane = _choose_plane(moments, opts.plane_source)
     normal_vertical_angle = _normal_vertical_angle_deg(plane.normal, vertical)
     normal, confidence = plane.normal, None
     if right_axis is not None:
