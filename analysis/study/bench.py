@@ -38,7 +38,6 @@ never asserted in unit tests.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import platform
@@ -61,6 +60,7 @@ from analysis.atomic import atomic_write
 from analysis.errors import InputError
 from analysis.layout import Recording, Study, load_study
 from analysis.protocol import STATIC_TEST
+from analysis.simulate.kept import kept_cohort
 from analysis.study.naive import naive_angle_tables
 from analysis.study.objectives import calibrate_study, convergence_table, cross_test_table
 from analysis.study.reduce import ReducedStudy, reduce_recording, segmentation_plan
@@ -263,52 +263,13 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def simulator_version() -> str:
-    """A digest of the simulator's source and templates: a kept cohort is reused only while it matches.
-
-    Returns
-    -------
-    str
-        The hexadecimal BLAKE2b digest (16 bytes) of every file under ``analysis/simulate/`` (paths and
-        contents, in sorted order).
-    """
-    digest = hashlib.blake2b(digest_size=16)
-    from analysis import simulate
-
-    folder = Path(simulate.__file__).resolve().parent
-    for file in sorted(p for p in folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
-        digest.update(file.relative_to(folder).as_posix().encode() + b"\0" + file.read_bytes() + b"\0")
-    return digest.hexdigest()
-
-
-def _kept_cohort(cohort_dir: Path, options, t_generate: float | None = None) -> tuple[Path, float | None]:
-    """The folder of a kept cohort and its recorded generation time (``None``: not generated yet).
-
-    With ``t_generate``, records it (the cohort was just generated there).
-    """
-    stamp = {"options": repr(options), "simulator": simulator_version()}
-    digest = hashlib.blake2b(json.dumps(stamp).encode(), digest_size=6).hexdigest()
-    folder = cohort_dir / f"cohort{options.n_subjects}-{digest}"
-    stamp_file = folder / "bench-cohort.json"
-    if t_generate is not None:
-        atomic_write(stamp_file, lambda tmp: tmp.write_text(json.dumps({**stamp, "generate_seconds": t_generate})))
-        return folder, t_generate
-    try:
-        kept = json.loads(stamp_file.read_text())
-    except (OSError, ValueError):
-        return folder, None
-    if {key: kept.get(key) for key in stamp} != stamp or not (folder / "study" / "recordings.csv").is_file():
-        return folder, None
-    return folder, float(kept["generate_seconds"])
-
-
 def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, ...] | None,
                 build_dir: Path, cohort_dir: Path | None = None) -> list[dict]:
     """Generate each cohort under ``build_dir``, analyse it in a fresh process, remove it.
 
     With ``cohort_dir``, the cohorts are kept there instead and reused by later runs while the
-    options and the simulator's source (:func:`simulator_version`) are the same; a reused cohort's
-    ``generate_seconds`` is the time recorded when it was generated.
+    options and the simulator's source (:func:`analysis.simulate.kept.simulator_version`) are the same;
+    a reused cohort's ``generate_seconds`` is the time recorded when it was generated.
 
     Parameters
     ----------
@@ -343,7 +304,7 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
         if cohort_dir is None:
             folder, t_generate = Path(tempfile.mkdtemp(prefix=f"bench-cohort{size}-", dir=build_dir)), None
         else:
-            folder, t_generate = _kept_cohort(cohort_dir, options)
+            folder, t_generate = kept_cohort(cohort_dir, options)
         reused = t_generate is not None
         try:
             if not reused:
@@ -351,7 +312,7 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
                 generate_study(folder / "study", options)
                 t_generate = time.perf_counter() - start
                 if cohort_dir is not None:
-                    _kept_cohort(cohort_dir, options, t_generate)
+                    kept_cohort(cohort_dir, options, t_generate)
             start = time.perf_counter()
             done = subprocess.run([sys.executable, "-m", "analysis.study.bench", "--cohort-worker",
                                    str(folder / "study")], capture_output=True, text=True, check=False)

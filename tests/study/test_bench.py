@@ -232,7 +232,7 @@ def test_kept_cohorts_are_reused_until_the_simulator_changes(tmp_path, monkeypat
     assert second[0]["generate_seconds"] == first[0]["generate_seconds"]
     assert "kept from an earlier run" in second[0]["note"] and "kept" not in first[0]["note"]
     assert second[0]["recordings"] == first[0]["recordings"] == 2
-    monkeypatch.setattr(bench, "simulator_version", lambda: "changed")
+    monkeypatch.setattr("analysis.simulate.kept.simulator_version", lambda: "changed")
     bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
     assert generated == [1, 1]  # another simulator: generated again
     assert len(list(kept.glob("cohort1-*"))) == 2
