@@ -416,3 +416,108 @@ def figure_repeatability_vs_accuracy(table: pd.DataFrame, *, title: str = "") ->
         axis.set_title(title)
     figure.tight_layout()
     return figure
+
+
+def figure_accuracy_estimators(table: pd.DataFrame, *, estimators: list[str] | None = None,
+                               title: str = "") -> plt.Figure:
+    """Each estimator's mean error against the truth per segment and test, with its interval and the floor.
+
+    Parameters
+    ----------
+    table
+        :func:`analysis.study.accuracy.estimator_table` (one variant): ``estimator``, ``tex``,
+        ``segment``, ``mean_deg``, ``ci_low_deg``, ``ci_high_deg``, ``floor_deg``.
+    estimators
+        Which, in the order drawn (default every one in the table, in its order).
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per segment (log error axis), the tests along x, one marker per estimator with
+        its confidence interval over subjects; a grey bar is the paper's estimator without
+        device errors (the soft-tissue floor).
+    """
+    use_style()
+    estimators = list(dict.fromkeys(table["estimator"])) if estimators is None else estimators
+    segments = [s for s in SEGMENTS if s in set(table["segment"])]
+    figure, axes = plt.subplots(1, len(segments), figsize=(2.3 * len(segments), 3.6), sharey=True, squeeze=False)
+    offsets = np.linspace(-0.3, 0.3, len(estimators)) if len(estimators) > 1 else np.zeros(1)
+    for axis, segment in zip(axes[0], segments):
+        part = table[table["segment"] == segment]
+        order = list(dict.fromkeys(part["tex"]))
+        position = {tex: k for k, tex in enumerate(order)}
+        floors = part.drop_duplicates("tex")
+        for row in floors.itertuples(index=False):
+            if np.isfinite(row.floor_deg):
+                axis.hlines(row.floor_deg, position[row.tex] - 0.4, position[row.tex] + 0.4, color="0.7", linewidth=3)
+        for k, name in enumerate(estimators):
+            rows = part[part["estimator"] == name]
+            x = np.array([position[t] for t in rows["tex"]]) + offsets[k]
+            mean = rows["mean_deg"].to_numpy(dtype=float)
+            low = np.where(np.isfinite(rows["ci_low_deg"]), mean - rows["ci_low_deg"], 0.0)
+            high = np.where(np.isfinite(rows["ci_high_deg"]), rows["ci_high_deg"] - mean, 0.0)
+            axis.errorbar(x, mean, yerr=np.vstack([np.clip(low, 0, None), np.clip(high, 0, None)]), fmt="o",
+                          markersize=3.5, linewidth=0.8, color=f"C{k}", label=name)
+        axis.set_xticks(range(len(order)))
+        axis.set_xticklabels(order, rotation=45, ha="right", fontsize=7)
+        axis.set_title(segment)
+        axis.set_yscale("log")
+    axes[0][0].set_ylabel("error against the truth (deg), mean over subjects, 95 % CI")
+    axes[0][0].plot([], [], color="0.7", linewidth=3, label="floor (paper's, no device errors)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=min(len(labels), 5), fontsize=7, frameon=False)
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout(rect=(0, 0.1, 1, 1))
+    return figure
+
+
+def figure_requirement_map(grid: pd.DataFrame, *, x: str, y: str, target_deg: float,
+                           paper: tuple[float, float] | None = None, title: str = "") -> plt.Figure:
+    """Mean error and share of the calibrations accepted by two requirement thresholds.
+
+    Parameters
+    ----------
+    grid
+        :func:`analysis.study.accuracy.requirement_map`: ``x``, ``y``, ``mean_deg``, ``accepted_share``.
+    x, y
+        Its two threshold columns.
+    target_deg
+        The error drawn as a contour.
+    paper
+        The paper's ``(x, y)`` thresholds, marked.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: the accepted calibrations' mean error (with the ``target_deg`` contour) and the
+        share accepted.
+    """
+    use_style()
+    xs, ys = np.unique(grid[x]), np.unique(grid[y])
+    shape = (len(ys), len(xs))
+    table = grid.sort_values([y, x])
+    mean = table["mean_deg"].to_numpy(dtype=float).reshape(shape)
+    share = table["accepted_share"].to_numpy(dtype=float).reshape(shape)
+    figure, axes = plt.subplots(1, 2, figsize=(8.4, 3.6))
+    for axis, values, label, cmap in ((axes[0], mean, "mean error of the accepted (deg)", "viridis"),
+                                      (axes[1], share, "share of calibrations accepted", "magma")):
+        image = axis.pcolormesh(xs, ys, values, shading="nearest", cmap=cmap)
+        figure.colorbar(image, ax=axis, label=label)
+        if axis is axes[0] and np.isfinite(mean).any() and np.nanmin(mean) < target_deg < np.nanmax(mean):
+            axis.contour(xs, ys, mean, levels=[target_deg], colors="white", linewidths=1.2)
+        if paper is not None:
+            axis.plot(*paper, marker="x", color="red", markersize=8, label="the paper's thresholds")
+        axis.set_xlabel(f"{x} at least")
+        axis.set_ylabel(f"{y} at least")
+    axes[0].set_title(f"white: {target_deg:g} deg")
+    if paper is not None:
+        axes[1].legend(fontsize=7, loc="lower left")
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    return figure
