@@ -10,7 +10,7 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?= -n 2
 
 .DEFAULT_GOAL := help
-.PHONY: help env lock lint test paper notebooks data templates bench lab clean distclean FORCE
+.PHONY: help env lock lint test paper notebooks data templates bench accuracy lab clean distclean FORCE
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-11s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -53,12 +53,12 @@ BOX_STUDY_DIR := $(call in_repo,$(BOX_STUDY))
 NB_OUT     := build/notebooks
 # what make paper writes: each folder replaced whole, all of them only when every notebook succeeded
 PAPER_FOLDERS := figures build/results $(NB_OUT)
-ifneq ($(STUDY_DIR),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 reads no study
+ifneq ($(STUDY_DIR),$(DEFAULT_STUDY)) # another study: all its outputs go to build/studies/<name>/; 10 and 12 read no study
 NB_STUDY   := build/studies/$(notdir $(STUDY_DIR))
 NB_OUT     := $(NB_STUDY)/notebooks
 NB_PARAMS  := study_dir=$(STUDY_DIR) box_study_dir=$(BOX_STUDY_DIR) figures_dir=$(NB_STUDY)/figures \
 	results_dir=$(NB_STUDY)/results
-NAMES      := $(filter-out 10_%,$(NAMES))
+NAMES      := $(filter-out 10_% 12_%,$(NAMES))
 PAPER_FOLDERS := $(NB_STUDY)/figures $(NB_STUDY)/results $(NB_OUT)
 endif
 
@@ -125,6 +125,13 @@ PEERS ?=
 bench: $(STAMP) data ## Time the stages vs the I/O floor, the naive PCA, cohorts (figures/benchmark.*; PEERS=1: gaitmap)
 	$(PY) -m analysis.study.bench --cohorts $(BENCH_COHORTS) $(if $(BENCH_COHORT_DIR),--cohort-dir $(BENCH_COHORT_DIR)) \
 		$(if $(PEERS),--peers)
+
+# issue 11: four simulated cohorts of ACCURACY_SUBJECTS subjects (full, no device errors, rigid, sagittal), kept in
+# build/accuracy-cohorts/ and reused while the simulator is unchanged, analysed two at a time; the rows go to
+# results/accuracy/ (committed), which notebook 12 reads (make paper does not regenerate them: about 15 min)
+ACCURACY_SUBJECTS ?= 20
+accuracy: $(STAMP) ## Accuracy of every estimator against the truth: results/accuracy/ (slow: cohorts of 20 subjects)
+	$(PY) -m analysis.study.accuracy --subjects $(ACCURACY_SUBJECTS)
 
 lab: $(STAMP) data ## Open JupyterLab on notebooks/ with the project's kernel, at the explorer (11_explorer)
 	$(VENV)/bin/jupyter lab --notebook-dir=$(CURDIR)/notebooks $(CURDIR)/notebooks/11_explorer.ipynb $(LAB_ARGS)

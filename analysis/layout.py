@@ -51,7 +51,7 @@ from __future__ import annotations
 import codecs
 import csv
 import json
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
@@ -422,6 +422,26 @@ class Study:
         """
         row = self._sensor_row(sensor_id)
         return parse_axis(row["right_axis"])
+
+    def of_subjects(self, subject_ids: Iterable[str]) -> Study:
+        """The same study restricted to some subjects (their rows of ``subjects.csv`` and ``recordings.csv``).
+
+        Parameters
+        ----------
+        subject_ids
+            Subjects of the study (others are ignored).
+
+        Returns
+        -------
+        Study
+            A new study sharing the sensors table and root; recordings already loaded are kept for
+            these subjects only.
+        """
+        keep = set(subject_ids)
+        recordings = self.recordings[self.recordings["subject_id"].isin(keep)].reset_index(drop=True)
+        loaded = {key: value for key, value in self.loaded_recordings.items() if key[0] in keep}
+        return replace(self, subjects=self.subjects[self.subjects["subject_id"].isin(keep)].reset_index(drop=True),
+                       recordings=recordings, loaded_recordings=MappingProxyType(loaded))
 
     def right_axis_vectors(self) -> dict[str, np.ndarray]:
         """:meth:`right_axis_vector` of every sensor, in table order (one pass over the table).

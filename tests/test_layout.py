@@ -522,3 +522,18 @@ def test_output_study_folder_replaces_only_studies(tmp_path):
     (other / "a.jpg").write_text("x")
     with pytest.raises(InputError, match="x: .*photos exists and is not a study folder"):
         output_study_folder(other, replace=True, flag="--force", error=InputError, prefix="x: ")
+
+
+def test_a_study_restricted_to_some_subjects():
+    from analysis.layout import load_study
+
+    study = load_study(EXAMPLE)
+    subjects = list(study.subjects["subject_id"])
+    one = study.of_subjects(subjects[:1])
+    assert list(one.subjects["subject_id"]) == subjects[:1]
+    assert set(one.recordings["subject_id"]) == set(subjects[:1])
+    assert len(one.recordings) == (study.recordings["subject_id"] == subjects[0]).sum()
+    assert all(key[0] == subjects[0] for key in one.loaded_recordings)
+    assert one.sensors is study.sensors and one.root == study.root
+    assert len(study.recordings) > len(one.recordings) or len(subjects) == 1  # the original is unchanged
+    assert study.of_subjects(["nobody"]).recordings.empty

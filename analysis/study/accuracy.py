@@ -512,6 +512,44 @@ def recommendation(summary: pd.DataFrame, variant: str = "full", *, estimators: 
     return pd.DataFrame(rows)
 
 
+def recommendation_comparison(summary: pd.DataFrame, variant: str = "full") -> pd.DataFrame:
+    """Per segment: the best by accuracy, the paper's estimator's best test, and the paper's recommendation.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :func:`segment_summary` with ``variant``.
+    variant : str
+        Which cohort.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per segment: ``best_estimator``, ``best_tex``, ``best_deg`` (:func:`recommendation`
+        over every estimator), ``paper_best_tex``, ``paper_best_deg`` (the paper's estimator only),
+        ``paper_recommended_tex`` (section 3.5, :data:`analysis.paper.findings.RECOMMENDED_TEX`; empty
+        for the feet, which it does not recommend) and ``paper_recommended_deg`` (the paper's estimator
+        from that test).
+    """
+    from analysis.paper.findings import RECOMMENDED_TEX
+
+    best = recommendation(summary, variant).set_index("segment")
+    paper_best = recommendation(summary, variant, estimators=["paper"]).set_index("segment")
+    part = summary[(summary["variant"] == variant) & (summary["estimator"] == "paper")]
+    rows = []
+    for segment in SEGMENTS:
+        recommended = RECOMMENDED_TEX.get(segment, "")
+        cell = part[(part["segment"] == segment) & (part["tex"] == recommended)]["mean_deg"]
+        rows.append({"segment": segment,
+                     "best_estimator": best["estimator"].get(segment, ""), "best_tex": best["tex"].get(segment, ""),
+                     "best_deg": best["mean_deg"].get(segment, np.nan),
+                     "paper_best_tex": paper_best["tex"].get(segment, ""),
+                     "paper_best_deg": paper_best["mean_deg"].get(segment, np.nan),
+                     "paper_recommended_tex": recommended,
+                     "paper_recommended_deg": float(cell.iloc[0]) if len(cell) else np.nan})
+    return pd.DataFrame(rows)
+
+
 #: Issue 11's targets: (segment, test) -> the mean error the best estimator must stay under, deg ...
 ISSUE_TARGETS: dict[tuple[str, str], float] = {("head", "T3"): 1.0, ("chest", "T3"): 1.0,
                                                ("thigh", "T6"): 2.0, ("shank", "T6"): 2.0}
@@ -697,12 +735,16 @@ def variant_errors(study_dir: Path, *, hinge: bool = True, progress: bool = Fals
     return pd.concat(frames, ignore_index=True)
 
 
+def _cohort_prefix(variant: str) -> str:
+    return f"accuracy-{variant.replace(' ', '-')}-"
+
+
 def _variant_job(job: tuple) -> pd.DataFrame:
     from analysis.simulate.kept import generated_cohort
 
     variant, n_subjects, repetitions, cohort_dir = job
     study_dir = generated_cohort(Path(cohort_dir), variant_options(variant, n_subjects, repetitions=repetitions),
-                                 prefix=f"accuracy-{variant.replace(' ', '-')}-")
+                                 prefix=_cohort_prefix(variant))
     return variant_errors(study_dir).assign(variant=variant)
 
 
@@ -736,6 +778,49 @@ def accuracy_rows(n_subjects: int = DEFAULT_SUBJECTS, *, variants: Iterable[str]
             frames = list(pool.map(_variant_job, jobs))
     rows = pd.concat(frames, ignore_index=True)
     return rows[["variant", *ERROR_COLUMNS]]
+
+
+def estimator_costs(study_dir: Path, *, subjects: int = 5, repeat: int = 3) -> dict[str, float]:
+    """Milliseconds per calibration of each estimator on one study, from its reduced moments (best of ``repeat``).
+
+    The time of :func:`calibration_errors` (or :func:`hinge_errors`) with that estimator alone on the
+    first ``subjects`` subjects, split-half calibrations included, over the calibrations it attempted;
+    the hinge's includes re-reading the recordings and the joint-axis fits.  Measured once by
+    ``make accuracy`` and kept in the stamp (a benchmark, never asserted).
+
+    Parameters
+    ----------
+    study_dir : Path
+        A simulated study.
+    subjects : int
+        How many of its subjects.
+    repeat : int
+        Best of this many runs.
+
+    Returns
+    -------
+    dict of str to float
+        Estimator -> ms per calibration.
+    """
+    import time
+
+    study = load_study(study_dir, load_recordings=False)
+    study = study.of_subjects(list(study.subjects["subject_id"])[:subjects])
+    truth = read_true_calibrations(study.root)
+    reduced = reduce_study(study)
+    costs = {}
+    for name, fields in {**ESTIMATORS, **dict.fromkeys(HINGE_ESTIMATORS)}.items():
+        best, count = float("inf"), 1
+        for _ in range(repeat):
+            start = time.perf_counter()
+            if name in HINGE_ESTIMATORS:
+                frame = hinge_errors(study, reduced, truth)
+                frame = frame[frame["estimator"] == name]
+            else:
+                frame = calibration_errors(study, reduced, truth, estimators={name: fields})
+            best, count = min(best, time.perf_counter() - start), max(1, len(frame))
+        costs[name] = 1000.0 * best / count
+    return costs
 
 
 #: Decimals of the angles and figures written to the results (far below any difference discussed).
@@ -835,9 +920,13 @@ def main(argv: list[str] | None = None) -> int:
     except AnalysisError as error:
         print(f"accuracy: {error}", file=sys.stderr)
         return 1
-    from analysis.simulate.kept import simulator_version
+    from analysis.simulate.kept import generated_cohort, simulator_version
 
+    first = "full" if "full" in variants else variants[0]
+    study_dir = generated_cohort(args.cohort_dir, variant_options(first, args.subjects, repetitions=args.repetitions),
+                                 prefix=_cohort_prefix(first))
     stamp = {"subjects": args.subjects, "repetitions": args.repetitions, "variants": variants,
+             "cost_ms_per_calibration": {"cohort": first, **estimator_costs(study_dir)},
              "estimators": ESTIMATORS, "hinge_estimators": HINGE_ESTIMATORS,
              "pooled_tests": {"+".join(k): list(v) for k, v in POOLED_TESTS.items()},
              "simulator_version": simulator_version(),

@@ -11,7 +11,6 @@ subjects; the tables are the rows the whole-study computation gives, in the same
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -61,8 +60,7 @@ def subject_tables(study: Study, subject_id: str, *, settings: SegmentationSetti
         seconds["reduce"] = seconds.get("reduce", 0.0) + time.perf_counter() - middle
         del recording
     start = time.perf_counter()
-    one = dataclasses.replace(study, subjects=study.subjects[study.subjects["subject_id"] == subject_id],
-                              recordings=rows)
+    one = study.of_subjects([subject_id])
     calibrations = calibrate_study(one, ReducedStudy.concat(parts))
     tables = {kind: convergence_table(calibrations, kind) for kind in TABLES[:3]}
     tables["cross_test"] = cross_test_table(calibrations)

@@ -176,3 +176,15 @@ def test_results_round_trip(rows, tmp_path):
         accuracy.read_results(tmp_path / "none")
     with pytest.raises(InputError, match="variant"):
         accuracy.variant_options("soft", 1)
+
+
+def test_recommendation_comparison_names_the_papers_choice():
+    summary = _summary({
+        ("full", "paper", "head", "T3"): (2.4, 1.0), ("full", "paper", "head", "T1"): (0.7, 1.0),
+        ("full", "gyroscope axis", "head", "T3"): (0.6, 1.0), ("full", "paper", "foot", "T4"): (1.8, 1.0)})
+    table = accuracy.recommendation_comparison(summary).set_index("segment")
+    assert tuple(table.loc["head", ["best_estimator", "best_tex"]]) == ("gyroscope axis", "T3")
+    assert (table.loc["head", "paper_best_tex"], table.loc["head", "paper_best_deg"]) == ("T1", 0.7)
+    assert (table.loc["head", "paper_recommended_tex"], table.loc["head", "paper_recommended_deg"]) == ("T3", 2.4)
+    assert table.loc["foot", "paper_recommended_tex"] == "" and np.isnan(table.loc["foot", "paper_recommended_deg"])
+    assert table.loc["chest", "best_estimator"] == ""  # no cell
