@@ -453,8 +453,9 @@ def floor_table(summary: pd.DataFrame, estimator: str = "paper") -> pd.DataFrame
     return wide.iloc[order].reset_index(drop=True)
 
 
-def estimator_table(summary: pd.DataFrame, variant: str = "full") -> pd.DataFrame:
-    """Every estimator side by side: mean error (CI), success share and split-half per segment and test.
+def estimator_table(summary: pd.DataFrame, variant: str = "full", *, costs: Mapping[str, float] | None = None
+                    ) -> pd.DataFrame:
+    """Every estimator side by side: mean error (CI), success share, split-half and cost per segment and test.
 
     Parameters
     ----------
@@ -462,6 +463,9 @@ def estimator_table(summary: pd.DataFrame, variant: str = "full") -> pd.DataFram
         :func:`segment_summary` with ``variant``.
     variant : str
         Which cohort (default the full simulation).
+    costs : mapping, optional
+        Estimator -> ms per calibration (:func:`estimator_costs`, the stamp's
+        ``cost_ms_per_calibration``): a ``cost_ms_per_calibration`` column.
 
     Returns
     -------
@@ -475,7 +479,35 @@ def estimator_table(summary: pd.DataFrame, variant: str = "full") -> pd.DataFram
     floor = floor[["segment", "tex", "mean_deg"]].rename(columns={"mean_deg": "floor_deg"})
     merged = part.merge(floor, on=["segment", "tex"], how="left")
     merged["above_floor"] = merged["mean_deg"] / merged["floor_deg"]
+    if costs is not None:
+        merged["cost_ms_per_calibration"] = merged["estimator"].map(
+            {name: value for name, value in costs.items() if isinstance(value, (int, float))})
     return _ordered(merged)
+
+
+def estimator_overview(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per estimator of :func:`estimator_table`: its cells' medians and its cost.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`estimator_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``estimator``, ``cells`` (segment and test cells it was tried on), ``median_mean_deg``,
+        ``median_above_floor``, ``median_success_share``, ``median_split_half_deg``, and
+        ``cost_ms_per_calibration`` when the table has it.
+    """
+    groups = table.groupby("estimator", sort=False)
+    overview = pd.DataFrame({"cells": groups.size(), "median_mean_deg": groups["mean_deg"].median(),
+                             "median_above_floor": groups["above_floor"].median(),
+                             "median_success_share": groups["success_share"].median(),
+                             "median_split_half_deg": groups["split_half_median_deg"].median()})
+    if "cost_ms_per_calibration" in table.columns:
+        overview["cost_ms_per_calibration"] = groups["cost_ms_per_calibration"].first()
+    return overview.reset_index()
 
 
 def recommendation(summary: pd.DataFrame, variant: str = "full", *, estimators: Iterable[str] | None = None

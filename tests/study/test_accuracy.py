@@ -188,3 +188,15 @@ def test_recommendation_comparison_names_the_papers_choice():
     assert (table.loc["head", "paper_recommended_tex"], table.loc["head", "paper_recommended_deg"]) == ("T3", 2.4)
     assert table.loc["foot", "paper_recommended_tex"] == "" and np.isnan(table.loc["foot", "paper_recommended_deg"])
     assert table.loc["chest", "best_estimator"] == ""  # no cell
+
+
+def test_estimator_table_costs_and_overview():
+    summary = _summary({("full", "paper", "head", "T3"): (2.0, 1.0), ("full", "paper", "head", "T1"): (1.0, 0.5),
+                        ("full", "robust", "head", "T3"): (1.5, 1.0),
+                        ("no device errors", "paper", "head", "T3"): (1.0, 1.0)})
+    table = accuracy.estimator_table(summary, costs={"cohort": "full", "paper": 0.3, "robust": 0.9})
+    overview = accuracy.estimator_overview(table).set_index("estimator")
+    assert overview.loc["paper", "cells"] == 2 and overview.loc["paper", "median_mean_deg"] == 1.5
+    assert overview.loc["paper", "median_success_share"] == 0.75
+    assert overview.loc["robust", "median_above_floor"] == 1.5
+    assert overview.loc["robust", "cost_ms_per_calibration"] == 0.9
