@@ -108,10 +108,10 @@ PLANE_SOURCES = ("acc", "acc_centred", "gyr", "combined")
 REPETITION_WEIGHTINGS = ("equal", "robust")
 #: ``"robust"`` weighting: a repetition whose out-of-plane energy per sample is above this many times
 #: the median of the repetitions' gets the weight ``ROBUST_CUTOFF * median / its energy`` (Huber's
-#: weights on an energy).  Measured on the default study (347 calibrations of the paper's plane, 1735
-#: repetitions; /tmp script of 2026-12-22): the middle half of the repetitions lie within 0.75-1.31 times
-#: their calibration's median energy, 14 % above 2 times, 5 % above 4.8 times; 2 leaves the middle
-#: spread alone and discounts the tail.
+#: weights on an energy).  Measured on the default study (:func:`analysis.study.accuracy.out_of_plane_spread`:
+#: 347 calibrations of the paper's plane, 1735 repetitions, 2026-12-22): the middle half of the repetitions
+#: lie within 0.75-1.31 times their calibration's median energy, 14 % above 2 times, 5 % above 4.8 times;
+#: 2 leaves the middle spread alone and discounts the tail.
 ROBUST_CUTOFF = 2.0
 #: Iterations of the ``"robust"`` reweighting (it stops earlier when the normal no longer moves).
 ROBUST_ITERATIONS = 20

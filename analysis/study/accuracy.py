@@ -347,6 +347,44 @@ def _hinge_rows(name, test, subject, sensor_set, side, pair, units, reduced, tru
     return rows
 
 
+def out_of_plane_spread(study: Study, reduced: ReducedStudy) -> pd.DataFrame:
+    """Each repetition's out-of-plane energy over its calibration's median (the rule of ``"robust"``).
+
+    For every (subject, sensor, test) the paper's estimator calibrates, the mean energy of each
+    repetition along the fitted plane's normal (``n^T S_k n / n_k``) divided by the median over the
+    calibration's repetitions: where :data:`analysis.method.calibration.ROBUST_CUTOFF` comes from.
+
+    Parameters
+    ----------
+    study, reduced
+        A study and its reduction.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``subject_id``, ``sensor_id``, ``tex``, ``repetition``, ``energy_over_median``.
+    """
+    from analysis.method.calibration import _out_of_plane_energy  # the robust rule's own energy, written once
+
+    hints = study.right_axis_vectors()
+    groups: dict[tuple, list] = {}
+    for subject, sensor_id, test, repetition in reduced.moments:
+        groups.setdefault((subject, sensor_id, test), []).append(repetition)
+    rows = []
+    for (subject, sensor_id, test), repetitions in sorted(groups.items()):
+        vertical = reduced.verticals.get((subject, sensor_id))
+        parts = [reduced.moments[(subject, sensor_id, test, r)] for r in sorted(repetitions)]
+        try:
+            calibration = calibrate_from_moments(vertical, parts, right_axis=hints[sensor_id])
+        except CalibrationError:
+            continue
+        energy = _out_of_plane_energy(parts, calibration.normal, "acc")
+        for repetition, value in zip(sorted(repetitions), energy / np.median(energy)):
+            rows.append({"subject_id": subject, "sensor_id": sensor_id, "tex": test, "repetition": repetition,
+                         "energy_over_median": float(value)})
+    return pd.DataFrame(rows, columns=["subject_id", "sensor_id", "tex", "repetition", "energy_over_median"])
+
+
 # --- summaries ------------------------------------------------------------------------------
 
 

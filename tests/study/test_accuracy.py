@@ -200,3 +200,15 @@ def test_estimator_table_costs_and_overview():
     assert overview.loc["paper", "median_success_share"] == 0.75
     assert overview.loc["robust", "median_above_floor"] == 1.5
     assert overview.loc["robust", "cost_ms_per_calibration"] == 0.9
+
+
+def test_out_of_plane_spread_is_relative_to_each_calibrations_median(cohorts):
+    from analysis.layout import load_study
+    from analysis.study.reduce import reduce_study
+
+    study = load_study(cohorts["full"], load_recordings=False)
+    spread = accuracy.out_of_plane_spread(study, reduce_study(study))
+    assert len(spread) > 0
+    medians = spread.groupby(["subject_id", "sensor_id", "tex"])["energy_over_median"].median()
+    np.testing.assert_allclose(medians, 1.0, rtol=1e-12)  # each calibration's median is 1 by construction
+    assert (spread["energy_over_median"] >= 0).all()
