@@ -853,9 +853,9 @@ def accuracy_rows(n_subjects: int = DEFAULT_SUBJECTS, *, variants: Iterable[str]
 def estimator_costs(study_dir: Path, *, subjects: int = 5, repeat: int = 3) -> dict[str, float]:
     """Milliseconds per calibration of each estimator on one study, from its reduced moments (best of ``repeat``).
 
-    The time of :func:`calibration_errors` (or :func:`hinge_errors`) with that estimator alone on the
-    first ``subjects`` subjects, split-half calibrations included, over the calibrations it attempted;
-    the hinge's includes re-reading the recordings and the joint-axis fits.  Measured once by
+    The time of :func:`calibration_errors` with that estimator alone on the first ``subjects``
+    subjects, split-half calibrations included, over the calibrations it attempted; the hinges'
+    is one run of :func:`hinge_errors` (re-reading the recordings, the joint-axis fits) over its rows.  Measured once by
     ``make accuracy`` and kept in the stamp (a benchmark, never asserted).
 
     Parameters
@@ -879,17 +879,17 @@ def estimator_costs(study_dir: Path, *, subjects: int = 5, repeat: int = 3) -> d
     truth = read_true_calibrations(study.root)
     reduced = reduce_study(study)
     costs = {}
-    for name, fields in {**ESTIMATORS, **dict.fromkeys(HINGE_ESTIMATORS)}.items():
+    for name, fields in ESTIMATORS.items():
         best, count = float("inf"), 1
         for _ in range(repeat):
             start = time.perf_counter()
-            if name in HINGE_ESTIMATORS:
-                frame = hinge_errors(study, reduced, truth)
-                frame = frame[frame["estimator"] == name]
-            else:
-                frame = calibration_errors(study, reduced, truth, estimators={name: fields})
+            frame = calibration_errors(study, reduced, truth, estimators={name: fields})
             best, count = min(best, time.perf_counter() - start), max(1, len(frame))
         costs[name] = 1000.0 * best / count
+    start = time.perf_counter()  # the hinges once (seconds per run): both joints' rows share the time
+    frame = hinge_errors(study, reduced, truth)
+    per_row = 1000.0 * (time.perf_counter() - start) / max(1, len(frame))
+    costs.update(dict.fromkeys(HINGE_ESTIMATORS, per_row))
     return costs
 
 
