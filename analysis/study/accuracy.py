@@ -47,7 +47,15 @@ from analysis import paths
 from analysis.atomic import atomic_write
 from analysis.errors import AnalysisError, CalibrationError, InputError
 from analysis.layout import Study, load_study
-from analysis.method.calibration import CalibrationOptions, MotionMoments, calibrate_from_moments, combine
+from analysis.method.calibration import (
+    MIN_PITCH_FRACTION,
+    MIN_RANGE_OF_MOTION_DEG,
+    MIN_SAGITTAL_FRACTION,
+    CalibrationOptions,
+    MotionMoments,
+    calibrate_from_moments,
+    combine,
+)
 from analysis.method.rotations import angle_between
 from analysis.protocol import MOTION_TESTS, SEGMENTS, paper_extraction
 from analysis.study.reduce import ReducedStudy, reduce_study, sensor_masks
@@ -80,8 +88,10 @@ VARIANTS: dict[str, str] = {
 }
 #: The error the requirement thresholds must keep the calibrations under (issue 11), deg.
 ERROR_TARGET_DEG = 2.0
-#: The paper's thresholds (section 2.3): sagittal share, pitch share, range of motion (deg).
-PAPER_THRESHOLDS = {"sagittal_fraction": 0.8, "pitch_fraction": 0.8, "range_of_motion_deg": 30.0}
+#: The paper's thresholds (section 2.3; the constants of :mod:`analysis.method.calibration`): sagittal
+#: share, pitch share, range of motion (deg).  The maps accept a figure at or above a threshold.
+PAPER_THRESHOLDS = {"sagittal_fraction": MIN_SAGITTAL_FRACTION, "pitch_fraction": MIN_PITCH_FRACTION,
+                    "range_of_motion_deg": MIN_RANGE_OF_MOTION_DEG}
 #: The threshold grids of the requirement maps.
 THRESHOLD_GRID = {"sagittal_fraction": np.round(np.arange(0.5, 1.0001, 0.02), 2),
                   "pitch_fraction": np.round(np.arange(0.5, 1.0001, 0.02), 2),
