@@ -637,13 +637,17 @@ ISSUE_TARGETS: dict[tuple[str, str], float] = {("head", "T3"): 1.0, ("chest", "T
 FLOOR_MARGIN = 1.2
 
 
-def targets_table(table: pd.DataFrame) -> pd.DataFrame:
+def targets_table(table: pd.DataFrame, summary: pd.DataFrame | None = None) -> pd.DataFrame:
     """The best estimator of each target cell of :data:`ISSUE_TARGETS` against its target.
 
     Parameters
     ----------
     table : pandas.DataFrame
         :func:`estimator_table` (one variant, with ``floor_deg``).
+    summary : pandas.DataFrame, optional
+        :func:`segment_summary` of every variant: adds ``best_no_device_errors_deg`` and
+        ``best_rigid_deg``, the best estimator's own mean error on those cohorts (what it can reach
+        without noise, and without soft tissue).
 
     Returns
     -------
@@ -675,9 +679,15 @@ def targets_table(table: pd.DataFrame) -> pd.DataFrame:
         else:
             met, how = False, f"{value:.2f} > {target:g} deg" + (
                 f" and > {FLOOR_MARGIN:g}x the floor {floor:.2f}" if np.isfinite(floor) else "")
+        own = {}
+        if summary is not None:
+            for variant in ("no device errors", "rigid"):
+                cell = summary[(summary["variant"] == variant) & (summary["estimator"] == best["estimator"])
+                               & (summary["segment"] == segment) & (summary["tex"] == tex)]["mean_deg"]
+                own[f"best_{variant.replace(' ', '_')}_deg"] = float(cell.iloc[0]) if len(cell) else np.nan
         rows.append({**row, "best_estimator": best["estimator"], "best_deg": value,
                      "best_ci_low_deg": float(best["ci_low_deg"]), "best_ci_high_deg": float(best["ci_high_deg"]),
-                     "met": met, "how": how})
+                     **own, "met": met, "how": how})
     return pd.DataFrame(rows)
 
 
@@ -720,6 +730,27 @@ def requirement_map(errors: pd.DataFrame, *, estimator: str = "paper", x: str = 
                          "mean_deg": float(kept.mean()) if kept.size else np.nan,
                          "p90_deg": float(np.quantile(kept, 0.9)) if kept.size else np.nan})
     return pd.DataFrame(rows)
+
+
+def requirement_thresholds_by_estimator(errors: pd.DataFrame, *, target_deg: float = ERROR_TARGET_DEG
+                                        ) -> pd.DataFrame:
+    """:func:`requirement_thresholds` of every estimator in the rows, one block each.
+
+    Parameters
+    ----------
+    errors : pandas.DataFrame
+        Rows of one variant.
+    target_deg : float
+        The error to stay under, deg.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``estimator`` then the columns of :func:`requirement_thresholds`.
+    """
+    names = [name for name in [*ESTIMATORS, *HINGE_ESTIMATORS] if name in set(errors["estimator"])]
+    return pd.concat([requirement_thresholds(errors, estimator=name, target_deg=target_deg).assign(estimator=name)
+                      for name in names], ignore_index=True).pipe(lambda f: f[["estimator", *f.columns[:-1]]])
 
 
 def requirement_thresholds(errors: pd.DataFrame, *, estimator: str = "paper", target_deg: float = ERROR_TARGET_DEG

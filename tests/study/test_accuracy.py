@@ -212,3 +212,17 @@ def test_out_of_plane_spread_is_relative_to_each_calibrations_median(cohorts):
     medians = spread.groupby(["subject_id", "sensor_id", "tex"])["energy_over_median"].median()
     np.testing.assert_allclose(medians, 1.0, rtol=1e-12)  # each calibration's median is 1 by construction
     assert (spread["energy_over_median"] >= 0).all()
+
+
+def test_thresholds_by_estimator_and_the_best_estimators_own_floor():
+    frame = pd.concat([_threshold_rows(200, seed=1), _threshold_rows(200, seed=2).assign(estimator="combined")])
+    table = accuracy.requirement_thresholds_by_estimator(frame)
+    assert list(table["estimator"].unique()) == ["paper", "combined"]
+    assert len(table) == 2 * len(accuracy.THRESHOLD_GRID)
+    summary = _summary({("full", "gyroscope axis", "head", "T3"): (0.8, 1.0), ("full", "paper", "head", "T3"): (2.0, 1.0),
+                        ("no device errors", "gyroscope axis", "head", "T3"): (0.7, 1.0),
+                        ("rigid", "gyroscope axis", "head", "T3"): (0.6, 1.0),
+                        ("no device errors", "paper", "head", "T3"): (1.9, 1.0)})
+    targets = accuracy.targets_table(accuracy.estimator_table(summary), summary).set_index(["segment", "tex"])
+    assert targets.loc[("head", "T3"), "best_no_device_errors_deg"] == 0.7
+    assert targets.loc[("head", "T3"), "best_rigid_deg"] == 0.6
