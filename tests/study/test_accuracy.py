@@ -219,7 +219,8 @@ def test_thresholds_by_estimator_and_the_best_estimators_own_floor():
     table = accuracy.requirement_thresholds_by_estimator(frame)
     assert list(table["estimator"].unique()) == ["paper", "combined"]
     assert len(table) == 2 * len(accuracy.THRESHOLD_GRID)
-    summary = _summary({("full", "gyroscope axis", "head", "T3"): (0.8, 1.0), ("full", "paper", "head", "T3"): (2.0, 1.0),
+    summary = _summary({("full", "gyroscope axis", "head", "T3"): (0.8, 1.0),
+                        ("full", "paper", "head", "T3"): (2.0, 1.0),
                         ("no device errors", "gyroscope axis", "head", "T3"): (0.7, 1.0),
                         ("rigid", "gyroscope axis", "head", "T3"): (0.6, 1.0),
                         ("no device errors", "paper", "head", "T3"): (1.9, 1.0)})
