@@ -248,7 +248,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
     options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
                                  sign_rule=args.sign_rule, require_requirements=args.require_requirements,
-                                 repetition_weighting=args.repetition_weighting)
+                                 repetition_weighting=args.repetition_weighting, requirements=args.requirements)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
     subjects, sensors, static, motion = _selection(args, study)
@@ -342,7 +342,7 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
                          "--repetitions do not apply")
     options = AutoOptions(calibration=CalibrationOptions(
         static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule,
-        repetition_weighting=args.repetition_weighting),
+        repetition_weighting=args.repetition_weighting, requirements=args.requirements),
         walking_direction=args.walking_direction, foot_travel=args.foot_travel, quiet_window_s=args.quiet_window_s)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
@@ -600,7 +600,7 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
         Each subcommand sets ``handler``.
     """
     from analysis.method.bouts import QUIET_WINDOW_S
-    from analysis.method.calibration import PLANE_SOURCES, REPETITION_WEIGHTINGS
+    from analysis.method.calibration import PLANE_SOURCES, REPETITION_WEIGHTINGS, REQUIREMENT_SETS
     from analysis.study.auto import HINGE_MODES  # the one list of modes (the package is imported anyway)
 
     parser = argparse.ArgumentParser(
@@ -639,7 +639,10 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     cal.add_argument("--sign-rule", choices=("forward_lean", "forward_swing"),
                      help="fix the sign of the right axis by this rule instead of the sensors.csv right_axis hint")
     cal.add_argument("--require-requirements", action="store_true",
-                     help="refuse calibrations failing the paper's three requirements (default: flag them)")
+                     help="refuse calibrations failing the three requirements (default: flag them)")
+    cal.add_argument("--requirements", default="paper", choices=list(REQUIREMENT_SETS),
+                     help="the requirements' thresholds: the paper's (80 %% sagittal, 80 %% pitch, 30 deg) or those "
+                          "that kept the error under 2 deg on the simulated cohort (accuracy: 96 %%, 94 %%, 30 deg)")
     cal.add_argument("--auto", action="store_true",
                      help="treat every recording as unlabelled: find quiet stance, strides and sit-to-stand "
                           "transitions, keep the units meeting the paper's requirements (analysis.method.auto)")

@@ -229,6 +229,7 @@ def test_the_schema_lists_every_calibration_option_value():
     from analysis.method.calibration import (
         PLANE_SOURCES,
         REPETITION_WEIGHTINGS,
+        REQUIREMENT_SETS,
         SIGN_RULES,
         STATIC_ESTIMATORS,
         CalibrationOptions,
@@ -241,3 +242,4 @@ def test_the_schema_lists_every_calibration_option_value():
     assert options["repetition_weighting"]["enum"] == list(REPETITION_WEIGHTINGS)
     assert options["static_estimator"]["enum"] == list(STATIC_ESTIMATORS)
     assert options["sign_rule"]["enum"] == [*SIGN_RULES, None]
+    assert options["requirements"]["enum"] == list(REQUIREMENT_SETS)

@@ -79,6 +79,21 @@ MIN_SAGITTAL_FRACTION = 0.8
 MIN_PITCH_FRACTION = 0.8
 #: Requirement 3 of the paper: range of motion over this many degrees.
 MIN_RANGE_OF_MOTION_DEG = 30.0
+#: The requirements by accuracy (issue 11): the loosest sagittal and pitch shares whose accepted
+#: calibrations (the paper's estimator, every site and single test of the 20-subject simulated cohort)
+#: have a mean error against the truth of at most 2 deg, ``analysis.study.accuracy.requirement_thresholds``
+#: on ``results/accuracy/`` (``tests/study/test_accuracy_results.py`` checks they still follow from it;
+#: the other estimators give 0.94-0.96 and 0.92-0.94).  No range of motion keeps that target (the
+#: accepted mean stays above 3 deg at every threshold up to 90 deg), so the paper's is kept.
+ACCURACY_SAGITTAL_FRACTION = 0.96
+ACCURACY_PITCH_FRACTION = 0.94
+#: The requirement sets a calibration can be judged by (:attr:`CalibrationOptions.requirements`):
+#: ``(sagittal share, pitch share, range of motion in deg)``; a calibration meets them with the shares
+#: at least these and the range above it.
+REQUIREMENT_SETS: dict[str, tuple[float, float, float]] = {
+    "paper": (MIN_SAGITTAL_FRACTION, MIN_PITCH_FRACTION, MIN_RANGE_OF_MOTION_DEG),
+    "accuracy": (ACCURACY_SAGITTAL_FRACTION, ACCURACY_PITCH_FRACTION, MIN_RANGE_OF_MOTION_DEG),
+}
 
 #: The quiet-stance median must have a norm within this band (m/s^2), else it is not gravity.
 STATIC_NORM_BAND_M_S2 = (0.5 * STANDARD_GRAVITY_M_S2, 1.5 * STANDARD_GRAVITY_M_S2)
@@ -599,6 +614,10 @@ class Calibration:
     plane_agreement_deg
         Angle between the accelerometer plane's normal and the gyroscope's principal axis
         (0 when both agree that the motion is a rotation in the fitted plane).
+    requirements
+        Which thresholds the ``meets_*`` flags use (:data:`REQUIREMENT_SETS`): ``"paper"`` (80 %
+        sagittal, 80 % pitch, 30 deg) or ``"accuracy"`` (those that keep the error under 2 deg
+        on the simulated cohort, issue 11).
     meets_sagittal, meets_pitch, meets_range_of_motion
         The paper's three requirements; ``meets_pitch`` is ``None`` where the data do not
         allow judging it.
@@ -622,20 +641,22 @@ class Calibration:
     sign_confidence: float | None = None
     gyr_axis_ratio: float | None = None
     plane_agreement_deg: float | None = None
+    requirements: str = "paper"
     meets_sagittal: bool = field(init=False)
     meets_pitch: bool | None = field(init=False)
     meets_range_of_motion: bool = field(init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "meets_sagittal", bool(self.sagittal_fraction >= MIN_SAGITTAL_FRACTION))
+        if self.requirements not in REQUIREMENT_SETS:
+            raise InputError(f"requirements must be one of {list(REQUIREMENT_SETS)}, got {self.requirements!r}")
+        sagittal, pitch, range_deg = REQUIREMENT_SETS[self.requirements]
+        object.__setattr__(self, "meets_sagittal", bool(self.sagittal_fraction >= sagittal))
         object.__setattr__(
             self,
             "meets_pitch",
-            None if self.pitch_fraction is None else bool(self.pitch_fraction >= MIN_PITCH_FRACTION),
+            None if self.pitch_fraction is None else bool(self.pitch_fraction >= pitch),
         )
-        object.__setattr__(
-            self, "meets_range_of_motion", bool(self.range_of_motion_deg > MIN_RANGE_OF_MOTION_DEG)
-        )
+        object.__setattr__(self, "meets_range_of_motion", bool(self.range_of_motion_deg > range_deg))
 
     @property
     def meets_requirements(self) -> bool:
@@ -751,8 +772,13 @@ class CalibrationOptions:
 
         Below :data:`MIN_SIGN_CONFIDENCE` the sign is refused as ambiguous.
     require_requirements : bool
-        Refuse (``CalibrationError``) a calibration that fails any of the paper's requirements
-        the data allow judging, instead of returning it flagged.
+        Refuse (``CalibrationError``) a calibration that fails any of the requirements the data
+        allow judging, instead of returning it flagged.
+    requirements : str
+        The thresholds of the three requirements (:data:`REQUIREMENT_SETS`): ``"paper"`` (the
+        default, and the paper's tables) or ``"accuracy"`` (sagittal and pitch shares at least
+        :data:`ACCURACY_SAGITTAL_FRACTION` and :data:`ACCURACY_PITCH_FRACTION`: the loosest that kept
+        the mean error under 2 deg on the simulated cohort).
     """
 
     static_estimator: str = "median"
@@ -762,12 +788,15 @@ class CalibrationOptions:
     sign_rule: str | None = None
     require_requirements: bool = False
     repetition_weighting: str = "equal"
+    requirements: str = "paper"
 
     def __post_init__(self) -> None:
         if self.static_estimator not in STATIC_ESTIMATORS:
             raise InputError(f"static_estimator must be one of {STATIC_ESTIMATORS}, got {self.static_estimator!r}")
         if self.plane_source not in PLANE_SOURCES:
             raise InputError(f"plane_source must be one of {PLANE_SOURCES}, got {self.plane_source!r}")
+        if self.requirements not in REQUIREMENT_SETS:
+            raise InputError(f"requirements must be one of {list(REQUIREMENT_SETS)}, got {self.requirements!r}")
         if self.repetition_weighting not in REPETITION_WEIGHTINGS:
             raise InputError(f"repetition_weighting must be one of {REPETITION_WEIGHTINGS}, "
                              f"got {self.repetition_weighting!r}")
@@ -993,12 +1022,15 @@ def _pitch_and_range(moments: MotionMoments, y_axis: np.ndarray, acc_normal: np.
 def _refuse_unless_requirements(calibration: Calibration) -> None:
     if calibration.meets_requirements:
         return
-    failed = [name for name, flag in (("80 % sagittal", calibration.meets_sagittal),
-                                      ("80 % pitch", calibration.meets_pitch),
-                                      ("range of motion over 30 deg", calibration.meets_range_of_motion))
+    sagittal, pitch, range_deg = REQUIREMENT_SETS[calibration.requirements]
+    failed = [name for name, flag in ((f"{100 * sagittal:g} % sagittal", calibration.meets_sagittal),
+                                      (f"{100 * pitch:g} % pitch", calibration.meets_pitch),
+                                      (f"range of motion over {range_deg:g} deg", calibration.meets_range_of_motion))
               if flag is False]
+    which = "the paper's requirements" if calibration.requirements == "paper" else \
+        f"the {calibration.requirements!r} requirements"
     raise CalibrationError(
-        "motion: fails the paper's requirements (" + ", ".join(failed) + f"): sagittal fraction "
+        f"motion: fails {which} (" + ", ".join(failed) + f"): sagittal fraction "
         f"{calibration.sagittal_fraction:.2f}, pitch fraction {calibration.pitch_fraction}, range of motion "
         f"{calibration.range_of_motion_deg:.1f} deg; not a sagittal-plane motion of this segment"
     )
@@ -1126,6 +1158,7 @@ def calibrate_from_moments(
         sign_confidence=confidence,
         gyr_axis_ratio=plane.gyr_ratio,
         plane_agreement_deg=plane.agreement_deg,
+        requirements=opts.requirements,
     )
     if opts.require_requirements:
         _refuse_unless_requirements(calibration)

@@ -178,3 +178,24 @@ def test_unknown_options_and_missing_gyroscope_are_refused():
     # combined without a gyroscope: the accelerometer's plane alone
     alone = calibrate(static_acc, accs, right_axis=RIGHT, plane_source="combined")
     assert float(angle_between(alone.matrix, mounting)) < 1e-6
+
+
+def test_the_accuracy_requirements_are_stricter_than_the_papers():
+    from analysis.method.calibration import ACCURACY_PITCH_FRACTION, ACCURACY_SAGITTAL_FRACTION, REQUIREMENT_SETS
+
+    mounting = Rotation.random(random_state=21).as_matrix()
+    static_acc, accs, gyrs = _swings(mounting, noise=(0.2, 0.05), seed=9, roll_deg=20.0)  # pitch share 0.91
+    paper = _calibrate(mounting, static_acc, accs, gyrs, "acc", "equal")
+    accurate = calibrate(static_acc, accs, motion_gyr=gyrs, sampling_rate_hz=RATE_HZ, right_axis=mounting.T @ RIGHT,
+                         requirements="accuracy")
+    np.testing.assert_array_equal(paper.matrix, accurate.matrix)  # the same calibration, judged otherwise
+    assert (paper.requirements, accurate.requirements) == ("paper", "accuracy")
+    assert REQUIREMENT_SETS["accuracy"] == (ACCURACY_SAGITTAL_FRACTION, ACCURACY_PITCH_FRACTION, 30.0)
+    share = paper.pitch_fraction
+    assert 0.8 <= share < ACCURACY_PITCH_FRACTION, share  # rolled swings: between the two thresholds
+    assert paper.meets_pitch and not accurate.meets_pitch
+    with pytest.raises(CalibrationError, match=r"fails the 'accuracy' requirements \(96 % sagittal, 94 % pitch\)"):
+        calibrate(static_acc, accs, motion_gyr=gyrs, sampling_rate_hz=RATE_HZ, right_axis=mounting.T @ RIGHT,
+                  requirements="accuracy", require_requirements=True)
+    with pytest.raises(InputError, match="requirements must be one of"):
+        CalibrationOptions(requirements="strict")
