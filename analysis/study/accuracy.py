@@ -71,6 +71,11 @@ ESTIMATORS: dict[str, dict] = {
     "robust": {"repetition_weighting": "robust"},
     "combined robust": {"plane_source": "combined", "repetition_weighting": "robust"},
 }
+def all_estimators() -> list[str]:
+    """Every estimator's name, in the order of the tables: single-sensor, two-sensor, hinges."""
+    return [*ESTIMATORS, *TWO_SENSOR_ESTIMATORS, *HINGE_ESTIMATORS]
+
+
 #: The hinge estimators (:func:`hinge_errors`), by name: the joint of :data:`analysis.method.hinge.JOINTS`.
 HINGE_ESTIMATORS: dict[str, str] = {"knee hinge": "knee", "ankle hinge": "ankle"}
 #: Tests pooled into one calibration, by the segments they are pooled for (each site pools the
@@ -236,7 +241,21 @@ def calibration_errors(study: Study, reduced: ReducedStudy, truth: Mapping[tuple
                                  "error_deg": float(angle_between(calibration.matrix, true)),
                                  "split_half_deg": _split_half(vertical, parts, hints[sensor_id], option),
                                  **_figures(calibration), "reason": ""})
-    return pd.DataFrame(rows, columns=list(ERROR_COLUMNS))
+    return _typed(pd.DataFrame(rows, columns=list(ERROR_COLUMNS)))
+
+
+_FLOAT_COLUMNS = ("error_deg", "split_half_deg", "sagittal_fraction", "pitch_fraction", "range_of_motion_deg")
+
+
+def _typed(frame: pd.DataFrame) -> pd.DataFrame:
+    """The rows with the dtypes of :data:`ERROR_COLUMNS` (an empty frame or a concatenation keeps them)."""
+    frame = frame.copy()
+    for column in ("calibrated", "meets_requirements"):
+        frame[column] = frame[column].astype(bool)
+    for column in _FLOAT_COLUMNS:
+        frame[column] = frame[column].astype(float)
+    frame["n_repetitions"] = frame["n_repetitions"].astype(np.int64)
+    return frame
 
 
 def hinge_errors(study: Study, reduced: ReducedStudy, truth: Mapping[tuple[str, str], np.ndarray], *,
@@ -298,7 +317,192 @@ def hinge_errors(study: Study, reduced: ReducedStudy, truth: Mapping[tuple[str, 
                     continue
                 rows += _hinge_rows(name, test, subject, sensor_set, side, (a, b), units[(a, b)], reduced, truth,
                                     hints, segment_of, joint_axis, hinge_calibration)
-    return pd.DataFrame(rows, columns=list(ERROR_COLUMNS))
+    return _typed(pd.DataFrame(rows, columns=list(ERROR_COLUMNS)))
+
+
+#: The two-sensor estimators (:func:`two_sensor_errors`): each sensor's moments pooled with those of the
+#: other sensor of its segment (other set), rotated into its frame by their relative rotation, estimated
+#: from the gyroscopes or known (the truth's: two sensors on one rigid plate would know it).
+TWO_SENSOR_ESTIMATORS: dict[str, tuple[str, dict]] = {
+    "two sensors": ("estimated", {}),
+    "two sensors combined": ("estimated", {"plane_source": "combined"}),
+    "two sensors, known rotation": ("true", {}),
+    "two sensors combined, known rotation": ("true", {"plane_source": "combined"}),
+}
+#: Below this ratio of the second to the first singular value of ``sum(w_a w_b^T)`` the relative
+#: rotation is refused: measured (2 simulated subjects, 18 pairs, 2026-12-22) 0.03-0.52 in the full
+#: simulation, where the estimate was 0.7-6.9 deg from the truth, and 0.0005 or less for motion in
+#: sagittal planes, where it was 10-63 deg off (one rotation axis leaves the rotation about it free).
+MIN_RELATIVE_EXCITATION = 0.01
+#: The largest clock offset searched between the two sets' recordings (the sets are not synchronised), s.
+MAX_SET_LAG_S = 0.1
+#: Labels of the other sensor's repetitions in a pooled calibration: its repetition plus this.
+_PARTNER_LABEL = 1000
+
+
+def _lag_samples(a: np.ndarray, b: np.ndarray, max_lag: int) -> int:
+    """The shift ``k`` (|k| <= max_lag) maximising the correlation of ``|a(t)|`` and ``|b(t + k)|``."""
+    x, y = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    x, y = x - x.mean(), y - y.mean()
+    best, best_score = 0, -np.inf
+    n = len(x)
+    for k in range(-max_lag, max_lag + 1):  # a loop over lags (21 at 100 Hz), not samples
+        if k >= 0:
+            score = float(x[: n - k] @ y[k:]) / max(1, n - k)
+        else:
+            score = float(x[-k:] @ y[: n + k]) / max(1, n + k)
+        if score > best_score:
+            best, best_score = k, score
+    return best
+
+
+def relative_rotation(gyr_a: list[np.ndarray], gyr_b: list[np.ndarray], sampling_rate_hz: float, *,
+                      max_lag_s: float = MAX_SET_LAG_S) -> np.ndarray:
+    """The rotation ``R`` with ``d_a = R d_b`` between two sensors on one rigid segment, from their gyroscopes.
+
+    Both sensors measure the segment's angular velocity (soft tissue aside), each in its own frame:
+    ``w_a = R w_b``.  Each recording's clock offset between the two (different sets are not
+    synchronised) is found first, as the shift within ``max_lag_s`` that best correlates the norms;
+    then ``R`` solves Wahba's problem on the shifted samples of every recording together (Kabsch:
+    the SVD of ``sum(w_a w_b^T)``, with the sign fixed to a proper rotation).
+
+    Parameters
+    ----------
+    gyr_a, gyr_b : list of numpy.ndarray
+        One (N_k, 3) array per recording for each sensor (the same samples, rad/s).
+    sampling_rate_hz : float
+        Of the recordings.
+    max_lag_s : float
+        Largest clock offset searched.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) proper rotation.
+
+    Raises
+    ------
+    CalibrationError
+        Fewer than 3 rotations' worth of excitation (the cross moment has rank below 2).
+    """
+    cross = np.zeros((3, 3))
+    max_lag = int(round(max_lag_s * sampling_rate_hz))
+    for a, b in zip(gyr_a, gyr_b):
+        if len(a) <= 2 * max_lag + 1:
+            continue
+        k = _lag_samples(a, b, max_lag)
+        a, b = (a[: len(a) - k], b[k:]) if k >= 0 else (a[-k:], b[: len(b) + k])
+        cross += a.T @ b
+    u, singular, vt = np.linalg.svd(cross)
+    ratio = float(singular[1] / singular[0]) if singular[0] > 0 else 0.0
+    if ratio < MIN_RELATIVE_EXCITATION:
+        raise CalibrationError(f"two sensors: their rotations do not fix the relative rotation (second singular "
+                               f"value {ratio:.4f} of the first < {MIN_RELATIVE_EXCITATION}: about one axis only)")
+    sign = np.sign(np.linalg.det(u @ vt))
+    return u @ np.diag([1.0, 1.0, sign]) @ vt
+
+
+def two_sensor_errors(study: Study, reduced: ReducedStudy, truth: Mapping[tuple[str, str], np.ndarray], *,
+                      estimators: Mapping[str, tuple[str, dict]] = TWO_SENSOR_ESTIMATORS,
+                      extraction: Mapping | None = None) -> pd.DataFrame:
+    """Each sensor calibrated from its own repetitions and those of the other sensor of its segment.
+
+    For every subject, segment and side worn by two sensors (of different sets), their relative
+    rotation is estimated from the gyroscopes of every motion recording of the subject
+    (:func:`relative_rotation`, on the samples both sensors' Figure 5 masks keep), or taken from the
+    truth (``R_a^T R_b``: an upper bound of what pooling gives when the rotation is known); the partner's
+    moments are rotated into the sensor's frame (:meth:`MotionMoments.rotated`) and summed with its
+    own, and the vertical is the mean of both (the partner's rotated).  The rows are those of
+    :func:`calibration_errors` on these pooled moments.
+
+    Parameters
+    ----------
+    study, reduced, truth, extraction
+        As :func:`calibration_errors`.
+    estimators : mapping
+        Name -> (``"estimated"`` or ``"true"`` relative rotation, options overrides); default
+        :data:`TWO_SENSOR_ESTIMATORS`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`ERROR_COLUMNS` (``n_repetitions`` counts both sensors' repetitions); a pair whose
+        relative rotation cannot be estimated has no row.
+    """
+    sensors = study.sensors
+    pairs = []
+    for _site, group in sensors.groupby(["segment", "side"], sort=False):
+        if len(group) == 2 and group["set"].nunique() == 2:
+            pairs.append(tuple(group["sensor_id"]))
+    recordings = study.recordings
+    kinds = {kind for kind, _ in estimators.values()}
+    pooled = {kind: ({}, {}) for kind in kinds}  # kind -> (verticals, moments)
+    refused: dict[str, dict] = {kind: {} for kind in kinds}  # kind -> (subject, sensor) -> why no rotation
+    for subject in study.subjects["subject_id"]:
+        gyr = {pair: ([], []) for pair in pairs}
+        rate = None
+        if "estimated" in kinds:
+            for key in recordings[(recordings["subject_id"] == subject)].itertuples(index=False):
+                if key.test not in MOTION_TESTS:
+                    continue
+                recording = study.load_recording(key.subject_id, key.test, key.repetition)
+                rate = recording.sampling_rate_hz
+                masks = sensor_masks(recording, sensors)
+                for a, b in pairs:
+                    both = masks[a] & masks[b]
+                    gyr[(a, b)][0].append(recording.gyr[a][both])
+                    gyr[(a, b)][1].append(recording.gyr[b][both])
+        for a, b in pairs:
+            va, vb = reduced.verticals.get((subject, a)), reduced.verticals.get((subject, b))
+            if va is None or vb is None:
+                continue
+            for kind in kinds:
+                if kind == "true":
+                    if (subject, a) not in truth or (subject, b) not in truth:
+                        continue
+                    rotation = truth[(subject, a)].T @ truth[(subject, b)]  # d_a = R_a^T R_b d_b
+                else:
+                    try:
+                        if rate is None:
+                            raise CalibrationError("two sensors: no motion recording to estimate their rotation")
+                        rotation = relative_rotation(*gyr[(a, b)], rate)  # d_a = rotation d_b
+                    except CalibrationError as error:
+                        refused[kind].update({(subject, a): str(error), (subject, b): str(error)})
+                        continue
+                _pool_pair(pooled[kind], reduced, subject, (a, b), (va, vb), rotation)
+    frames = []
+    for name, (kind, fields) in estimators.items():
+        verticals, moments = pooled[kind]
+        both = ReducedStudy(verticals=verticals, moments=moments, active_fraction=dict.fromkeys(moments, 1.0))
+        frames.append(calibration_errors(study, both, truth, estimators={name: fields}, extraction=extraction))
+        # a pair without a relative rotation: kept as refusals (one per test its own moments allow), with the reason
+        reasons = refused[kind]
+        if reasons:
+            own = calibration_errors(study, reduced, truth, estimators={name: fields}, pooled=False,
+                                     extraction=extraction)
+            own = own[[(s_, sensor) in reasons for s_, sensor in zip(own["subject_id"], own["sensor_id"])]].copy()
+            own["calibrated"], own["error_deg"], own["split_half_deg"] = False, np.nan, np.nan
+            for column, value in _NO_FIGURES.items():
+                own[column] = value
+            own["reason"] = [reasons[(s_, sensor)] for s_, sensor in zip(own["subject_id"], own["sensor_id"])]
+            frames.append(own)
+    return _typed(pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(ERROR_COLUMNS)))
+
+
+def _pool_pair(into: tuple[dict, dict], reduced: ReducedStudy, subject: str, pair: tuple[str, str],
+               downs: tuple[np.ndarray, np.ndarray], rotation: np.ndarray) -> None:
+    """Each sensor of a pair with its partner's moments rotated into its frame and the mean vertical."""
+    verticals, moments = into
+    (a, b), (va, vb) = pair, downs
+    for own, other, turn, down, far in ((a, b, rotation, va, vb), (b, a, rotation.T, vb, va)):
+        partner = turn @ far
+        mean = down / np.linalg.norm(down) + partner / np.linalg.norm(partner)
+        verticals[(subject, own)] = mean / np.linalg.norm(mean)
+        for (s, sensor, test, repetition), item in reduced.moments.items():
+            if s == subject and sensor == own:
+                moments[(subject, own, test, repetition)] = item
+            elif s == subject and sensor == other:
+                moments[(subject, own, test, _PARTNER_LABEL + repetition)] = item.rotated(turn)
 
 
 def _hinge_axes(units: list, joint_axis) -> tuple:
@@ -461,7 +665,7 @@ def _ordered(frame: pd.DataFrame) -> pd.DataFrame:
     if frame.empty:
         return frame
     keys = []
-    estimators = [*ESTIMATORS, *HINGE_ESTIMATORS]
+    estimators = all_estimators()
     for row in frame.itertuples(index=False):
         item = row._asdict()
         keys.append((list(VARIANTS).index(item["variant"]) if item.get("variant") in VARIANTS else 0,
@@ -748,7 +952,7 @@ def requirement_thresholds_by_estimator(errors: pd.DataFrame, *, target_deg: flo
     pandas.DataFrame
         ``estimator`` then the columns of :func:`requirement_thresholds`.
     """
-    names = [name for name in [*ESTIMATORS, *HINGE_ESTIMATORS] if name in set(errors["estimator"])]
+    names = [name for name in all_estimators() if name in set(errors["estimator"])]
     return pd.concat([requirement_thresholds(errors, estimator=name, target_deg=target_deg).assign(estimator=name)
                       for name in names], ignore_index=True).pipe(lambda f: f[["estimator", *f.columns[:-1]]])
 
@@ -812,7 +1016,7 @@ STAMP_FILE = "stamp.json"
 
 
 def variant_errors(study_dir: Path, *, hinge: bool = True, progress: bool = False) -> pd.DataFrame:
-    """Every estimator's rows on one simulated study (:func:`calibration_errors` and :func:`hinge_errors`).
+    """Every estimator's rows on one simulated study (calibration, two-sensor and hinge errors).
 
     Parameters
     ----------
@@ -840,7 +1044,7 @@ def variant_errors(study_dir: Path, *, hinge: bool = True, progress: bool = Fals
 
         raise StudyError(f"{study.root}: no truth/ folder; the accuracy needs a simulated study")
     reduced = reduce_study(study, progress=progress)
-    frames = [calibration_errors(study, reduced, truth)]
+    frames = [calibration_errors(study, reduced, truth), two_sensor_errors(study, reduced, truth)]
     if hinge:
         frames.append(hinge_errors(study, reduced, truth))
     return pd.concat(frames, ignore_index=True)
@@ -927,6 +1131,11 @@ def estimator_costs(study_dir: Path, *, subjects: int = 5, repeat: int = 3) -> d
             frame = calibration_errors(study, reduced, truth, estimators={name: fields})
             best, count = min(best, time.perf_counter() - start), max(1, len(frame))
         costs[name] = 1000.0 * best / count
+    for kind in ("estimated", "true"):  # the two-sensor pooling once per kind of relative rotation
+        names = {name: value for name, value in TWO_SENSOR_ESTIMATORS.items() if value[0] == kind}
+        start = time.perf_counter()
+        frame = two_sensor_errors(study, reduced, truth, estimators=names)
+        costs.update(dict.fromkeys(names, 1000.0 * (time.perf_counter() - start) / max(1, len(frame))))
     start = time.perf_counter()  # the hinges once (seconds per run): both joints' rows share the time
     frame = hinge_errors(study, reduced, truth)
     per_row = 1000.0 * (time.perf_counter() - start) / max(1, len(frame))
@@ -1039,6 +1248,7 @@ def main(argv: list[str] | None = None) -> int:
     stamp = {"subjects": args.subjects, "repetitions": args.repetitions, "variants": variants,
              "cost_ms_per_calibration": {"cohort": first, **estimator_costs(study_dir)},
              "estimators": ESTIMATORS, "hinge_estimators": HINGE_ESTIMATORS,
+             "two_sensor_estimators": {name: list(value) for name, value in TWO_SENSOR_ESTIMATORS.items()},
              "pooled_tests": {"+".join(k): list(v) for k, v in POOLED_TESTS.items()},
              "simulator_version": simulator_version(),
              "options": {v: asdict(variant_options(v, args.subjects, repetitions=args.repetitions)) for v in variants}}

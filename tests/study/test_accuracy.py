@@ -34,7 +34,7 @@ def rows(cohorts):
 
 def test_every_estimator_is_exact_on_sagittal_rigid_motion(rows):
     sagittal = rows[rows["variant"] == "sagittal"]
-    assert set(sagittal["estimator"]) == {*accuracy.ESTIMATORS, *accuracy.HINGE_ESTIMATORS}
+    assert set(sagittal["estimator"]) == set(accuracy.all_estimators())
     made = sagittal[sagittal["calibrated"]]
     assert made.groupby("estimator").size().min() >= 4
     # exact up to the quiet stance's sway (the truth is the stance without sway): measured at most 0.016 deg
@@ -227,3 +227,35 @@ def test_thresholds_by_estimator_and_the_best_estimators_own_floor():
     targets = accuracy.targets_table(accuracy.estimator_table(summary), summary).set_index(["segment", "tex"])
     assert targets.loc[("head", "T3"), "best_no_device_errors_deg"] == 0.7
     assert targets.loc[("head", "T3"), "best_rigid_deg"] == 0.6
+
+
+def test_relative_rotation_is_recovered_through_a_clock_offset():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(3)
+    rotation = Rotation.random(random_state=4).as_matrix()
+    t = np.arange(600) / 100.0
+    recordings_a, recordings_b = [], []
+    for lag in (0, 3, -5):  # the second set's clock ahead or behind by some samples
+        w = np.stack([np.sin(2.1 * t), 0.5 * np.cos(3.3 * t), 0.3 * np.sin(1.3 * t + 1)], axis=1)
+        w += 0.01 * rng.normal(size=w.shape)
+        shifted = np.roll(w, lag, axis=0)  # b's sample k is a's sample k - lag
+        recordings_a.append((w @ rotation.T)[10:-10])
+        recordings_b.append(shifted[10:-10])
+    estimate = accuracy.relative_rotation(recordings_a, recordings_b, 100.0)
+    assert float(np.degrees(np.arccos(np.clip((np.trace(estimate.T @ rotation) - 1) / 2, -1, 1)))) < 0.5
+    one_axis = [np.outer(np.sin(2.1 * t), [0.0, 1.0, 0.0])]
+    with pytest.raises(Exception, match="about one axis only"):
+        accuracy.relative_rotation(one_axis, one_axis, 100.0)
+
+
+def test_two_sensors_with_the_known_rotation_are_exact_on_sagittal_motion(rows):
+    sagittal = rows[rows["variant"] == "sagittal"]
+    known = sagittal[sagittal["estimator"].str.contains("known rotation") & sagittal["calibrated"]]
+    assert len(known) > 10 and float(known["error_deg"].max()) < 0.05
+    # one rotation axis leaves the relative rotation free: the estimated pooling refuses, with the reason
+    estimated = sagittal[sagittal["estimator"].isin(["two sensors", "two sensors combined"])]
+    assert len(estimated) > 0 and not estimated["calibrated"].any()
+    assert estimated["reason"].str.contains("relative rotation").all()
+    full = rows[(rows["variant"] == "full") & (rows["estimator"] == "two sensors")]
+    assert full["calibrated"].mean() > 0.5 and (full["n_repetitions"] >= 4).all()  # both sensors' repetitions

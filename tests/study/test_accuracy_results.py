@@ -22,11 +22,12 @@ def test_the_results_are_of_the_current_estimators_and_variants():
     rows, stamp = _results()
     assert stamp["estimators"] == accuracy.ESTIMATORS
     assert stamp["hinge_estimators"] == accuracy.HINGE_ESTIMATORS
+    assert stamp["two_sensor_estimators"] == {k: list(v) for k, v in accuracy.TWO_SENSOR_ESTIMATORS.items()}
     assert stamp["variants"] == list(accuracy.VARIANTS)
     assert stamp["subjects"] == accuracy.DEFAULT_SUBJECTS
     assert list(rows.columns) == ["variant", *accuracy.ERROR_COLUMNS]
     assert set(rows["variant"]) == set(accuracy.VARIANTS)
-    assert set(rows["estimator"]) == {*accuracy.ESTIMATORS, *accuracy.HINGE_ESTIMATORS}
+    assert set(rows["estimator"]) == set(accuracy.all_estimators())
     assert rows["subject_id"].nunique() == accuracy.DEFAULT_SUBJECTS
     made = rows[rows["calibrated"]]
     assert np.isfinite(made["error_deg"]).all() and (rows.loc[~rows["calibrated"], "reason"] != "").all()
