@@ -292,6 +292,24 @@ def _outputs(*items: Output) -> Mapping[str, Output]:
     return MappingProxyType({item.name: item for item in items})
 
 
+#: Notebook 12's outputs (name, label, title): the accuracy study of issue 11.
+_ACCURACY_OUTPUTS = (
+    ("accuracy_error_floor", "The error floor",
+     "The error floor: the paper's estimator on cohorts that differ only in what is simulated (mean error, deg)"),
+    ("accuracy_estimators", "The estimators side by side",
+     "Every estimator against the truth: mean over subjects (95 % CI), success share, split-half angle"),
+    ("figure_accuracy_estimators", "The figure of the estimators", None),
+    ("accuracy_requirement_thresholds", "The requirement thresholds",
+     "The loosest threshold of each requirement keeping the accepted calibrations' mean error under the target"),
+    ("accuracy_requirement_map", "The requirement map",
+     "Mean error and share of the calibrations accepted by sagittal and pitch thresholds"),
+    ("figure_accuracy_requirement_map", "The figure of the requirement map", None),
+    ("accuracy_recommendation", "The recommendation by accuracy",
+     "Which test and estimator to calibrate each segment from, chosen by accuracy"),
+    ("accuracy_targets", "The targets of issue 11",
+     "The best estimator against the targets: head and chest from T3, thighs and shanks from T6"),
+)
+
 #: The registry: every table and figure the paper's notebooks write, by file stem.
 OUTPUTS: Mapping[str, Output] = _outputs(
     Output("table01_subjects", "Table 1", "Table 1. Subjects", "a subject", _rows("this study has no subject")),
@@ -397,23 +415,11 @@ OUTPUTS: Mapping[str, Output] = _outputs(
     # notebook 12 reads the accuracy results of `make accuracy` (simulated cohorts with their truth; no study)
     *(Output(name, label, title, "the accuracy results of `make accuracy` (results/accuracy/)",
              _rows(f"the accuracy results have no row for {label.lower()}"))
-      for name, label, title in (
-          ("accuracy_error_floor", "The error floor",
-           "The error floor: the paper's estimator on cohorts that differ only in what is simulated (mean error, deg)"),
-          ("accuracy_estimators", "The estimators side by side",
-           "Every estimator against the truth: mean over subjects (95 % CI), success share, split-half angle"),
-          ("figure_accuracy_estimators", "The figure of the estimators", None),
-          ("accuracy_requirement_thresholds", "The requirement thresholds",
-           "The loosest threshold of each requirement keeping the accepted calibrations' mean error under the target"),
-          ("accuracy_requirement_map", "The requirement map",
-           "Mean error and share of the calibrations accepted by sagittal and pitch thresholds"),
-          ("figure_accuracy_requirement_map", "The figure of the requirement map", None),
-          ("accuracy_recommendation", "The recommendation by accuracy",
-           "Which test and estimator to calibrate each segment from, chosen by accuracy"),
-          ("accuracy_targets", "The targets of issue 11",
-           "The best estimator against the targets: head and chest from T3, thighs and shanks from T6"),
-      )),
+      for name, label, title in _ACCURACY_OUTPUTS),
 )
+
+#: The outputs of notebook 12, which reads ``results/accuracy/`` (``make accuracy``), not a study.
+ACCURACY_OUTPUTS: frozenset[str] = frozenset(name for name, _, _ in _ACCURACY_OUTPUTS)
 
 
 @dataclass(frozen=True)

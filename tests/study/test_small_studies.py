@@ -21,7 +21,7 @@ from analysis import paths
 from analysis.errors import StudyError
 from analysis.layout import load_study
 from analysis.study import notebook as notebook_setup
-from analysis.study.needs import OUTPUTS
+from analysis.study.needs import ACCURACY_OUTPUTS, OUTPUTS
 from analysis.study.objectives import quality_table
 from analysis.study.pipeline import prepare
 from analysis.study.reduce import reduce_study
@@ -125,7 +125,7 @@ def test_every_output_is_written_or_noted_as_the_study_allows(ran):
     spec, out, runs = ran
     noted = NOTED[spec.name]
     assert noted <= set(OUTPUTS)
-    for name in OUTPUTS:
+    for name in sorted(set(OUTPUTS) - ACCURACY_OUTPUTS):  # notebook 12 reads make accuracy's results, no study
         folder = _folder(out, name)
         written = [p.name for p in (folder / f"{name}.csv", folder / f"{name}.png") if p.is_file()]
         note = folder / f"{name}.md"
