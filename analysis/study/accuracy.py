@@ -329,6 +329,11 @@ TWO_SENSOR_ESTIMATORS: dict[str, tuple[str, dict]] = {
     "two sensors, known rotation": ("true", {}),
     "two sensors combined, known rotation": ("true", {"plane_source": "combined"}),
 }
+#: Estimators that use the truth (the relative rotation of two sensors, known): an upper bound of what
+#: pooling gives, not a calibration made from recordings alone, so they do not compete in
+#: :func:`recommendation` and :func:`targets_table`.
+ORACLE_ESTIMATORS: frozenset[str] = frozenset(
+    name for name, (kind, _) in TWO_SENSOR_ESTIMATORS.items() if kind == "true")
 #: Below this ratio of the second to the first singular value of ``sum(w_a w_b^T)`` the relative
 #: rotation is refused: measured (2 simulated subjects, 18 pairs, 2026-12-22) 0.03-0.52 in the full
 #: simulation, where the estimate was 0.7-6.9 deg from the truth, and 0.0005 or less for motion in
@@ -766,7 +771,8 @@ def recommendation(summary: pd.DataFrame, variant: str = "full", *, estimators: 
                    ) -> pd.DataFrame:
     """The test (single or pooled) and estimator of least mean error for each segment.
 
-    Only cells where at least :data:`MIN_SUCCESS_SHARE` of the calibrations were made compete.
+    Only cells where at least :data:`MIN_SUCCESS_SHARE` of the calibrations were made compete, and no
+    estimator of :data:`ORACLE_ESTIMATORS`.
 
     Parameters
     ----------
@@ -783,7 +789,8 @@ def recommendation(summary: pd.DataFrame, variant: str = "full", *, estimators: 
         One row per segment: ``segment``, ``estimator``, ``tex``, ``mean_deg``, ``ci_low_deg``,
         ``ci_high_deg``, ``success_share``, ``split_half_median_deg``.
     """
-    part = summary[(summary["variant"] == variant) & (summary["success_share"] >= MIN_SUCCESS_SHARE)]
+    part = summary[(summary["variant"] == variant) & (summary["success_share"] >= MIN_SUCCESS_SHARE)
+                   & ~summary["estimator"].isin(ORACLE_ESTIMATORS)]
     if estimators is not None:
         part = part[part["estimator"].isin(list(estimators))]
     rows = []
@@ -858,14 +865,16 @@ def targets_table(table: pd.DataFrame, summary: pd.DataFrame | None = None) -> p
     pandas.DataFrame
         One row per target cell: ``segment``, ``tex``, ``target_deg``, ``floor_deg``, ``paper_deg``
         (the paper's estimator), ``best_estimator`` (least mean error among the cells with at least
-        :data:`MIN_SUCCESS_SHARE` calibrated), ``best_deg``, ``best_ci_low_deg``, ``best_ci_high_deg``,
+        :data:`MIN_SUCCESS_SHARE` calibrated, none of :data:`ORACLE_ESTIMATORS`), ``best_deg``,
+        ``best_ci_low_deg``, ``best_ci_high_deg``,
         ``met`` (``best_deg <= target_deg``, or ``<= FLOOR_MARGIN * floor_deg`` where the floor is above
         the target) and ``how``.
     """
     rows = []
     for (segment, tex), target in ISSUE_TARGETS.items():
         cells = table[(table["segment"] == segment) & (table["tex"] == tex)]
-        competing = cells[(cells["success_share"] >= MIN_SUCCESS_SHARE) & cells["mean_deg"].notna()]
+        competing = cells[(cells["success_share"] >= MIN_SUCCESS_SHARE) & cells["mean_deg"].notna()
+                          & ~cells["estimator"].isin(ORACLE_ESTIMATORS)]
         paper = cells[cells["estimator"] == "paper"]["mean_deg"]
         floor = float(cells["floor_deg"].iloc[0]) if len(cells) else np.nan
         row = {"segment": segment, "tex": tex, "target_deg": target, "floor_deg": floor,

@@ -259,3 +259,13 @@ def test_two_sensors_with_the_known_rotation_are_exact_on_sagittal_motion(rows):
     assert estimated["reason"].str.contains("relative rotation").all()
     full = rows[(rows["variant"] == "full") & (rows["estimator"] == "two sensors")]
     assert full["calibrated"].mean() > 0.5 and (full["n_repetitions"] >= 4).all()  # both sensors' repetitions
+
+
+def test_estimators_using_the_truth_do_not_compete():
+    oracle = next(iter(accuracy.ORACLE_ESTIMATORS))
+    summary = _summary({("full", "paper", "shank", "T6"): (6.0, 1.0), ("full", oracle, "shank", "T6"): (1.0, 1.0),
+                        ("full", "combined", "shank", "T6"): (1.2, 1.0),
+                        ("no device errors", "paper", "shank", "T6"): (6.0, 1.0)})
+    assert accuracy.recommendation(summary).set_index("segment").loc["shank", "estimator"] == "combined"
+    targets = accuracy.targets_table(accuracy.estimator_table(summary)).set_index(["segment", "tex"])
+    assert targets.loc[("shank", "T6"), "best_estimator"] == "combined"
