@@ -34,7 +34,13 @@ import pandas as pd
 from analysis import checks
 from analysis.errors import StudyError
 from analysis.layout import RECORDINGS_FILE, Recording, Study
-from analysis.method.calibration import CalibrationError, MotionMoments, estimate_vertical, reduce_repetitions
+from analysis.method.calibration import (
+    CalibrationError,
+    MotionMoments,
+    estimate_vertical,
+    reduce_repetition,
+    reduce_repetitions,
+)
 from analysis.method.segmentation import (
     DEFAULT_CLOSING_S,
     DEFAULT_THRESHOLD,
@@ -423,8 +429,17 @@ def reduce_recording(
     for group, mask in _group_masks(recording, plan):
         active = np.flatnonzero(mask)
         ids = group.sensor_ids  # one mask: their samples reduced as one stack
-        stacked = reduce_repetitions(_stack(recording.acc, ids, active), _stack(recording.gyr, ids, active),
-                                     sampling_rate_hz=rate)
+        try:
+            stacked = reduce_repetitions(_stack(recording.acc, ids, active), _stack(recording.gyr, ids, active),
+                                         sampling_rate_hz=rate)
+        except CalibrationError:  # the stack names a position: find the sensor, with its own message
+            for sensor_id in ids:
+                try:
+                    reduce_repetition(recording.acc[sensor_id].take(active, axis=0),
+                                      recording.gyr[sensor_id].take(active, axis=0), sampling_rate_hz=rate)
+                except CalibrationError as error:
+                    raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+            raise
         share = float(mask.mean())
         for sensor_id, reduced in zip(ids, stacked):
             key = (subject, sensor_id, recording.test, int(recording.repetition))

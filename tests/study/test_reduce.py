@@ -205,3 +205,20 @@ def test_a_test_without_a_segmentation_rule_is_named_with_its_rows(tmp_path):
                                          r"paper's pipeline can segment .*imu-calib calibrate --auto"):
         reduce_study(study)
     assert reduce_study(study, tests=["T1"]).verticals  # leaving it out works
+
+
+def test_a_bad_sensor_in_a_stacked_group_is_named_with_its_file(simulated_study):
+    """Loaded recordings are finite; one altered in memory must still be refused naming the sensor."""
+    from dataclasses import replace
+
+    from analysis.study.reduce import reduce_recording
+
+    study = simulated_study
+    row = study.recordings[study.recordings["test"] != "T0"].iloc[0]
+    recording = study.load_recording(row["subject_id"], row["test"], row["repetition"])
+    sensor_id = recording.sensor_ids[-1]
+    broken = recording.acc[sensor_id].copy()
+    broken[:, 1] = np.nan  # every sample, so the active ones too
+    altered = replace(recording, acc={**recording.acc, sensor_id: broken})
+    with pytest.raises(CalibrationError, match=rf"{recording.file.name}: sensor '{sensor_id}': motion_acc: .*NaN"):
+        reduce_recording(altered, study.sensors)
