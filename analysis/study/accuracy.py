@@ -59,6 +59,7 @@ from analysis.method.calibration import (
 from analysis.method.rotations import angle_between
 from analysis.protocol import MOTION_TESTS, SEGMENTS, paper_extraction
 from analysis.study.reduce import ReducedStudy, reduce_study, sensor_masks
+from analysis.study.stats import ALPHA
 from analysis.study.truth import read_true_calibrations
 
 #: The estimators compared, by name: the fields of :class:`~analysis.method.calibration.CalibrationOptions`
@@ -103,8 +104,8 @@ THRESHOLD_GRID = {"sagittal_fraction": np.round(np.arange(0.5, 1.0001, 0.02), 2)
                   "range_of_motion_deg": np.arange(0.0, 91.0, 5.0)}
 #: A (segment, test) cell is recommended only where at least this share of its calibrations was made.
 MIN_SUCCESS_SHARE = 0.9
-#: Confidence of the intervals over subjects.
-CONFIDENCE = 0.95
+#: Confidence of the intervals over subjects: the project's one level (:data:`analysis.study.stats.ALPHA`).
+CONFIDENCE = 1.0 - ALPHA
 #: Where ``make accuracy`` writes its rows (committed) and keeps its cohorts.
 RESULTS_DIR = paths.ROOT / "results" / "accuracy"
 COHORT_DIR = paths.ROOT / "build" / "accuracy-cohorts"
@@ -615,8 +616,8 @@ def _interval(values: np.ndarray) -> tuple[float, float, float]:
     mean = float(values.mean())
     if values.size < 2:
         return mean, np.nan, np.nan
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, values.size - 1) * values.std(ddof=1) / np.sqrt(values.size))
-    return mean, mean - half, mean + half
+    low, high = stats.ttest_1samp(values, 0.0).confidence_interval(CONFIDENCE)  # as stats.paired_t_test does
+    return mean, float(low), float(high)
 
 
 def segment_summary(errors: pd.DataFrame, by: Iterable[str] = ("variant", "estimator", "tex", "segment")

@@ -422,8 +422,7 @@ def reduce_recording(
                 raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
         return ReducedStudy(verticals=verticals, moments={}, active_fraction={})
 
-    moments: dict[MomentsKey, MotionMoments] = {}
-    fractions: dict[MomentsKey, float] = {}
+    by_sensor: dict[str, tuple[MotionMoments, float]] = {}  # sensor -> (moments, active share)
     rate = recording.sampling_rate_hz
     plan = _checked_plan(sensors, settings, plan)
     for group, mask in _group_masks(recording, plan):
@@ -441,14 +440,11 @@ def reduce_recording(
                     raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
             raise
         share = float(mask.mean())
-        for sensor_id, reduced in zip(ids, stacked):
-            key = (subject, sensor_id, recording.test, int(recording.repetition))
-            moments[key] = reduced
-            fractions[key] = share
-    keys = [(subject, sensor_id, recording.test, int(recording.repetition)) for sensor_id, _segment, _side in plan.rows]
-    moments = {key: moments[key] for key in keys}  # in table order
-    fractions = {key: fractions[key] for key in keys}
-    return ReducedStudy(verticals={}, moments=moments, active_fraction=fractions)
+        by_sensor.update((sensor_id, (reduced, share)) for sensor_id, reduced in zip(ids, stacked))
+    keys = {sensor_id: (subject, sensor_id, recording.test, int(recording.repetition))
+            for sensor_id, _segment, _side in plan.rows}  # in table order
+    return ReducedStudy(verticals={}, moments={keys[i]: by_sensor[i][0] for i in keys},
+                        active_fraction={keys[i]: by_sensor[i][1] for i in keys})
 
 
 def reduce_study(
