@@ -184,6 +184,15 @@ def _write_calibrations(out: Path, study, inputs, run_options: dict, entries: li
     return EXIT_OK
 
 
+def _calibration_options(args: argparse.Namespace, **fields):
+    """The :class:`~analysis.method.calibration.CalibrationOptions` of ``calibrate``'s flags (and ``fields``)."""
+    from analysis.method.calibration import CalibrationOptions
+
+    return CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
+                              sign_rule=args.sign_rule, repetition_weighting=args.repetition_weighting,
+                              requirements=args.requirements, **fields)
+
+
 def _calibration_job(study, sensors: Sequence[str], options, static_test: str, key: tuple[str, str, int]) -> tuple:
     """One recording of ``calibrate`` (labelled tests), here or in a Dask worker (``--scheduler``).
 
@@ -242,13 +251,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         return _cmd_calibrate_auto(args)
     from analysis import calfile
     from analysis.layout import load_study
-    from analysis.method.calibration import CalibrationOptions
     from analysis.method.uncertainty import calibration_uncertainty
     from analysis.study.reduce import SegmentationSettings
 
-    options = CalibrationOptions(static_estimator=args.static_estimator, plane_source=args.plane_source,
-                                 sign_rule=args.sign_rule, require_requirements=args.require_requirements,
-                                 repetition_weighting=args.repetition_weighting, requirements=args.requirements)
+    options = _calibration_options(args, require_requirements=args.require_requirements)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
     subjects, sensors, static, motion = _selection(args, study)
@@ -334,15 +340,12 @@ def _cmd_calibrate_auto(args: argparse.Namespace) -> int:
         STANCE_MAX_ANGLE_FROM_WALKING_DEG,
         AutoOptions,
     )
-    from analysis.method.calibration import CalibrationOptions
     from analysis.study.auto import calibrate_study_auto
 
     if args.motion or args.repetitions or args.static != "T0":
         raise InputError("calibrate --auto searches every recording as unlabelled: --static, --motion and "
                          "--repetitions do not apply")
-    options = AutoOptions(calibration=CalibrationOptions(
-        static_estimator=args.static_estimator, plane_source=args.plane_source, sign_rule=args.sign_rule,
-        repetition_weighting=args.repetition_weighting, requirements=args.requirements),
+    options = AutoOptions(calibration=_calibration_options(args),
         walking_direction=args.walking_direction, foot_travel=args.foot_travel, quiet_window_s=args.quiet_window_s)
     study = load_study(args.study, load_recordings=False)
     out = _calibration_out(args.out, study)
@@ -641,8 +644,10 @@ def build_parser(prog: str = "imu-calib") -> argparse.ArgumentParser:
     cal.add_argument("--require-requirements", action="store_true",
                      help="refuse calibrations failing the three requirements (default: flag them)")
     cal.add_argument("--requirements", default="paper", choices=list(REQUIREMENT_SETS),
-                     help="the requirements' thresholds: the paper's (80 %% sagittal, 80 %% pitch, 30 deg) or those "
-                          "that kept the error under 2 deg on the simulated cohort (accuracy: 96 %%, 94 %%, 30 deg)")
+                     help="the requirements' thresholds (sagittal share, pitch share, range of motion in deg): "
+                          "the paper's or those that kept the error under 2 deg on the simulated cohort; "
+                          + "; ".join(f"{name}: {sagittal:g}, {pitch:g}, {range_deg:g}"
+                                      for name, (sagittal, pitch, range_deg) in REQUIREMENT_SETS.items()))
     cal.add_argument("--auto", action="store_true",
                      help="treat every recording as unlabelled: find quiet stance, strides and sit-to-stand "
                           "transitions, keep the units meeting the paper's requirements (analysis.method.auto)")
