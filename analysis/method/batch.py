@@ -261,31 +261,83 @@ def stack_moments(moments: Mapping[Hashable, MotionMoments],
         stays so summed over all repetitions; otherwise only the per-call path can say which
         part overflowed.
     """
-    items = [moments[label] for label in labels]
-    acc = np.stack([item.acc_second_moment for item in items]).astype(float, copy=False)
-    counts = np.array([item.n_samples for item in items], dtype=np.int64)
-    finite = True
-    for name in ("acc_second_moment", "gyr_second_moment", "acc_sum", "gyr_third_moment"):
-        parts = [getattr(item, name) for item in items if getattr(item, name) is not None]
-        if parts and not np.isfinite(np.abs(np.stack(parts)).sum(axis=0)).all():
-            finite = False
+    acc, counts, finite = _stack_sensors_moments([moments], labels)
+    return acc[0], counts[0], bool(finite[0])
+
+
+#: The additive parts of :class:`MotionMoments` whose sums over the repetitions must stay finite.
+_SUMMED_PARTS = ("acc_second_moment", "gyr_second_moment", "acc_sum", "gyr_third_moment")
+
+
+def _stack_sensors_moments(moments: Sequence[Mapping[Hashable, MotionMoments]],
+                           labels: Sequence[Hashable]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`stack_moments` of S sensors with the same labels: (S, n, 3, 3), (S, n) and (S,) finite."""
+    items = [[sensor[label] for label in labels] for sensor in moments]
+    acc = np.array([[item.acc_second_moment for item in row] for row in items], dtype=float).reshape(
+        len(items), len(labels), 3, 3)
+    counts = np.array([[item.n_samples for item in row] for row in items], dtype=np.int64).reshape(
+        len(items), len(labels))
+    finite = np.ones(len(items), dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflowing sum is what is looked for
+        for name in _SUMMED_PARTS:
+            finite &= _finite_sums([[getattr(item, name) for item in row] for row in items])
     return acc, counts, finite
+
+
+def _finite_sums(parts: list[list]) -> np.ndarray:
+    """Per sensor (a row of per-repetition arrays or ``None``): the sum of ``|part|`` over its repetitions is finite."""
+    if all(part is not None for row in parts for part in row):  # one stack of every sensor's parts
+        if not parts or not parts[0]:
+            return np.ones(len(parts), dtype=bool)
+        total = np.abs(np.array(parts, dtype=float)).sum(axis=1)
+        return np.isfinite(total.reshape(len(parts), -1)).all(axis=1)
+    finite = np.ones(len(parts), dtype=bool)
+    for number, row in enumerate(parts):  # some repetitions lack the part (e.g. no gyroscope)
+        present = [part for part in row if part is not None]
+        if present and not np.isfinite(np.abs(np.stack(present)).sum(axis=0)).all():
+            finite[number] = False
+    return finite
 
 
 def _default_path(sensor: SubsetCalibrations) -> bool:
     return sensor._calibrate is calibrate_from_moments
 
 
+class _Solved:
+    """The matrices of some subsets for a stack of sensors, solved together (one batched ``eigh``)."""
+
+    __slots__ = ("column", "matrices", "accepted")
+
+    def __init__(self, column: dict, matrices: np.ndarray, accepted: np.ndarray):
+        self.column = column  # subset (tuple of positions) -> its column in the arrays
+        self.matrices = matrices  # (S, K, 3, 3)
+        self.accepted = accepted  # (S, K)
+
+
+class _SensorStack:
+    """One sensor's stacks (its vertical, hint, moments) and the latest subsets solved with it."""
+
+    __slots__ = ("vertical", "hint", "acc", "counts", "judged", "solved", "row")
+
+    def __init__(self, vertical, hint, acc, counts, judged):
+        self.vertical, self.hint, self.acc, self.counts, self.judged = vertical, hint, acc, counts, judged
+        self.solved: _Solved | None = None
+        self.row = -1  # this sensor's row in ``solved``
+
+
 #: Each sensor's stacks, computed once per :class:`SubsetCalibrations` (whose moments never change).
 _STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _stacked(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
-    """``(vertical, hint, acc, counts, judged)`` of one sensor; placeholders where the batch does not judge."""
-    if sensor not in _STACKS:
+def _stacked(sensors: Sequence[SubsetCalibrations], labels: Sequence[Hashable]) -> list[_SensorStack]:
+    """The stacks of sensors sharing ``labels``; placeholders where the batch does not judge.
+
+    The sensors not seen before are stacked together (one array per part for all of them).
+    """
+    new = [sensor for sensor in dict.fromkeys(sensors) if sensor not in _STACKS]
+    judged = []
+    for sensor in new:
         vertical, hint = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
-        acc, counts = np.zeros((len(sensor.labels), 3, 3)), np.zeros(len(sensor.labels), dtype=np.int64)
-        judged = False
         if _default_path(sensor) and sensor.right_axis is not None:
             try:
                 vertical = _unit_vertical(sensor.vertical)
@@ -293,9 +345,30 @@ def _stacked(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray, np.nda
             except CalibrationError:
                 pass
             else:
-                acc, counts, judged = stack_moments(sensor.moments, sensor.labels)
-        _STACKS[sensor] = (vertical, hint, acc, counts, judged)
-    return _STACKS[sensor]
+                judged.append(sensor)
+        _STACKS[sensor] = _SensorStack(vertical, hint, np.zeros((len(labels), 3, 3)),
+                                       np.zeros(len(labels), dtype=np.int64), False)
+    if judged:
+        acc, counts, finite = _stack_sensors_moments([sensor.moments for sensor in judged], labels)
+        for number, sensor in enumerate(judged):
+            entry = _STACKS[sensor]
+            entry.acc, entry.counts, entry.judged = acc[number], counts[number], bool(finite[number])
+    return [_STACKS[sensor] for sensor in sensors]
+
+
+def _cached(entries: list[_SensorStack], keys: list[tuple]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The subsets' matrices of these sensors if they were solved together before (consecutive rows)."""
+    solved, first = entries[0].solved, entries[0].row
+    if solved is None or first + len(entries) > solved.matrices.shape[0]:
+        return None
+    if any(entry.solved is not solved or entry.row != first + number for number, entry in enumerate(entries)):
+        return None
+    try:
+        columns = [solved.column[key] for key in keys]
+    except KeyError:
+        return None
+    rows = slice(first, first + len(entries))
+    return solved.matrices[rows][:, columns], solved.accepted[rows][:, columns]
 
 
 def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
@@ -303,7 +376,9 @@ def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
     """The calibration matrices of many sensors with the same repetition labels, from many subsets.
 
     One stack of sums, one batched eigen-decomposition and one set of axes for every (sensor,
-    subset); equal to the per-call path (``sensor(subset).matrix``) to the last bit.
+    subset); equal to the per-call path (``sensor(subset).matrix``) to the last bit.  The
+    latest subsets solved for a stack of sensors are kept with them: asking the same sensors
+    again for some of those subsets (Objectives 3-5 share most of theirs) takes them from there.
 
     Parameters
     ----------
@@ -332,16 +407,24 @@ def sensor_subset_matrices(sensors: Sequence[SubsetCalibrations],
     if any(sensor.labels != labels for sensor in sensors):
         raise CalibrationError(f"sensors with different repetitions cannot be stacked (first: {list(labels)})")
     index = subset_index(labels, subsets)
-    parts = [_stacked(sensor) for sensor in sensors]  # a loop over sensors, not samples
-    verticals = np.stack([part[0] for part in parts])
-    hints = np.stack([part[1] for part in parts])
-    acc = np.stack([part[2] for part in parts])
-    counts = np.stack([part[3] for part in parts])
-    judged = np.array([part[4] for part in parts])
+    keys = [tuple(int(position) for position in row if position < len(labels)) for row in index]
+    entries = _stacked(sensors, labels)
+    if (found := _cached(entries, keys)) is not None:
+        return found
+    verticals = np.stack([entry.vertical for entry in entries])
+    hints = np.stack([entry.hint for entry in entries])
+    acc = np.stack([entry.acc for entry in entries])
+    counts = np.stack([entry.counts for entry in entries])
+    judged = np.array([entry.judged for entry in entries])
     normal, accepted = plane_normals(subset_sums(acc, index, axis=1), subset_sums(counts, index, axis=1),
                                      verticals[:, None, :], right_axis=hints[:, None, :])
     matrices = body_axes_stack(normal, verticals[:, None, :])
-    return matrices, accepted & judged[:, None]
+    accepted = accepted & judged[:, None]
+    if len(set(map(id, entries))) == len(entries):  # kept for the next request (a sensor listed twice: not kept)
+        solved = _Solved({key: column for column, key in enumerate(keys)}, matrices.copy(), accepted.copy())
+        for row, entry in enumerate(entries):
+            entry.solved, entry.row = solved, row
+    return matrices, accepted
 
 
 def subset_matrices(vertical, moments: Mapping[Hashable, MotionMoments], subsets: Sequence[Iterable[Hashable]], *,

@@ -315,8 +315,8 @@ def sensor_pairs(study: Study, kind: str) -> list[dict]:
 
 def _sensor_meta(study: Study) -> dict[str, dict]:
     """``sensor_id -> {"sensor_id", "set", "segment", "side"}``, built once per study."""
-    return {row.sensor_id: {"sensor_id": row.sensor_id, "set": row.set, "segment": row.segment, "side": row.side}
-            for row in study.sensors.itertuples(index=False)}
+    names = ("sensor_id", "set", "segment", "side")
+    return {row[0]: dict(zip(names, row)) for row in zip(*(study.sensors[name].tolist() for name in names))}
 
 
 def correlation_table(calibrations: StudyCalibrations, *, kind: str = "sets",
@@ -435,7 +435,8 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
     keys = [key for key, subsets in sorted(calibrations.subsets.items())
             if key not in calibrations.failures and len(subsets.labels) >= MIN_REPETITIONS[kind]]
     # the others compare nothing, but their full calibration is judged all the same (a refusal is recorded)
-    _full_matrices(calibrations, [key for key in sorted(calibrations.subsets) if key not in set(keys)])
+    compared = set(keys)
+    _full_matrices(calibrations, [key for key in sorted(calibrations.subsets) if key not in compared])
     by_labels: dict[tuple, list] = {}
     for key in keys:
         by_labels.setdefault(calibrations.subsets[key].labels, []).append(key)
@@ -461,13 +462,23 @@ def convergence_table(calibrations: StudyCalibrations, kind: str) -> pd.DataFram
     sensor_meta = _sensor_meta(calibrations.study)
     ordered = [key for key in keys if key in results]
     sizes = [len(results[key][1]) for key in ordered]
-    table = {name: np.repeat(np.array(values, dtype=object), sizes) for name, values in zip(
+    each_key = np.repeat(np.arange(len(ordered)), sizes)
+    table = {name: _taken(values, each_key) for name, values in zip(
         lead, zip(*((subject, *(sensor_meta[sensor][c] for c in _SENSOR_COLUMNS[1:]), tex)
                     for subject, sensor, tex in ordered)))}
+    # the comparison's own columns: one per group of sensors (the same object), taken once per key
+    distinct = {id(results[key][0]): results[key][0] for key in ordered}
+    start = dict(zip(distinct, np.cumsum([0, *(len(next(iter(columns.values()))) for columns in distinct.values())])))
+    positions = np.concatenate([start[id(results[key][0])] + np.arange(size) for key, size in zip(ordered, sizes)])
     for name in ANGLE_COLUMNS[kind][:-1]:
-        table[name] = [value for key in ordered for value in results[key][0][name]]
+        table[name] = _taken([value for columns in distinct.values() for value in columns[name]], positions)
     table["angle_deg"] = np.concatenate([results[key][1] for key in ordered])
     return pd.DataFrame(table, columns=[*lead, *ANGLE_COLUMNS[kind]])
+
+
+def _taken(values: list, positions: np.ndarray):
+    """The column ``[values[p] for p in positions]``, typed as pandas types ``values`` (strings: one Arrow take)."""
+    return pd.Series(values).take(positions).array
 
 
 def _full_matrices(calibrations: StudyCalibrations, keys: Iterable[tuple]) -> dict[tuple, np.ndarray]:

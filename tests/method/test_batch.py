@@ -248,3 +248,44 @@ def test_plane_normals_refuse_too_few_samples():
                                      right_axis=np.array([0.0, 0.0, 1.0]), min_motion_samples=100)
     assert accepted.tolist() == [False, True]
     np.testing.assert_array_equal(normal[1], [0.0, 0.0, 1.0])
+
+
+def test_subsets_solved_before_are_reused_bit_for_bit_and_never_changed_by_a_caller():
+    sensors = [realistic_sensor(seed) for seed in (20, 21, 22)]
+    subsets = all_subsets(LABELS)
+    first, first_ok = sensor_subset_matrices(sensors, subsets)
+    first[...] = np.nan  # a caller writing into its result does not reach the kept matrices
+    some = [subsets[30], subsets[3], subsets[12]]
+    again, again_ok = sensor_subset_matrices(sensors, some)  # from the kept solution
+    fresh = [SubsetCalibrations(s.vertical, s.moments, right_axis=s.right_axis) for s in sensors]
+    expected, expected_ok = sensor_subset_matrices(fresh, some)  # new sensors: solved anew
+    assert np.array_equal(again, expected) and np.array_equal(again_ok, expected_ok)
+    for number, sensor in enumerate(sensors):
+        for column, subset in enumerate(some):
+            assert np.array_equal(again[number, column], sensor(subset).matrix)
+    # another order or a part of the stack is solved anew, with the same numbers
+    reordered, _ = sensor_subset_matrices(sensors[::-1], some)
+    assert np.array_equal(reordered, again[::-1])
+    alone, _ = sensor_subset_matrices(sensors[1:2], [subsets[0]])
+    assert np.array_equal(alone[0, 0], sensors[1]((LABELS[0],)).matrix)
+
+
+def test_stacked_sensors_are_judged_finite_each_on_its_own_parts():
+    from dataclasses import replace
+
+    from analysis.method.batch import _stack_sensors_moments, stack_moments
+
+    good = realistic_sensor(30).moments
+    huge = dict(good)
+    huge[2] = replace(good[2], acc_sum=np.full(3, 1e308))  # finite alone, overflows summed with the others
+    huge[3] = replace(good[3], acc_sum=np.full(3, 1e308))
+    no_gyr = {label: replace(item, gyr_second_moment=None, gyr_third_moment=None) for label, item in good.items()}
+    mixed = dict(good)
+    mixed[1] = no_gyr[1]  # one repetition without a gyroscope: the others' parts are still judged
+    stacks = [good, huge, no_gyr, mixed]
+    acc, counts, finite = _stack_sensors_moments(stacks, LABELS)
+    assert finite.tolist() == [True, False, True, True]
+    for number, moments in enumerate(stacks):
+        one_acc, one_counts, one_finite = stack_moments(moments, LABELS)
+        assert np.array_equal(acc[number], one_acc) and np.array_equal(counts[number], one_counts)
+        assert one_finite == finite[number]
