@@ -22,7 +22,8 @@ from analysis._lazy import lazy_exports
 _PUBLIC = {
     **{name: "analysis.method.calibration" for name in (
         "Calibration", "CalibrationOptions", "MotionMoments", "body_axes", "calibrate", "calibrate_from_moments",
-        "combine", "estimate_vertical", "fit_plane", "geometric_median", "reduce_repetition",
+        "combine", "estimate_vertical", "estimate_verticals", "fit_plane", "geometric_median", "reduce_repetition",
+        "reduce_repetitions",
     )},
     **{name: "analysis.method.rotations" for name in (
         "SubsetCalibrations", "angle_between", "cross_test_angles", "incremental_angles", "retest_angles",

@@ -172,22 +172,59 @@ def estimate_vertical(
         Too few samples, NaNs, or a static reading whose norm is not that of gravity.
     """
     samples = checks.vectors(static_acc, "static_acc", min_samples=min_samples, error=CalibrationError)
+    return _verticals(samples[None], estimator, "static_acc")[0]
+
+
+def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: int = MIN_STATIC_SAMPLES) -> np.ndarray:
+    """:func:`estimate_vertical` of S sensors recorded together, at once: each row that of its sensor alone.
+
+    Parameters
+    ----------
+    static_acc
+        (S, N, 3) specific force during quiet stance, each sensor in its own frame, m/s^2.
+    estimator, min_samples
+        As :func:`estimate_vertical`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (S, 3) unit vectors pointing down, bit for bit :func:`estimate_vertical` of each sensor.
+
+    Raises
+    ------
+    CalibrationError
+        As :func:`estimate_vertical`, for the first sensor it refuses (named ``static_acc[s]``).
+    """
+    stack = np.asarray(static_acc, dtype=float)
+    if stack.ndim != 3 or stack.shape[2] != 3:
+        raise CalibrationError(f"static_acc: expected an (S, N, 3) array, got shape {stack.shape}")
+    if stack.shape[1] < min_samples or not np.isfinite(stack).all():
+        for number, sensor in enumerate(stack):  # the first bad sensor's message
+            checks.vectors(sensor, f"static_acc[{number}]", min_samples=min_samples, error=CalibrationError)
+    return _verticals(stack, estimator, "static_acc")
+
+
+def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:
+    """Eq. 2 on checked (S, N, 3) samples: the estimator's centre of each, negated and normalised (the norm band checked)."""
     if estimator == "median":
-        centre = np.median(samples, axis=0)
+        centres = np.median(samples, axis=1)  # exact: each sensor's own middle values
     elif estimator == "mean":
-        centre = samples.mean(axis=0)
+        centres = samples.mean(axis=1)
     elif estimator == "geometric_median":
-        centre = geometric_median(samples)
+        centres = np.stack([geometric_median(sensor) for sensor in samples])
     else:
         raise ValueError(f"estimator must be one of {STATIC_ESTIMATORS}, got {estimator!r}")
-    norm = float(np.linalg.norm(centre))
+    norms = np.sqrt(np.vecdot(centres, centres))  # as numpy.linalg.norm of one vector rounds it
     low, high = STATIC_NORM_BAND_M_S2
-    if not low <= norm <= high:
+    outside = np.flatnonzero(~((norms >= low) & (norms <= high)))
+    if outside.size:
+        number = int(outside[0])
+        where = name if samples.shape[0] == 1 else f"{name}[{number}]"
         raise CalibrationError(
-            f"static_acc: the {estimator} specific force has norm {norm:.3g} m/s^2, outside "
+            f"{where}: the {estimator} specific force has norm {norms[number]:.3g} m/s^2, outside "
             f"[{low:.3g}, {high:.3g}]; not quiet stance in m/s^2 (wrong unit or moving?)"
         )
-    return -centre / norm
+    return -centres / norms[:, None]
 
 
 def geometric_median(samples: np.ndarray, *, tolerance: float = 1e-10, max_iterations: int = 200) -> np.ndarray:

@@ -155,6 +155,22 @@ def _as_gyro_list(gyr: object) -> list[np.ndarray]:
     return sensors
 
 
+def _as_gyro_stack(gyr: object) -> np.ndarray:
+    """The driver sensors of :func:`_as_gyro_list` as one (S, N, 3) float array.
+
+    A sequence of finite (N, 3) float arrays (a recording's sensors) is stacked and checked in
+    one pass; anything else, or a stack that fails, goes through :func:`_as_gyro_list`, which
+    names the problem.
+    """
+    if (isinstance(gyr, (list, tuple)) and gyr and all(isinstance(g, np.ndarray) for g in gyr)
+            and len({g.shape for g in gyr}) == 1 and gyr[0].ndim == 2 and gyr[0].shape[1] == 3
+            and gyr[0].shape[0] >= 1 and all(g.dtype == np.float64 for g in gyr)):
+        stack = np.stack(gyr)
+        if np.isfinite(stack).all():
+            return stack
+    return np.stack(_as_gyro_list(gyr))
+
+
 def _as_mask(mask: object) -> np.ndarray:
     array = np.asarray(mask)
     if array.ndim != 1:
@@ -284,17 +300,16 @@ def sensor_activity_curves(
         For a wrong shape, NaN, sensors of different lengths, a non-positive rate or
         window, or fewer samples than the moving-std window.
     """
-    sensors = _as_gyro_list(gyr)
+    stack = _as_gyro_stack(gyr)  # (S, N, 3)
     rate = checks.sampling_rate(sampling_rate_hz)
     window_s = checks.positive(window_s, "window_s", allow_zero=False)
-    n_samples = sensors[0].shape[0]
+    n_samples = stack.shape[1]
     window = segmentation_window_samples(window_s, rate)
     if n_samples < window:
         raise ValueError(
             f"gyr has {n_samples} samples, fewer than the moving-std window of {window} samples "
             f"({window_s} s at {rate} Hz)"
         )
-    stack = np.stack(sensors)  # (S, N, 3)
     std = _moving_std(stack, window, "reflect", axis=1)
     modulus = _normalised_rows(np.einsum("snj,snj->sn", stack, stack))
     movstd = _normalised_rows(np.einsum("snj,snj->sn", std, std))

@@ -38,6 +38,7 @@ from analysis.method.calibration import (
     CalibrationError,
     MotionMoments,
     estimate_vertical,
+    estimate_verticals,
     reduce_repetition,
     reduce_repetitions,
 )
@@ -414,13 +415,18 @@ def reduce_recording(
     """
     subject = recording.subject_id
     if recording.test == static_test:
-        verticals = {}
-        for sensor_id in recording.sensor_ids:
-            try:
-                verticals[(subject, sensor_id)] = estimate_vertical(recording.acc[sensor_id])
-            except CalibrationError as error:
-                raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
-        return ReducedStudy(verticals=verticals, moments={}, active_fraction={})
+        ids = list(recording.sensor_ids)
+        try:  # the sensors at once; a refusal found again sensor by sensor, for its name and own message
+            found = estimate_verticals(np.stack([recording.acc[sensor_id] for sensor_id in ids]))
+        except CalibrationError:
+            for sensor_id in ids:
+                try:
+                    estimate_vertical(recording.acc[sensor_id])
+                except CalibrationError as error:
+                    raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+            raise
+        return ReducedStudy(verticals={(subject, sensor_id): vertical for sensor_id, vertical in zip(ids, found)},
+                            moments={}, active_fraction={})
 
     by_sensor: dict[str, tuple[MotionMoments, float]] = {}  # sensor -> (moments, active share)
     rate = recording.sampling_rate_hz

@@ -66,3 +66,34 @@ def test_a_bad_sensor_is_named_by_its_position():
         reduce_repetitions(acc[:2], gyr[:2], min_samples=5000)
     with pytest.raises(CalibrationError, match="positive"):
         reduce_repetitions(acc[:1, :5], gyr[:1, :5], sampling_rate_hz=0.0)
+
+
+# --- the verticals of a quiet-stance recording, stacked -----------------------------------
+
+
+@pytest.mark.parametrize("estimator", ["median", "mean", "geometric_median"])
+@pytest.mark.parametrize("n_samples", [100, 101])  # an even count: the median is the mean of two middle values
+def test_stacked_verticals_are_each_sensors_own_to_the_bit(estimator, n_samples):
+    from analysis.method.calibration import estimate_vertical, estimate_verticals
+
+    rng = np.random.default_rng(n_samples)
+    down = Rotation.random(6, random_state=3).apply([0.0, 0.0, 1.0])  # i_z0 in each sensor's frame
+    stance = -9.81 * down[:, None, :] + 0.2 * rng.normal(size=(6, n_samples, 3))  # reads +g up
+    stacked = estimate_verticals(stance, estimator=estimator)
+    for sensor, vertical in zip(stance, stacked):
+        np.testing.assert_array_equal(vertical, estimate_vertical(sensor, estimator=estimator))
+    np.testing.assert_allclose(stacked, down, atol=0.02)  # pointing down: opposite the specific force
+
+
+def test_a_stacked_vertical_refusal_names_the_sensor():
+    from analysis.method.calibration import estimate_verticals
+
+    stance = np.tile([0.0, 0.0, -9.81], (3, 200, 1))
+    stance[1] /= 9.81  # in g, not m/s^2
+    with pytest.raises(CalibrationError, match=r"static_acc\[1\]: the median specific force has norm 1 m/s\^2"):
+        estimate_verticals(stance)
+    stance[1] = np.nan
+    with pytest.raises(CalibrationError, match=r"static_acc\[1\]"):
+        estimate_verticals(stance)
+    with pytest.raises(CalibrationError, match=r"expected an \(S, N, 3\) array"):
+        estimate_verticals(stance[0])

@@ -102,3 +102,17 @@ def test_curves_mask_checks_its_parameters():
     with pytest.raises(ValueError, match="threshold must be"):
         curves_mask(curves, FS, threshold=-1.0)
     assert not curves_mask(curves, FS).any()
+
+
+def test_a_bad_driver_in_a_list_is_named_as_before():
+    rng = np.random.default_rng(5)
+    good = [_sensor(rng, 300, "moving") for _ in range(3)]
+    bad = [good[0], good[1].copy(), good[2]]
+    bad[1][10, 2] = np.nan
+    with pytest.raises(ValueError, match=r"gyr\[1\]"):
+        sensor_activity_curves(bad, FS)
+    with pytest.raises(ValueError, match="same number of samples"):
+        sensor_activity_curves([good[0], good[1][:200]], FS)
+    ints = [np.round(g).astype(int) for g in good]  # not float64: converted as before
+    np.testing.assert_array_equal(sensor_activity_curves(ints, FS).squared_modulus,
+                                  sensor_activity_curves([g.astype(float) for g in ints], FS).squared_modulus)
