@@ -205,7 +205,7 @@ def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: in
 
 
 def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:
-    """Eq. 2 on checked (S, N, 3) samples: the estimator's centre of each, negated and normalised (the norm band checked)."""
+    """Eq. 2 on checked (S, N, 3) samples: each centre negated and normalised, the norm band checked."""
     if estimator == "median":
         centres = np.median(samples, axis=1)  # exact: each sensor's own middle values
     elif estimator == "mean":
