@@ -1053,8 +1053,8 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
         checks_found[index] = GyrUnitCheck("no verdict", None, {}, 0, f"fewer than 2 still moments "
                                            f"({UNIT_STILL_BLOCK_S:g} s, accelerometer SD <= {UNIT_STILL_MAX_SD_G:g} g)")
     judged_sensor = sensor[judged]
-    for index in np.flatnonzero((sizes >= 2) & (np.bincount(judged_sensor, minlength=count) == 0)):  # no pair
-        largest = tilt[offsets[index]: offsets[index] + sizes[index] - 1].max()
+    unpaired = np.flatnonzero((sizes >= 2) & (np.bincount(judged_sensor, minlength=count) == 0))  # no pair
+    for index, largest in zip(unpaired, _largest_tilts(tilt, offsets, sizes, unpaired).tolist()):
         checks_found[index] = GyrUnitCheck("no verdict", None, {}, 0, f"too little rotation: no two still moments "
                                            f"within {UNIT_MAX_GAP_S:g} s whose tilt differs by {UNIT_MIN_TILT_DEG:g} "
                                            f"deg or more (largest {largest:.3g} deg)")
@@ -1079,11 +1079,37 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
     error_deg = _angles_deg(predicted, np.tile(after, (scales.size, 1))).reshape(scales.size, -1)
     turned_deg = _angles_deg(np.tile(before, (scales.size, 1)), predicted).reshape(scales.size, -1)
     bounds = np.searchsorted(row, np.arange(spans.size + 1))  # the pairs are ordered by sensor
-    for index, low, high in zip(spans, bounds[:-1], bounds[1:]):  # per judged sensor: its pairs' figures
-        errors = {name: float(np.median(error_deg[k, low:high])) for k, name in enumerate(_UNIT_SCALES)}
+    medians = _segment_medians(error_deg, bounds).tolist()  # (scales, judged sensors)
+    for number, (index, low, high) in enumerate(zip(spans, bounds[:-1], bounds[1:])):  # per judged sensor
+        errors = {name: medians[k][number] for k, name in enumerate(_UNIT_SCALES)}
         ratio = float(np.sum(turned_deg[0, low:high])) / float(np.sum(tilt[judged[low:high]]))
         checks_found[index] = _unit_verdict(errors, ratio, high - low)
     return checks_found
+
+
+def _largest_tilts(tilt: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, sensors: np.ndarray) -> np.ndarray:
+    """The largest of the ``sizes - 1`` tilts between consecutive still moments of each of ``sensors`` (sizes >= 2)."""
+    if not sensors.size:
+        return np.zeros(0)
+    starts, stops = offsets[sensors], offsets[sensors] + sizes[sensors] - 1  # tilt[k]: moments k and k + 1
+    index = np.concatenate([np.arange(start, stop) for start, stop in zip(starts.tolist(), stops.tolist())])
+    return np.maximum.reduceat(tilt[index], np.cumsum(stops - starts) - (stops - starts))
+
+
+def _segment_medians(values: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """``numpy.median`` of every row of ``values`` over each segment ``bounds[i]:bounds[i + 1]`` (each non-empty).
+
+    One sort per row for all segments; the median of an even count is the mean of the two middle
+    values as ``numpy.median`` forms it (their sum halved), so every median is numpy's to the bit.
+    """
+    low, high = bounds[:-1], bounds[1:]
+    if not np.isfinite(values[:, low[0]: high[-1]]).all():  # numpy's NaN rules, segment by segment
+        return np.array([[np.median(row[a:b]) for a, b in zip(low.tolist(), high.tolist())] for row in values])
+    segment = np.repeat(np.arange(low.size), high - low)
+    ordered = np.stack([row[np.lexsort((row, segment))] for row in values[:, low[0]: high[-1]]])
+    first = (low - low[0]) + (high - low - 1) // 2
+    second = (low - low[0]) + (high - low) // 2
+    return np.where((high - low) % 2 == 1, ordered[:, first], (ordered[:, first] + ordered[:, second]) / 2.0)
 
 
 def _unit_verdict(errors: dict, ratio: float, pairs: int) -> GyrUnitCheck:
@@ -1361,7 +1387,8 @@ def recording_checks(sensors: Sequence, *, acc_raw: np.ndarray, gyr_raw: np.ndar
         one_g = _median_norms(acc_all)
         raw_medians = one_g.copy()  # m/s^2 is stored as read (x 1.0)
         other = np.flatnonzero(acc_unit != "m/s^2")
-        raw_medians[other] = _median_norms(acc_raw[other])
+        if other.size:
+            raw_medians[other] = _median_norms(acc_raw[other])
         g_medians = _g_medians(acc_all, one_g)
         moments = _still_moments(acc_all, sampling_rate_hz, one_g)
         acc_held = _held_runs_stacked(acc_all, CLIP_MIN_RUN_SAMPLES, "acc")

@@ -196,3 +196,26 @@ def test_recording_tables_are_built_when_read_and_taken_as_given(bow) -> None:
     copy = loaded._fresh_copy()
     pd.testing.assert_frame_equal(copy.faults, loaded.faults)
     assert copy.faults is not loaded.faults
+
+
+def test_segment_medians_and_largest_tilts_are_numpys_per_segment():
+    """The gyroscope-unit check's figures for all sensors at once: numpy's median and max of each segment."""
+    from analysis.faults import _largest_tilts, _segment_medians
+
+    rng = np.random.default_rng(0)
+    for trial in range(500):
+        lengths = rng.integers(1, 9, size=rng.integers(1, 8))
+        bounds = np.concatenate([[0], np.cumsum(lengths)])
+        values = rng.normal(size=(3, bounds[-1])) * 10 ** rng.uniform(-3, 3)
+        if trial % 5 == 0:
+            values = np.round(values, 1)  # ties
+        if trial % 50 == 1:
+            values[1, bounds[0]] = np.nan  # numpy's NaN rule kept
+        expected = [[np.median(row[a:b]) for a, b in zip(bounds[:-1], bounds[1:])] for row in values]
+        np.testing.assert_array_equal(_segment_medians(values, bounds), expected)
+        sizes = lengths + 1  # each sensor's still moments; its tilts are the lengths between them
+        offsets = np.cumsum(sizes) - sizes
+        tilt = rng.uniform(0, 90, size=sizes.sum())
+        chosen = np.flatnonzero(rng.random(sizes.size) < 0.6)
+        expected = [tilt[offsets[i]: offsets[i] + sizes[i] - 1].max() for i in chosen]
+        np.testing.assert_array_equal(_largest_tilts(tilt, offsets, sizes, chosen), expected)
