@@ -255,6 +255,12 @@ class _Table:
         instance.__dict__[self._slot] = value
 
 
+#: Recordings :meth:`Study.load_recordings` reads ahead, each in a thread of its own: two keep both cores of a
+#: 2-core machine busy while the caller waits (``make bench``: validated loading 1.4 s one at a time, 1.1 s
+#: read ahead); with a caller that works on each recording, one of them overlaps that work.
+READ_AHEAD: int = 2
+
+
 @dataclass(frozen=True, eq=False)
 class Recording:
     """One recording of one subject: time, converted IMU data and saturation counts.
@@ -540,8 +546,54 @@ class Study:
 
     def iter_recordings(self) -> Iterator[Recording]:
         """Yield every recording, in ``recordings.csv`` order (see :meth:`load_recording`)."""
-        for subject_id, test, repetition in self.recording_keys:
-            yield self.load_recording(subject_id, test, repetition)
+        return self.load_recordings(self.recording_keys)
+
+    def load_recordings(self, keys: Iterable[tuple], *, read_ahead: int = READ_AHEAD) -> Iterator[Recording]:
+        """Yield the recordings of ``keys`` in their order, the next ones read while one is used.
+
+        :meth:`load_recording` of each key; up to ``read_ahead`` of the following recordings are
+        read and validated in background threads meanwhile (the Parquet decoding and most of
+        numpy's work release the GIL, so on two cores the reading overlaps the caller's work and
+        the checks of the next file).  At most ``read_ahead + 1`` recordings are held at once.  A
+        key or file that fails raises its :class:`StudyError` when its turn comes (the recordings
+        before it have been yielded); the ones after it are not waited for.
+
+        Parameters
+        ----------
+        keys : iterable of tuple
+            ``(subject_id, test, repetition)`` keys of ``recordings.csv``.
+        read_ahead : int
+            Recordings read ahead (0: one at a time, in this thread).
+
+        Yields
+        ------
+        Recording
+            As :meth:`load_recording`.
+        """
+        read_ahead = checks.non_negative_int(read_ahead, "read_ahead")
+        keys = iter(keys)
+        if read_ahead == 0:
+            for key in keys:
+                yield self.load_recording(*key)
+            return
+        from collections import deque
+        from concurrent.futures import ThreadPoolExecutor
+
+        if "sensors" not in self._cache:  # built once here, not by two threads at once
+            self._cache["sensors"] = _readable_sensors(self.sensors)
+        self._row_of((None, None, None))  # the key -> row dict, likewise
+        pending: deque = deque()
+        with ThreadPoolExecutor(max_workers=read_ahead, thread_name_prefix="read-ahead") as pool:
+            try:
+                for key in keys:
+                    pending.append(pool.submit(self.load_recording, *key))
+                    if len(pending) > read_ahead:
+                        yield pending.popleft().result()
+                while pending:
+                    yield pending.popleft().result()
+            finally:  # an error or an early stop: nothing more is started, the running ones end
+                for future in pending:
+                    future.cancel()
 
     def saturation_report(self) -> pd.DataFrame:
         """Per-recording, per-sensor saturation counts of the whole study.

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.errors import InputError
 from analysis.frames import GYR_UNIT_TO_RAD_S, STANDARD_GRAVITY_M_S2
 from analysis.layout import (
     MAX_GYR_SATURATED_FRACTION,
@@ -238,6 +239,56 @@ def test_lazy_loading_defers_file_errors(study_dir: Path) -> None:
     lazy.load_recording("S1", "T0", 1)
     with pytest.raises(StudyError, match=r"S1_T1_r2\.csv.*'shank_l\.gyr_x' has 2 NaN"):
         lazy.load_recording("S1", "T1", 2)
+
+
+@pytest.mark.parametrize("read_ahead", [0, 1, 2, 5])
+def test_load_recordings_reads_ahead_in_order_with_the_same_recordings(study_dir: Path, read_ahead: int) -> None:
+    lazy = load_study(study_dir, load_recordings=False)
+    keys = KEYS + KEYS[::-1]  # a key twice: read twice
+    loaded = list(lazy.load_recordings(keys, read_ahead=read_ahead))
+    assert [r.key for r in loaded] == keys
+    for key, recording in zip(keys, loaded):
+        alone = lazy.load_recording(*key)
+        for sensor in alone.sensor_ids:
+            np.testing.assert_array_equal(recording.acc[sensor], alone.acc[sensor])
+            np.testing.assert_array_equal(recording.gyr[sensor], alone.gyr[sensor])
+        pd.testing.assert_frame_equal(recording.faults, alone.faults)
+
+
+@pytest.mark.parametrize("read_ahead", [0, 2])
+def test_load_recordings_raises_a_bad_file_in_its_turn(study_dir: Path, read_ahead: int) -> None:
+    set_values(T1_CSV, "shank_l.gyr_x", slice(3, 5), np.nan)(study_dir)
+    lazy = load_study(study_dir, load_recordings=False)
+    seen = []
+    with pytest.raises(StudyError, match=r"S1_T1_r2\.csv.*'shank_l\.gyr_x' has 2 NaN"):
+        for recording in lazy.load_recordings([*KEYS, ("S1", "T0", 1)], read_ahead=read_ahead):
+            seen.append(recording.key)
+    assert seen == KEYS[:2]  # the ones before it, then the error
+    with pytest.raises(StudyError, match=r"no recording .*'T5'"):
+        list(lazy.load_recordings([("S1", "T0", 1), ("S1", "T5", 1)], read_ahead=read_ahead))
+    with pytest.raises(InputError, match="read_ahead"):
+        next(lazy.load_recordings(KEYS, read_ahead=-1))
+
+
+def test_load_recordings_holds_at_most_read_ahead_more(study_dir: Path, monkeypatch) -> None:
+    import threading
+
+    lazy = load_study(study_dir, load_recordings=False)
+    started, lock = [], threading.Lock()
+    original = Study.load_recording
+
+    def counted(self, *key):
+        with lock:
+            started.append(key)
+        return original(self, *key)
+
+    monkeypatch.setattr(Study, "load_recording", counted)
+    recordings = lazy.load_recordings(KEYS * 4, read_ahead=2)
+    first = next(recordings)
+    assert first.key == KEYS[0] and len(started) <= 3  # the one yielded and two ahead
+    recordings.close()  # an early stop: nothing more is started
+    count = len(started)
+    assert count <= 3 and len(list(recordings)) == 0 and len(started) == count
 
 
 def test_read_recording_standalone(study: Study) -> None:

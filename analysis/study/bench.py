@@ -8,8 +8,11 @@ Stages, each timed (best of ``--repeat``) on the same study:
 
 * ``io_floor``: reading every recording file with pyarrow, nothing else (the least any loader
   can cost);
-* ``load_validate``: :meth:`analysis.layout.Study.load_recording` on every file (validation,
-  unit conversion, fault flags);
+* ``load_validate``: :meth:`analysis.layout.Study.load_recordings` of every file, as the pipeline
+  reads them (validation, unit conversion, fault flags; :data:`analysis.layout.READ_AHEAD`
+  recordings read ahead in threads);
+* ``load_one_at_a_time``: the same with ``read_ahead=0`` (:meth:`~analysis.layout.Study.load_recording`
+  of one file after the other, one thread);
 * ``reduce``: :func:`analysis.study.reduce.reduce_recording` on the loaded recordings
   (segmentation and moments: the only step that touches samples);
 * ``compare``: every calibration from every subset and the angle tables of Objectives 3-5
@@ -58,7 +61,7 @@ import pyarrow.parquet as pq
 from analysis import paths
 from analysis.atomic import atomic_write
 from analysis.errors import InputError
-from analysis.layout import Recording, Study, load_study
+from analysis.layout import READ_AHEAD, Recording, Study, load_study
 from analysis.protocol import STATIC_TEST
 from analysis.simulate.kept import kept_cohort
 from analysis.study.naive import naive_angle_tables
@@ -178,8 +181,8 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
     study = load_study(study_dir, load_recordings=False)
     files = [study.root / f for f in study.recordings["file"]]
     t_io, n_samples = _best(lambda: sum(pq.read_table(f).num_rows for f in files), repeat)
-    t_load, recordings = _best(lambda: [study.load_recording(r.subject_id, r.test, r.repetition)
-                                        for r in study.recordings.itertuples()], repeat)
+    t_load, recordings = _best(lambda: list(study.load_recordings(study.recording_keys)), repeat)
+    t_serial, _ = _best(lambda: list(study.load_recordings(study.recording_keys, read_ahead=0)), repeat)
     t_reduce, reduced = _best(lambda: _reduce_all(study, recordings), repeat)
     t_compare, project = _best(lambda: _project_tables(study, reduced), repeat)
     t_analysis, _ = _best(lambda: _project_tables(study, _reduce_all(study, recordings)), repeat)
@@ -194,7 +197,10 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
                   + ("" if same_rows else "; ROW SETS DIFFER: " + json.dumps(agreement)))
     rows = [
         _row("stage", "io_floor", seconds=t_io, note="pyarrow.parquet.read_table of every file", **common),
-        _row("stage", "load_validate", seconds=t_load, note="Study.load_recording of every file", **common),
+        _row("stage", "load_validate", seconds=t_load, note=f"Study.load_recordings of every file ({READ_AHEAD} read "
+             f"ahead in threads; {os.cpu_count()} logical cores)", **common),
+        _row("stage", "load_one_at_a_time", seconds=t_serial, note="the same with read_ahead=0: one file after the "
+             "other, one thread", **common),
         _row("stage", "reduce", seconds=t_reduce, note="segmentation and moments of every recording", **common),
         _row("stage", "compare", seconds=t_compare, note="calibrations and angle tables of Objectives 3-5",
              **common),
@@ -327,7 +333,7 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
         imports = wall - result["load_seconds"] - result["reduce_seconds"] - result["compare_seconds"]
         rows.append(_row("cohort", f"cohort_{size}", subjects=size, recordings=result["recordings"], seconds=wall,
                          peak_rss_mb=result["peak_rss_mb"], generate_seconds=t_generate,
-                         note=(f"fresh process: load {result['load_seconds']:.2f} s, reduce "
+                         note=(f"fresh process: waiting for loading (read ahead) {result['load_seconds']:.2f} s, reduce "
                                f"{result['reduce_seconds']:.2f} s, compare {result['compare_seconds']:.2f} s, "
                                f"start-up and imports {imports:.2f} s"
                                + ("; cohort kept from an earlier run (its generation time then)" if reused else ""))))

@@ -461,7 +461,7 @@ def reduce_study(
     static_test: str = STATIC_TEST,
     progress: bool = False,
 ) -> ReducedStudy:
-    """Reduce every recording of a study, one recording at a time.
+    """Reduce every recording of a study, one recording at a time (the next ones read meanwhile).
 
     Parameters
     ----------
@@ -474,20 +474,14 @@ def reduce_study(
     """
     keys = recordings_to_reduce(study, tests=tests, settings=settings, static_test=static_test)
     plan = segmentation_plan(study.sensors, settings)
-    iterator = keys.itertuples(index=False)
+    recordings = study.load_recordings(zip(keys["subject_id"], keys["test"], keys["repetition"]))  # read ahead
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(iterator, total=len(keys), desc=f"reduce {study.name}")
+        recordings = tqdm(recordings, total=len(keys), desc=f"reduce {study.name}")
     return ReducedStudy.concat(
-        reduce_recording(
-            study.load_recording(row.subject_id, row.test, row.repetition),
-            study.sensors,
-            settings=settings,
-            static_test=static_test,
-            plan=plan,
-        )
-        for row in iterator
+        reduce_recording(recording, study.sensors, settings=settings, static_test=static_test, plan=plan)
+        for recording in recordings
     )
 
 

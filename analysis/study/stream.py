@@ -51,9 +51,12 @@ def subject_tables(study: Study, subject_id: str, *, settings: SegmentationSetti
     rows = study.recordings[study.recordings["subject_id"] == subject_id]
     plan = segmentation_plan(study.sensors, settings)
     parts = []
-    for row in rows.itertuples(index=False):
+    recordings = study.load_recordings(zip(rows["subject_id"], rows["test"], rows["repetition"]))  # read ahead
+    while True:
         start = time.perf_counter()
-        recording = study.load_recording(row.subject_id, row.test, row.repetition)
+        recording = next(recordings, None)  # the wait for it: what the reading ahead did not hide
+        if recording is None:
+            break
         middle = time.perf_counter()
         parts.append(reduce_recording(recording, study.sensors, settings=settings, plan=plan))
         seconds["load"] = seconds.get("load", 0.0) + middle - start

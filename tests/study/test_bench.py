@@ -165,8 +165,8 @@ def test_bench_entry_on_a_tiny_study(tmp_path, capsys):
     assert status == 0
     frame = pd.read_csv(figures / "benchmark.csv", keep_default_na=False, na_values=[""])
     assert tuple(frame.columns) == bench.COLUMNS
-    assert frame["name"].tolist() == ["io_floor", "load_validate", "reduce", "compare", "analysis", "naive_pca",
-                                      "cohort_1", "cohort_2"]
+    assert frame["name"].tolist() == ["io_floor", "load_validate", "load_one_at_a_time", "reduce", "compare",
+                                      "analysis", "naive_pca", "cohort_1", "cohort_2"]
     assert (frame["seconds"] > 0).all()
     naive = frame.set_index("name").loc["naive_pca"]
     assert naive["max_difference_deg"] < 1e-9
