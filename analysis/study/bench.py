@@ -333,8 +333,8 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
         imports = wall - result["load_seconds"] - result["reduce_seconds"] - result["compare_seconds"]
         rows.append(_row("cohort", f"cohort_{size}", subjects=size, recordings=result["recordings"], seconds=wall,
                          peak_rss_mb=result["peak_rss_mb"], generate_seconds=t_generate,
-                         note=(f"fresh process: waiting for loading (read ahead) {result['load_seconds']:.2f} s, reduce "
-                               f"{result['reduce_seconds']:.2f} s, compare {result['compare_seconds']:.2f} s, "
+                         note=(f"fresh process: waiting for loading (read ahead) {result['load_seconds']:.2f} s, "
+                               f"reduce {result['reduce_seconds']:.2f} s, compare {result['compare_seconds']:.2f} s, "
                                f"start-up and imports {imports:.2f} s"
                                + ("; cohort kept from an earlier run (its generation time then)" if reused else ""))))
     return rows
