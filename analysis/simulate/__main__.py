@@ -9,6 +9,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -41,13 +42,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sampling-rate-hz", type=float, default=100.0)
     parser.add_argument("--no-box", action="store_true", help="do not write the box experiment")
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes simulating the recordings (default: every available core; same bytes)")
     args = parser.parse_args(argv)
     if args.subjects < 1 or args.repetitions < 1:
         parser.error("--subjects and --repetitions must be at least 1")
     options = SimulationOptions(seed=args.seed, n_subjects=args.subjects, repetitions=args.repetitions,
                                 sampling_rate_hz=args.sampling_rate_hz)
     start = time.perf_counter()
-    generate_study(args.out, options, progress=args.progress)
+    workers = args.workers if args.workers is not None else len(os.sched_getaffinity(0))
+    generate_study(args.out, options, progress=args.progress, workers=workers)
     print(f"wrote {args.out} ({args.subjects} subjects) in {time.perf_counter() - start:.1f} s")
     if not args.no_box:
         start = time.perf_counter()

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
+from analysis import checks
 from analysis.atomic import staged_folder
 from analysis.errors import InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
@@ -414,18 +415,59 @@ def _json(value) -> str:
 
 
 def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationOptions(), *,
-                   progress: bool = False) -> Path:
-    """Write the simulated study (see the module docstring); returns its folder."""
+                   progress: bool = False, workers: int = 1) -> Path:
+    """Write the simulated study (see the module docstring); returns its folder.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The study folder (replaced whole when everything is written).
+    options : SimulationOptions
+        What to simulate.
+    progress : bool
+        Show a progress bar (tqdm).
+    workers : int
+        Processes simulating the recordings (each recording's random streams are seeded by its
+        own key, so any number of workers writes the same bytes; ``python -m analysis.simulate``
+        uses every available core).
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+    """
     out_dir = Path(out_dir)
+    workers = checks.non_negative_int(workers, "workers")
+    if workers < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
     with staged_folder(out_dir) as tmp:
-        _write_cohort(tmp, options, progress=progress, name=out_dir.name)
+        _write_cohort(tmp, options, progress=progress, name=out_dir.name, workers=workers)
     return out_dir
 
 
-def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name: str) -> None:
+#: The subjects of the options last simulated in this process (a worker builds them once, from the options alone).
+_SUBJECTS: dict = {}
+
+
+def _subjects(options: SimulationOptions) -> list:
+    if options not in _SUBJECTS:
+        _SUBJECTS.clear()
+        _SUBJECTS[options] = [make_subject(row, index, options) for index, row in enumerate(subject_table(options))]
+    return _SUBJECTS[options]
+
+
+def _simulated(job: tuple) -> tuple:
+    """Simulate one recording and write its file (in any process): its duration, description and offset."""
+    index, test, rep, options, path = job
+    columns, plan, offset = simulate_recording(_subjects(options)[index], test, rep, options)
+    write_recording(path, columns)
+    return plan.duration_s, plan.description, offset
+
+
+def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name: str, workers: int = 1) -> None:
     """Everything :func:`generate_study` writes, into the staging folder ``tmp``."""
     (tmp / "truth").mkdir(parents=True)
-    subjects = [make_subject(row, index, options) for index, row in enumerate(subject_table(options))]
+    subjects = _subjects(options)
     write_metadata_table(tmp / "subjects.csv", pd.DataFrame(subject_table(options)))
     write_metadata_table(tmp / "sensors.csv", sensors_table())
 
@@ -433,20 +475,35 @@ def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name
     jobs = [(s, STATIC_TEST, 1) for s in subjects] + [
         (s, test, rep) for s in subjects for test in options.tests for rep in range(1, options.repetitions + 1)
     ]
-    iterator = jobs
+    relatives = [f"recordings/{subject.subject_id}/{test}_r{rep}.parquet" for subject, test, rep in jobs]
+    position = {id(subject): index for index, subject in enumerate(subjects)}
+    work = [(position[id(subject)], test, rep, options, tmp / relative)
+            for (subject, test, rep), relative in zip(jobs, relatives)]
+    pool = None
+    if workers > 1 and len(work) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # spawn: fresh interpreters (a fork of a process whose Arrow or BLAS threads hold a lock can hang)
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(work)), mp_context=multiprocessing.get_context("spawn"))
+        results = pool.map(_simulated, work, chunksize=1)  # in order
+    else:
+        results = map(_simulated, work)
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(jobs, desc=f"simulate {name}")
-    for subject, test, rep in iterator:
-        columns, plan, offset = simulate_recording(subject, test, rep, options)
-        relative = f"recordings/{subject.subject_id}/{test}_r{rep}.parquet"
-        write_recording(tmp / relative, columns)
+        results = tqdm(results, total=len(work), desc=f"simulate {name}")
+    try:
+        done = list(zip(jobs, relatives, results))
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    for (subject, test, rep), relative, (duration_s, description, offset) in done:
         recordings.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,
                            "file": relative, "sampling_rate_hz": options.sampling_rate_hz})
         offsets.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,
                         "lateral_clock_offset_s": offset})
-        trials[f"{subject.subject_id}/{test}/r{rep}"] = {"duration_s": plan.duration_s, **plan.description}
+        trials[f"{subject.subject_id}/{test}/r{rep}"] = {"duration_s": duration_s, **description}
     for subject in subjects:
         sensors_truth, segments_truth = true_calibrations(subject, options)
         truth_sensors.append(sensors_truth)

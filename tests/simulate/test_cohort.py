@@ -52,8 +52,9 @@ def test_generated_study_follows_the_layout_and_loads(small_study):
     assert not any(p.name.endswith(".tmp") for p in small_study.parent.iterdir())
 
 
-def test_generation_is_byte_identical_for_a_seed(small_study, tmp_path):
-    again = generate_study(tmp_path / "again", SMALL)
+@pytest.mark.parametrize("workers", [1, 2])
+def test_generation_is_byte_identical_for_a_seed_with_any_number_of_workers(small_study, tmp_path, workers):
+    again = generate_study(tmp_path / "again", SMALL, workers=workers)  # the fixture's: one process
     files = sorted(p.relative_to(small_study) for p in small_study.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     _, mismatch, errors = filecmp.cmpfiles(small_study, again, [str(f) for f in files], shallow=False)
@@ -185,3 +186,11 @@ def test_naming_the_quiet_stance_in_tests_does_not_repeat_it_and_unknown_tests_a
     assert SimulationOptions(tests=("T0", "T6", "T6")).tests == ("T6",)  # T0 is always recorded once
     with pytest.raises(InputError, match="T9"):
         SimulationOptions(tests=("T9",))
+
+
+def test_workers_must_be_at_least_one(tmp_path):
+    from analysis.errors import InputError
+
+    with pytest.raises(InputError, match="workers must be at least 1"):
+        generate_study(tmp_path / "none", SMALL, workers=0)
+    assert not (tmp_path / "none").exists()

@@ -221,9 +221,9 @@ def test_kept_cohorts_are_reused_until_the_simulator_changes(tmp_path, monkeypat
     generated = []
     real_generate = generate_study
 
-    def counting_generate(folder, options):
+    def counting_generate(folder, options, **kwargs):
         generated.append(options.n_subjects)
-        return real_generate(folder, options)
+        return real_generate(folder, options, **kwargs)
 
     monkeypatch.setattr("analysis.simulate.cohort.generate_study", counting_generate)
     first = bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
