@@ -8,6 +8,12 @@ STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.14
 # the unit tests on 2 workers (pytest-xdist); PYTEST_ARGS= (empty) runs them in one process
 PYTEST_ARGS ?= -n 2
+# One BLAS thread per process (an environment setting wins): make runs 2 notebook kernels, 2 test workers or 2
+# cohort workers at once, and two processes whose OpenBLAS threads spin against each other on 2 cores took 376 s
+# each for notebook 02's mixed models instead of 6.5 s (one thread each; 5.8 s for one process alone).
+BLAS_THREADS ?= 1
+export OPENBLAS_NUM_THREADS ?= $(BLAS_THREADS)
+export MKL_NUM_THREADS ?= $(BLAS_THREADS)
 
 .DEFAULT_GOAL := help
 .PHONY: help env lock lint test paper notebooks data templates bench accuracy lab clean distclean FORCE
