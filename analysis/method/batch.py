@@ -335,17 +335,14 @@ def _stacked(sensors: Sequence[SubsetCalibrations], labels: Sequence[Hashable]) 
     The sensors not seen before are stacked together (one array per part for all of them).
     """
     new = [sensor for sensor in dict.fromkeys(sensors) if sensor not in _STACKS]
+    candidates = [sensor for sensor in new if _default_path(sensor) and sensor.right_axis is not None]
+    checked = dict(zip(candidates, _verticals_and_hints(candidates)))
     judged = []
     for sensor in new:
         vertical, hint = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
-        if _default_path(sensor) and sensor.right_axis is not None:
-            try:
-                vertical = _unit_vertical(sensor.vertical)
-                hint = checks.axis(sensor.right_axis, "right_axis", error=CalibrationError)
-            except CalibrationError:
-                pass
-            else:
-                judged.append(sensor)
+        if checked.get(sensor) is not None:
+            vertical, hint = checked[sensor]
+            judged.append(sensor)
         _STACKS[sensor] = _SensorStack(vertical, hint, np.zeros((len(labels), 3, 3)),
                                        np.zeros(len(labels), dtype=np.int64), False)
     if judged:
@@ -354,6 +351,41 @@ def _stacked(sensors: Sequence[SubsetCalibrations], labels: Sequence[Hashable]) 
             entry = _STACKS[sensor]
             entry.acc, entry.counts, entry.judged = acc[number], counts[number], bool(finite[number])
     return [_STACKS[sensor] for sensor in sensors]
+
+
+def _verticals_and_hints(sensors: Sequence[SubsetCalibrations]) -> list[tuple[np.ndarray, np.ndarray] | None]:
+    """Per sensor, its unit vertical and its hint as :func:`_unit_vertical` and ``checks.axis`` give them, or ``None``.
+
+    The usual case (finite non-zero 3-vectors) is judged on one stack, with the per-call
+    path's rounding (``_norm``); anything else goes through the two functions, which refuse.
+    """
+    if not sensors:
+        return []
+    try:
+        verticals = np.array([sensor.vertical for sensor in sensors], dtype=float)
+        hints = np.array([_hint_vector(sensor.right_axis) for sensor in sensors], dtype=float)
+    except (TypeError, ValueError, CalibrationError):  # ragged, not numbers, or a bad axis name
+        verticals = hints = np.zeros((0, 0))
+    if verticals.shape != (len(sensors), 3) or hints.shape != (len(sensors), 3):
+        return [_one_vertical_and_hint(sensor) for sensor in sensors]
+    norms = _norm(verticals)
+    fine = np.isfinite(verticals).all(axis=1) & (norms != 0) & np.isfinite(hints).all(axis=1) & hints.any(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        units = verticals / norms[:, None]
+    return [(units[number], hints[number]) if fine[number] else _one_vertical_and_hint(sensor)
+            for number, sensor in enumerate(sensors)]
+
+
+def _hint_vector(right_axis) -> np.ndarray:
+    """An axis name as its unit vector (``checks.axis``), anything else as given (judged by the caller)."""
+    return checks.axis(right_axis, "right_axis", error=CalibrationError) if isinstance(right_axis, str) else right_axis
+
+
+def _one_vertical_and_hint(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray] | None:
+    try:
+        return (_unit_vertical(sensor.vertical), checks.axis(sensor.right_axis, "right_axis", error=CalibrationError))
+    except CalibrationError:
+        return None
 
 
 def _cached(entries: list[_SensorStack], keys: list[tuple]) -> tuple[np.ndarray, np.ndarray] | None:

@@ -165,9 +165,10 @@ def require_quiet_stance(study: Study, reduced: ReducedStudy, static_test: str =
     """
     recorded = list(dict.fromkeys(study.recordings["subject_id"]))
     missing: dict[str, list[str]] = {}
+    sets_of_sensors = [(name, list(group["sensor_id"])) for name, group in study.sensors.groupby("set", sort=True)]
     for subject in recorded:
-        sets = [name for name, group in study.sensors.groupby("set", sort=True)
-                if any((subject, sensor) not in reduced.verticals for sensor in group["sensor_id"])]
+        sets = [name for name, sensors in sets_of_sensors
+                if any((subject, sensor) not in reduced.verticals for sensor in sensors)]
         if sets:
             missing[subject] = sets
     if not missing:

@@ -238,8 +238,14 @@ def test_sensors_the_batch_does_not_judge_are_left_to_the_per_call_path():
                                 calibrate=lambda v, m, right_axis: calibrate_from_moments(v, m, right_axis=right_axis))
     no_hint = SubsetCalibrations(sensor.vertical, sensor.moments)
     bad_vertical = SubsetCalibrations([np.nan, 0.0, 1.0], sensor.moments, right_axis=sensor.right_axis)
-    _, accepted = sensor_subset_matrices([sensor, custom, no_hint, bad_vertical], all_subsets(LABELS))
+    zero_hint = SubsetCalibrations(sensor.vertical, sensor.moments, right_axis=[0.0, 0.0, 0.0])
+    bad_name = SubsetCalibrations(sensor.vertical, sensor.moments, right_axis="+w")
+    named = SubsetCalibrations(sensor.vertical, sensor.moments, right_axis="+y")
+    _, accepted = sensor_subset_matrices([sensor, custom, no_hint, bad_vertical, zero_hint, bad_name],
+                                         all_subsets(LABELS))
     assert accepted[0].all() and not accepted[1:].any()
+    matrices, _ = sensor_subset_matrices([named, bad_name], [LABELS])  # a bad name beside a good one
+    assert np.array_equal(matrices[0, 0], named(LABELS).matrix)
 
 
 def test_plane_normals_refuse_too_few_samples():
