@@ -47,7 +47,6 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 from scipy import stats as sps
-from statsmodels.regression.mixed_linear_model import MixedLM
 
 from analysis.errors import InputError
 
@@ -245,6 +244,9 @@ def _fit(formula: str, data: pd.DataFrame, vc: dict) -> tuple:
         The fit, the scale of the response, and the optimiser with the caught warnings of
         its fit as one string.
     """
+    # imported here: a notebook without a mixed model skips 0.5-1.5 s of statsmodels import
+    from statsmodels.regression.mixed_linear_model import MixedLM
+
     scale = float(data["_y"].std(ddof=0)) or 1.0
     scaled = data.assign(_y=(data["_y"] - data["_y"].mean()) / scale)
     model = MixedLM.from_formula(formula, scaled, groups="_g", re_formula="1", vc_formula=vc or None)
