@@ -86,13 +86,31 @@ class Stopped(BaseException):
         return 128 + self.signum
 
 
+def _nbformat():
+    """``nbformat``, imported without jsonschema's IRI format checks (papermill and nbstripout then find it imported).
+
+    ``jsonschema`` imports the optional ``rfc3987_syntax`` for the ``iri`` formats, which builds a
+    parser grammar at import: 1.7 s of every notebook run on this machine (``python -X importtime``),
+    for a format that no notebook field has.  Marking it absent while ``nbformat`` (and so
+    ``jsonschema``) is first imported skips that; the mark is removed afterwards.
+    """
+    if "nbformat" not in sys.modules and "rfc3987_syntax" not in sys.modules:
+        sys.modules["rfc3987_syntax"] = None  # an import of it raises ImportError: jsonschema skips the iri formats
+        try:
+            import nbformat
+        finally:
+            del sys.modules["rfc3987_syntax"]
+    import nbformat
+
+    return nbformat
+
+
 def read_dependencies(paths) -> dict[str, list[str]]:
     """Map each notebook's name (file stem) to its ``metadata["kong"]["depends_on"]``, dependencies first.
 
     Raises `NotebookError` for a dependency that is not one of ``paths`` and for a cycle.
     """
-    import nbformat  # here and below: imported when needed, so that a runner handles a stop signal at once
-
+    nbformat = _nbformat()  # here and below: imported when needed, so that a runner handles a stop signal at once
     deps = {Path(p).stem: nbformat.read(p, as_version=4).metadata.get("kong", {}).get("depends_on", []) for p in paths}
     for name, names in deps.items():
         if unknown := sorted(set(names) - deps.keys()):
@@ -109,7 +127,7 @@ def check_parameters(path, names) -> None:
     Without a cell tagged ``parameters`` papermill injects them at the top, where the
     notebook's own assignments silently win.
     """
-    import nbformat
+    nbformat = _nbformat()
     import papermill
 
     nb, name = nbformat.read(path, as_version=4), Path(path).stem
@@ -152,7 +170,7 @@ def run(source, target, parameters: dict | None = None) -> None:
 
     Raises `NotebookError` for bad parameters (nothing runs) or a failing cell (naming both).
     """
-    import nbformat
+    nbformat = _nbformat()
     import papermill
     from nbstripout import strip_output
 

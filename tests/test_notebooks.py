@@ -230,3 +230,20 @@ def test_stop_signal_ends_kernel_and_its_processes_and_nothing_is_written_after(
     assert (sorted(p.name for p in out.iterdir()), (tmp_path / "helper.beats").read_text()) == written
     assert not target.parent.exists() or list(target.parent.iterdir()) == []  # no notebook, no temporary file
     assert f"03_sleep stopped by {sig.name}: its kernel and every process it started have ended" in err
+
+
+def test_the_runner_imports_nbformat_without_the_iri_grammar_and_still_validates():
+    code = (
+        "import sys\n"
+        "from analysis.notebooks import _nbformat\n"
+        "nbformat = _nbformat()\n"
+        "assert 'rfc3987_syntax' not in sys.modules, 'the IRI grammar was imported'\n"
+        "nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell('1 + 1')])\n"
+        "nbformat.validate(nb)\n"
+        "bad = nbformat.v4.new_notebook(); bad['cells'] = [{'cell_type': 'nonsense'}]\n"
+        "try:\n    nbformat.validate(bad)\nexcept nbformat.ValidationError:\n    pass\n"
+        "else:\n    raise AssertionError('an invalid notebook passed')\n"
+        "import rfc3987_syntax  # the mark is gone: a real import still works\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
