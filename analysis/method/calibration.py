@@ -195,13 +195,7 @@ def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: in
     CalibrationError
         As :func:`estimate_vertical`, for the first sensor it refuses (named ``static_acc[s]``).
     """
-    stack = np.asarray(static_acc, dtype=float)
-    if stack.ndim != 3 or stack.shape[2] != 3:
-        raise CalibrationError(f"static_acc: expected an (S, N, 3) array, got shape {stack.shape}")
-    if stack.shape[1] < min_samples or not np.isfinite(stack).all():
-        for number, sensor in enumerate(stack):  # the first bad sensor's message
-            checks.vectors(sensor, f"static_acc[{number}]", min_samples=min_samples, error=CalibrationError)
-    return _verticals(stack, estimator, "static_acc")
+    return _verticals(_checked_stack(static_acc, "static_acc", min_samples), estimator, "static_acc")
 
 
 def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:

@@ -95,5 +95,5 @@ def test_a_stacked_vertical_refusal_names_the_sensor():
     stance[1] = np.nan
     with pytest.raises(CalibrationError, match=r"static_acc\[1\]"):
         estimate_verticals(stance)
-    with pytest.raises(CalibrationError, match=r"expected an \(S, N, 3\) array"):
+    with pytest.raises(CalibrationError, match=r"expected an \(S, M, 3\) array"):
         estimate_verticals(stance[0])
