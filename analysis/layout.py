@@ -256,7 +256,7 @@ class _Table:
 
 
 #: Recordings :meth:`Study.load_recordings` reads ahead, each in a thread of its own: two keep both cores of a
-#: 2-core machine busy while the caller waits (``make bench``: validated loading 1.4 s one at a time, 1.1 s
+#: 2-core machine busy while the caller waits (``make bench``: validated loading 1.6 s one at a time, 1.2 s
 #: read ahead); with a caller that works on each recording, one of them overlaps that work.
 READ_AHEAD: int = 2
 
@@ -525,10 +525,14 @@ class Study:
         table = self.recordings
         file, rate, subject, test_name, number = (
             table[column].iat[position] for column in ("file", "sampling_rate_hz", "subject_id", "test", "repetition"))
+        return _read_recording(self.root / file, self._readable_sensors(), float(rate),
+                               subject_id=subject, test=test_name, repetition=int(number))
+
+    def _readable_sensors(self) -> _Sensors:
+        """The sensors table as the file checks use it, built once per study."""
         if "sensors" not in self._cache:
             self._cache["sensors"] = _readable_sensors(self.sensors)
-        return _read_recording(self.root / file, self._cache["sensors"], float(rate),
-                               subject_id=subject, test=test_name, repetition=int(number))
+        return self._cache["sensors"]
 
     def _row_of(self, key: tuple) -> int | None:
         """The first row of ``recordings.csv`` with this key (a dict built once per study), or ``None``."""
@@ -579,8 +583,7 @@ class Study:
         from collections import deque
         from concurrent.futures import ThreadPoolExecutor
 
-        if "sensors" not in self._cache:  # built once here, not by two threads at once
-            self._cache["sensors"] = _readable_sensors(self.sensors)
+        self._readable_sensors()  # built once here, not by two threads at once
         self._row_of((None, None, None))  # the key -> row dict, likewise
         pending: deque = deque()
         with ThreadPoolExecutor(max_workers=read_ahead, thread_name_prefix="read-ahead") as pool:
