@@ -10,7 +10,8 @@ UV_VERSION := 0.13.14
 PYTEST_ARGS ?= -n 2
 # One BLAS thread per process (an environment setting wins): make runs 2 notebook kernels, 2 test workers or 2
 # cohort workers at once, and two processes whose OpenBLAS threads spin against each other on 2 cores took 376 s
-# each for notebook 02's mixed models instead of 6.5 s (one thread each; 5.8 s for one process alone).
+# each for notebook 02's mixed models instead of 6.5 s (one thread each; 5.8 s for one process alone; the fits
+# themselves also limit their BLAS threads, analysis.study.stats.FIT_BLAS_THREADS).
 BLAS_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= $(BLAS_THREADS)
 export MKL_NUM_THREADS ?= $(BLAS_THREADS)

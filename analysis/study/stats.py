@@ -228,6 +228,12 @@ def _nested_columns(nested) -> list[tuple[str, ...]]:
     return [(item,) if isinstance(item, str) else tuple(item) for item in nested]
 
 
+#: BLAS threads of a mixed-model fit.  Its solves are many small ones: one thread is as fast alone (notebook 02's
+#: fits 5.8 s, two threads 6.2 s) and two processes fitting at once with OpenBLAS's threads spin against each
+#: other on 2 cores (376 s each instead of 6.5 s; make runs 2 notebooks or test workers at once).
+FIT_BLAS_THREADS: int = 1
+
+
 def _fit(formula: str, data: pd.DataFrame, vc: dict) -> tuple:
     """REML fit of ``MixedLM`` grouped by ``_g``; every warning caught and returned as text.
 
@@ -246,13 +252,15 @@ def _fit(formula: str, data: pd.DataFrame, vc: dict) -> tuple:
     """
     # imported here: a notebook without a mixed model skips 0.5-1.5 s of statsmodels import
     from statsmodels.regression.mixed_linear_model import MixedLM
+    from threadpoolctl import threadpool_limits
 
     scale = float(data["_y"].std(ddof=0)) or 1.0
     scaled = data.assign(_y=(data["_y"] - data["_y"].mean()) / scale)
     model = MixedLM.from_formula(formula, scaled, groups="_g", re_formula="1", vc_formula=vc or None)
     best = None
+    one_blas = {"limits": FIT_BLAS_THREADS, "user_api": "blas"}
     for method in _OPTIMISERS:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, threadpool_limits(**one_blas):
             warnings.simplefilter("always")
             try:
                 result = model.fit(reml=True, method=[method])

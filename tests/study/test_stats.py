@@ -323,3 +323,24 @@ def test_a_random_effect_on_the_boundary_is_reported_as_zero():
     assert shown["sd_subject"] == (0.0 if on_boundary else reported(every_digit["sd_subject"]))
     assert shown["se"] == reported(every_digit["se"]) and shown["p_value"] == reported(every_digit["p_value"])
     assert shown["label"] == every_digit["label"]
+
+
+def test_a_mixed_model_is_fitted_with_one_blas_thread_whatever_the_callers_setting(monkeypatch):
+    """Two processes fitting with OpenBLAS's threads on 2 cores spin against each other (60x slower)."""
+    from statsmodels.regression.mixed_linear_model import MixedLM
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from analysis.study.stats import FIT_BLAS_THREADS
+
+    seen, original = [], MixedLM.fit
+
+    def recording(self, *args, **kwargs):
+        seen.append({pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"})
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(MixedLM, "fit", recording)
+    with threadpool_limits(limits=2, user_api="blas"):  # a caller with two threads (the default on 2 cores)
+        mixed_model_effect(SLEEP, pair_on=["subject_id"], condition="drug", value="extra", first="A", second="B")
+        after = {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
+    assert seen and all(threads == {FIT_BLAS_THREADS} for threads in seen)
+    assert after == {2}  # the caller's setting is back after the fit
