@@ -173,6 +173,39 @@ def vectors(
     return _enough_finite_samples(array, name, min_samples, error)
 
 
+def vector_stacks(
+    data: object, name: str, *, min_samples: int = 1, error: type[AnalysisError] = InputError
+) -> np.ndarray:
+    """Samples of S 3-axis sensors recorded together: a finite ``(S, M, 3)`` array with ``M >= min_samples``.
+
+    The rule of :func:`vectors` for every sensor at once; the first sensor that breaks it is
+    named ``name[s]`` with the message :func:`vectors` gives it.
+
+    Parameters
+    ----------
+    data : array_like
+        (S, M, 3) values, or a sequence of S equal-shape (M, 3) arrays.
+    name : str
+        The argument's name, used in the messages.
+    min_samples : int
+        The least number of samples of each sensor.
+    error : type
+        The :class:`~analysis.errors.AnalysisError` subclass to raise.
+
+    Returns
+    -------
+    numpy.ndarray
+        The float64 (S, M, 3) array.
+    """
+    array = _as_float_array(data, name, error)
+    if array.ndim != 3 or array.shape[2] != 3:
+        raise error(f"{name}: expected an (S, M, 3) array, got shape {array.shape}")
+    if array.shape[1] < min_samples or not np.isfinite(array).all():
+        for number, sensor in enumerate(array):  # the first bad sensor's message
+            vectors(sensor, f"{name}[{number}]", min_samples=min_samples, error=error)
+    return array
+
+
 def imu_samples(acc: object, gyr: object, *, min_samples: int = 2,
                 error: type[AnalysisError] = InputError) -> tuple[np.ndarray, np.ndarray]:
     """One sensor's accelerometer and gyroscope samples: two finite ``(N, 3)`` arrays of equal N.

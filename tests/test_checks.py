@@ -129,3 +129,16 @@ def test_complex_and_ragged_arrays_are_named():
         checks.vectors(np.ones((4, 3)) * 1j, "acc")
     with pytest.raises(InputError, match="acc: not an array: its rows have different lengths"):
         checks.vectors([[1, 2, 3], [1, 2, 3], [4]], "acc")
+
+
+def test_vector_stacks_is_the_vectors_rule_for_every_sensor_at_once():
+    vector_stacks = checks.vector_stacks
+    stack = np.zeros((3, 5, 3))
+    assert vector_stacks(stack.astype(int), "acc").dtype == np.float64
+    with pytest.raises(InputError, match=r"acc: expected an \(S, M, 3\) array, got shape \(5, 3\)"):
+        vector_stacks(stack[0], "acc")
+    stack[2, 1, 0] = np.nan
+    with pytest.raises(InputError, match=r"acc\[2\]: 1 samples with NaN or infinite values \(first at row 1\)"):
+        vector_stacks(stack, "acc")
+    with pytest.raises(InputError, match=r"acc\[0\]: 5 samples, fewer than the 6 needed"):
+        vector_stacks(np.zeros((2, 5, 3)), "acc", min_samples=6)

@@ -195,7 +195,8 @@ def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: in
     CalibrationError
         As :func:`estimate_vertical`, for the first sensor it refuses (named ``static_acc[s]``).
     """
-    return _verticals(_checked_stack(static_acc, "static_acc", min_samples), estimator, "static_acc")
+    samples = checks.vector_stacks(static_acc, "static_acc", min_samples=min_samples, error=CalibrationError)
+    return _verticals(samples, estimator, "static_acc")
 
 
 def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:
@@ -512,22 +513,11 @@ def reduce_repetitions(
         names its position, ``motion_acc[s]``).
     """
     mode = _compact_mode(compact)
-    acc = _checked_stack(motion_acc, "motion_acc", max(min_samples, 1))
-    gyr = None if motion_gyr is None else _checked_stack(motion_gyr, "motion_gyr", 1)
+    acc = checks.vector_stacks(motion_acc, "motion_acc", min_samples=max(min_samples, 1), error=CalibrationError)
+    gyr = None if motion_gyr is None else checks.vector_stacks(motion_gyr, "motion_gyr", error=CalibrationError)
     if gyr is not None and gyr.shape[0] != acc.shape[0]:
         raise CalibrationError(f"motion_gyr: {gyr.shape[0]} sensors, motion_acc has {acc.shape[0]}")
     return _reduce_stack(acc, gyr, sampling_rate_hz, max_directions, mode)
-
-
-def _checked_stack(data, name: str, min_samples: int) -> np.ndarray:
-    """A finite float (S, M, 3) stack with ``M >= min_samples``; a bad sensor named by its position."""
-    array = np.asarray(data, dtype=float)
-    if array.ndim != 3 or array.shape[2] != 3:
-        raise CalibrationError(f"{name}: expected an (S, M, 3) array, got shape {array.shape}")
-    if array.shape[1] < min_samples or not np.isfinite(array).all():
-        for number, sensor in enumerate(array):  # the first bad sensor's message
-            checks.vectors(sensor, f"{name}[{number}]", min_samples=min_samples, error=CalibrationError)
-    return array
 
 
 def _reduce_stack(acc: np.ndarray, gyr: np.ndarray | None, sampling_rate_hz: float | None, max_directions: int,

@@ -158,16 +158,13 @@ def _as_gyro_list(gyr: object) -> list[np.ndarray]:
 def _as_gyro_stack(gyr: object) -> np.ndarray:
     """The driver sensors of :func:`_as_gyro_list` as one (S, N, 3) float array.
 
-    A sequence of finite (N, 3) float arrays (a recording's sensors) is stacked and checked in
-    one pass; anything else, or a stack that fails, goes through :func:`_as_gyro_list`, which
-    names the problem.
+    A sequence of equal-shape 2-D arrays (a recording's sensors) is stacked and checked in one
+    pass (:func:`analysis.checks.vector_stacks`: the rule and messages of :func:`_as_gyro_list`,
+    ``gyr[i]``); anything else goes through :func:`_as_gyro_list`.
     """
-    if (isinstance(gyr, (list, tuple)) and gyr and all(isinstance(g, np.ndarray) for g in gyr)
-            and len({g.shape for g in gyr}) == 1 and gyr[0].ndim == 2 and gyr[0].shape[1] == 3
-            and gyr[0].shape[0] >= 1 and all(g.dtype == np.float64 for g in gyr)):
-        stack = np.stack(gyr)
-        if np.isfinite(stack).all():
-            return stack
+    if (isinstance(gyr, (list, tuple)) and gyr and all(isinstance(g, np.ndarray) and g.ndim == 2 for g in gyr)
+            and len({g.shape for g in gyr}) == 1):
+        return checks.vector_stacks(np.stack(gyr), "gyr")
     return np.stack(_as_gyro_list(gyr))
 
 
