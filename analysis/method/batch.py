@@ -335,13 +335,12 @@ def _stacked(sensors: Sequence[SubsetCalibrations], labels: Sequence[Hashable]) 
     The sensors not seen before are stacked together (one array per part for all of them).
     """
     new = [sensor for sensor in dict.fromkeys(sensors) if sensor not in _STACKS]
-    candidates = [sensor for sensor in new if _default_path(sensor) and sensor.right_axis is not None]
-    checked = dict(zip(candidates, _verticals_and_hints(candidates)))
     judged = []
     for sensor in new:
         vertical, hint = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
-        if checked.get(sensor) is not None:
-            vertical, hint = checked[sensor]
+        checked = _vertical_and_hint(sensor) if _default_path(sensor) and sensor.right_axis is not None else None
+        if checked is not None:
+            vertical, hint = checked
             judged.append(sensor)
         _STACKS[sensor] = _SensorStack(vertical, hint, np.zeros((len(labels), 3, 3)),
                                        np.zeros(len(labels), dtype=np.int64), False)
@@ -353,35 +352,8 @@ def _stacked(sensors: Sequence[SubsetCalibrations], labels: Sequence[Hashable]) 
     return [_STACKS[sensor] for sensor in sensors]
 
 
-def _verticals_and_hints(sensors: Sequence[SubsetCalibrations]) -> list[tuple[np.ndarray, np.ndarray] | None]:
-    """Per sensor, its unit vertical and its hint as :func:`_unit_vertical` and ``checks.axis`` give them, or ``None``.
-
-    The usual case (finite non-zero 3-vectors) is judged on one stack, with the per-call
-    path's rounding (``_norm``); anything else goes through the two functions, which refuse.
-    """
-    if not sensors:
-        return []
-    try:
-        verticals = np.array([sensor.vertical for sensor in sensors], dtype=float)
-        hints = np.array([_hint_vector(sensor.right_axis) for sensor in sensors], dtype=float)
-    except (TypeError, ValueError, CalibrationError):  # ragged, not numbers, or a bad axis name
-        verticals = hints = np.zeros((0, 0))
-    if verticals.shape != (len(sensors), 3) or hints.shape != (len(sensors), 3):
-        return [_one_vertical_and_hint(sensor) for sensor in sensors]
-    norms = _norm(verticals)
-    fine = np.isfinite(verticals).all(axis=1) & (norms != 0) & np.isfinite(hints).all(axis=1) & hints.any(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        units = verticals / norms[:, None]
-    return [(units[number], hints[number]) if fine[number] else _one_vertical_and_hint(sensor)
-            for number, sensor in enumerate(sensors)]
-
-
-def _hint_vector(right_axis) -> np.ndarray:
-    """An axis name as its unit vector (``checks.axis``), anything else as given (judged by the caller)."""
-    return checks.axis(right_axis, "right_axis", error=CalibrationError) if isinstance(right_axis, str) else right_axis
-
-
-def _one_vertical_and_hint(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray] | None:
+def _vertical_and_hint(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.ndarray] | None:
+    """The sensor's unit vertical and hint as the per-call path takes them, or ``None`` where it refuses them."""
     try:
         return (_unit_vertical(sensor.vertical), checks.axis(sensor.right_axis, "right_axis", error=CalibrationError))
     except CalibrationError:
@@ -391,7 +363,7 @@ def _one_vertical_and_hint(sensor: SubsetCalibrations) -> tuple[np.ndarray, np.n
 def _cached(entries: list[_SensorStack], keys: list[tuple]) -> tuple[np.ndarray, np.ndarray] | None:
     """The subsets' matrices of these sensors if they were solved together before (consecutive rows)."""
     solved, first = entries[0].solved, entries[0].row
-    if solved is None or first + len(entries) > solved.matrices.shape[0]:
+    if solved is None:
         return None
     if any(entry.solved is not solved or entry.row != first + number for number, entry in enumerate(entries)):
         return None
