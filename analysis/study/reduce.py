@@ -24,7 +24,7 @@ pieces joined with :meth:`ReducedStudy.concat`.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -382,6 +382,19 @@ def _stack(signals: Mapping[str, np.ndarray], sensor_ids: Iterable[str], active:
     return np.stack([signals[sensor_id].take(active, axis=0) for sensor_id in sensor_ids])
 
 
+def _raise_for_sensor(recording: Recording, sensor_ids: Iterable[str], one: Callable[[str], object]) -> None:
+    """After a stack of sensors was refused (naming a position): raise the first sensor's own refusal, named.
+
+    ``one(sensor_id)`` repeats the step for one sensor; its ``CalibrationError`` is raised again with the
+    recording's file and the sensor's id.
+    """
+    for sensor_id in sensor_ids:
+        try:
+            one(sensor_id)
+        except CalibrationError as error:
+            raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+
+
 def reduce_recording(
     recording: Recording,
     sensors: pd.DataFrame,
@@ -416,14 +429,10 @@ def reduce_recording(
     subject = recording.subject_id
     if recording.test == static_test:
         ids = list(recording.sensor_ids)
-        try:  # the sensors at once; a refusal found again sensor by sensor, for its name and own message
+        try:  # the sensors at once
             found = estimate_verticals(np.stack([recording.acc[sensor_id] for sensor_id in ids]))
         except CalibrationError:
-            for sensor_id in ids:
-                try:
-                    estimate_vertical(recording.acc[sensor_id])
-                except CalibrationError as error:
-                    raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+            _raise_for_sensor(recording, ids, lambda sensor_id: estimate_vertical(recording.acc[sensor_id]))
             raise
         return ReducedStudy(verticals={(subject, sensor_id): vertical for sensor_id, vertical in zip(ids, found)},
                             moments={}, active_fraction={})
@@ -437,13 +446,10 @@ def reduce_recording(
         try:
             stacked = reduce_repetitions(_stack(recording.acc, ids, active), _stack(recording.gyr, ids, active),
                                          sampling_rate_hz=rate)
-        except CalibrationError:  # the stack names a position: find the sensor, with its own message
-            for sensor_id in ids:
-                try:
-                    reduce_repetition(recording.acc[sensor_id].take(active, axis=0),
-                                      recording.gyr[sensor_id].take(active, axis=0), sampling_rate_hz=rate)
-                except CalibrationError as error:
-                    raise CalibrationError(f"{recording.file}: sensor {sensor_id!r}: {error}") from None
+        except CalibrationError:
+            _raise_for_sensor(recording, ids, lambda sensor_id, active=active: reduce_repetition(
+                recording.acc[sensor_id].take(active, axis=0), recording.gyr[sensor_id].take(active, axis=0),
+                sampling_rate_hz=rate))
             raise
         share = float(mask.mean())
         by_sensor.update((sensor_id, (reduced, share)) for sensor_id, reduced in zip(ids, stacked))
