@@ -9,7 +9,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -50,8 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     options = SimulationOptions(seed=args.seed, n_subjects=args.subjects, repetitions=args.repetitions,
                                 sampling_rate_hz=args.sampling_rate_hz)
     start = time.perf_counter()
-    workers = args.workers if args.workers is not None else len(os.sched_getaffinity(0))
-    generate_study(args.out, options, progress=args.progress, workers=workers)
+    generate_study(args.out, options, progress=args.progress, workers=args.workers)
     print(f"wrote {args.out} ({args.subjects} subjects) in {time.perf_counter() - start:.1f} s")
     if not args.no_box:
         start = time.perf_counter()

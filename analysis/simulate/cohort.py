@@ -21,6 +21,7 @@ a previous study intact.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
@@ -415,7 +416,7 @@ def _json(value) -> str:
 
 
 def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationOptions(), *,
-                   progress: bool = False, workers: int = 1) -> Path:
+                   progress: bool = False, workers: int | None = 1) -> Path:
     """Write the simulated study (see the module docstring); returns its folder.
 
     Parameters
@@ -426,10 +427,10 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
         What to simulate.
     progress : bool
         Show a progress bar (tqdm).
-    workers : int
+    workers : int or None
         Processes simulating the recordings (each recording's random streams are seeded by its
-        own key, so any number of workers writes the same bytes; ``python -m analysis.simulate``
-        uses every available core).
+        own key, so any number of workers writes the same bytes); ``None``: one per core this
+        process may use (``python -m analysis.simulate`` and the benchmark's cohorts).
 
     Returns
     -------
@@ -437,6 +438,8 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
         ``out_dir``.
     """
     out_dir = Path(out_dir)
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     workers = checks.non_negative_int(workers, "workers")
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
@@ -472,13 +475,12 @@ def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name
     write_metadata_table(tmp / "sensors.csv", sensors_table())
 
     recordings, offsets, trials, truth_sensors, truth_segments, mountings = [], [], {}, [], [], []
-    jobs = [(s, STATIC_TEST, 1) for s in subjects] + [
-        (s, test, rep) for s in subjects for test in options.tests for rep in range(1, options.repetitions + 1)
+    numbers = range(len(subjects))  # a job names its subject by number: a worker builds the subjects itself
+    jobs = [(index, STATIC_TEST, 1) for index in numbers] + [
+        (index, test, rep) for index in numbers for test in options.tests for rep in range(1, options.repetitions + 1)
     ]
-    relatives = [f"recordings/{subject.subject_id}/{test}_r{rep}.parquet" for subject, test, rep in jobs]
-    position = {id(subject): index for index, subject in enumerate(subjects)}
-    work = [(position[id(subject)], test, rep, options, tmp / relative)
-            for (subject, test, rep), relative in zip(jobs, relatives)]
+    relatives = [f"recordings/{subjects[index].subject_id}/{test}_r{rep}.parquet" for index, test, rep in jobs]
+    work = [(index, test, rep, options, tmp / relative) for (index, test, rep), relative in zip(jobs, relatives)]
     pool = None
     if workers > 1 and len(work) > 1:
         import multiprocessing
@@ -498,7 +500,8 @@ def _write_cohort(tmp: Path, options: SimulationOptions, *, progress: bool, name
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
-    for (subject, test, rep), relative, (duration_s, description, offset) in done:
+    for (index, test, rep), relative, (duration_s, description, offset) in done:
+        subject = subjects[index]
         recordings.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,
                            "file": relative, "sampling_rate_hz": options.sampling_rate_hz})
         offsets.append({"subject_id": subject.subject_id, "test": test, "repetition": rep,

@@ -315,7 +315,7 @@ def cohort_rows(sizes: tuple[int, ...], *, repetitions: int, tests: tuple[str, .
         try:
             if not reused:
                 start = time.perf_counter()
-                generate_study(folder / "study", options, workers=len(os.sched_getaffinity(0)))
+                generate_study(folder / "study", options, workers=None)  # every usable core
                 t_generate = time.perf_counter() - start
                 if cohort_dir is not None:
                     kept_cohort(cohort_dir, options, t_generate)
