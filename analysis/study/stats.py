@@ -258,18 +258,18 @@ def _fit(formula: str, data: pd.DataFrame, vc: dict) -> tuple:
     scaled = data.assign(_y=(data["_y"] - data["_y"].mean()) / scale)
     model = MixedLM.from_formula(formula, scaled, groups="_g", re_formula="1", vc_formula=vc or None)
     best = None
-    one_blas = {"limits": FIT_BLAS_THREADS, "user_api": "blas"}
-    for method in _OPTIMISERS:
-        with warnings.catch_warnings(record=True) as caught, threadpool_limits(**one_blas):
-            warnings.simplefilter("always")
-            try:
-                result = model.fit(reml=True, method=[method])
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-        messages = sorted({f"{w.category.__name__}: {str(w.message).splitlines()[0]}" for w in caught})
-        rank = (bool(result.converged), float(result.llf))
-        if best is None or rank > best[0]:
-            best = (rank, result, f"{method}" + (": " + "; ".join(messages) if messages else ""))
+    with threadpool_limits(limits=FIT_BLAS_THREADS, user_api="blas"):  # once for every optimiser's fit
+        for method in _OPTIMISERS:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    result = model.fit(reml=True, method=[method])
+                except (np.linalg.LinAlgError, ValueError):
+                    continue
+            messages = sorted({f"{w.category.__name__}: {str(w.message).splitlines()[0]}" for w in caught})
+            rank = (bool(result.converged), float(result.llf))
+            if best is None or rank > best[0]:
+                best = (rank, result, f"{method}" + (": " + "; ".join(messages) if messages else ""))
     if best is None:
         raise InputError(f"the mixed model {formula!r} could not be fitted by any of {_OPTIMISERS}")
     return best[1], scale, best[2]
