@@ -95,6 +95,29 @@ REQUIREMENT_SETS: dict[str, tuple[float, float, float]] = {
     "accuracy": (ACCURACY_SAGITTAL_FRACTION, ACCURACY_PITCH_FRACTION, MIN_RANGE_OF_MOTION_DEG),
 }
 
+
+def requirement_set(name: str) -> tuple[float, float, float]:
+    """The thresholds ``(sagittal share, pitch share, range of motion in deg)`` of a requirement set.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`REQUIREMENT_SETS` (``"paper"`` or ``"accuracy"``).
+
+    Returns
+    -------
+    tuple of float
+        Its thresholds.
+
+    Raises
+    ------
+    InputError
+        For another name.
+    """
+    if name not in REQUIREMENT_SETS:
+        raise InputError(f"requirements must be one of {list(REQUIREMENT_SETS)}, got {name!r}")
+    return REQUIREMENT_SETS[name]
+
 #: The quiet-stance median must have a norm within this band (m/s^2), else it is not gravity.
 STATIC_NORM_BAND_M_S2 = (0.5 * STANDARD_GRAVITY_M_S2, 1.5 * STANDARD_GRAVITY_M_S2)
 #: Below this ratio λ2/λ1 the accelerations all point one way: there is no motion to fit a plane to.
@@ -668,9 +691,7 @@ class Calibration:
     meets_range_of_motion: bool = field(init=False)
 
     def __post_init__(self) -> None:
-        if self.requirements not in REQUIREMENT_SETS:
-            raise InputError(f"requirements must be one of {list(REQUIREMENT_SETS)}, got {self.requirements!r}")
-        sagittal, pitch, range_deg = REQUIREMENT_SETS[self.requirements]
+        sagittal, pitch, range_deg = requirement_set(self.requirements)
         object.__setattr__(self, "meets_sagittal", bool(self.sagittal_fraction >= sagittal))
         object.__setattr__(
             self,
@@ -816,8 +837,7 @@ class CalibrationOptions:
             raise InputError(f"static_estimator must be one of {STATIC_ESTIMATORS}, got {self.static_estimator!r}")
         if self.plane_source not in PLANE_SOURCES:
             raise InputError(f"plane_source must be one of {PLANE_SOURCES}, got {self.plane_source!r}")
-        if self.requirements not in REQUIREMENT_SETS:
-            raise InputError(f"requirements must be one of {list(REQUIREMENT_SETS)}, got {self.requirements!r}")
+        requirement_set(self.requirements)
         if self.repetition_weighting not in REPETITION_WEIGHTINGS:
             raise InputError(f"repetition_weighting must be one of {REPETITION_WEIGHTINGS}, "
                              f"got {self.repetition_weighting!r}")
@@ -1043,7 +1063,7 @@ def _pitch_and_range(moments: MotionMoments, y_axis: np.ndarray, acc_normal: np.
 def _refuse_unless_requirements(calibration: Calibration) -> None:
     if calibration.meets_requirements:
         return
-    sagittal, pitch, range_deg = REQUIREMENT_SETS[calibration.requirements]
+    sagittal, pitch, range_deg = requirement_set(calibration.requirements)
     failed = [name for name, flag in ((f"{100 * sagittal:g} % sagittal", calibration.meets_sagittal),
                                       (f"{100 * pitch:g} % pitch", calibration.meets_pitch),
                                       (f"range of motion over {range_deg:g} deg", calibration.meets_range_of_motion))
