@@ -85,16 +85,18 @@ def format_axis(vector: np.ndarray) -> str:
     return ("+" if vector[index] > 0 else "-") + "xyz"[index]
 
 
-def _quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Element-wise Hamilton product ``p q`` of scalar-last quaternions (the rotation ``q``, then ``p``)."""
-    px, py, pz, pw = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    qx, qy, qz, qw = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack((
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-        pw * qw - px * qx - py * qy - pz * qz,
-    ), axis=-1)
+def _quaternion_product_into(p: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
+    """Element-wise Hamilton product ``p q`` of component-first quaternions ``(x, y, z, w)`` along axis 0.
+
+    The rotation ``q``, then ``p``; written into ``out`` (not ``p`` or ``q``). Each component is
+    one contiguous row, so every operation runs on contiguous memory.
+    """
+    px, py, pz, pw = p
+    qx, qy, qz, qw = q
+    out[0] = pw * qx + px * qw + py * qz - pz * qy
+    out[1] = pw * qy - px * qz + py * qw + pz * qx
+    out[2] = pw * qz + px * qy - py * qx + pz * qw
+    out[3] = pw * qw - px * qx - py * qy - pz * qz
 
 
 def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.ndarray:
@@ -122,16 +124,21 @@ def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.n
         :class:`scipy.spatial.transform.Rotation` uses.
     """
     n = gyr_rad_s.shape[-2]
-    steps = np.zeros(gyr_rad_s.shape[:-1] + (4,))
-    steps[..., 3] = 1.0
+    shape = (4,) + gyr_rad_s.shape[:-1]  # component first: (4, ..., N)
+    steps = np.zeros(shape)
+    steps[3] = 1.0
     if n > 1:
         rotation = 0.5 * (gyr_rad_s[..., :-1, :] + gyr_rad_s[..., 1:, :]) / sampling_rate_hz  # per step
         angle = np.linalg.norm(rotation, axis=-1)
         scale = 0.5 * np.sinc(angle / (2.0 * np.pi))  # sin(angle / 2) / angle, finite at 0
-        steps[..., 1:, :3] = rotation * scale[..., None]
-        steps[..., 1:, 3] = np.cos(0.5 * angle)
+        steps[:3, ..., 1:] = np.moveaxis(rotation * scale[..., None], -1, 0)
+        steps[3, ..., 1:] = np.cos(0.5 * angle)
+    spare = np.empty(shape)
     offset = 1
     while offset < n:  # log2(N) passes: steps[i] becomes the product of steps[i - 2 offset + 1 .. i]
-        steps[..., offset:, :] = _quaternion_product(steps[..., :-offset, :], steps[..., offset:, :])
+        _quaternion_product_into(steps[..., :-offset], steps[..., offset:], spare[..., offset:])
+        spare[..., :offset] = steps[..., :offset]
+        steps, spare = spare, steps
         offset *= 2
+    steps = np.ascontiguousarray(np.moveaxis(steps, 0, -1))  # (..., N, 4), normalised as (x, y, z, w) rows
     return steps / np.linalg.norm(steps, axis=-1)[..., None]

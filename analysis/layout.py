@@ -51,6 +51,7 @@ from __future__ import annotations
 import codecs
 import csv
 import json
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -170,6 +171,8 @@ RECORDING_COLUMNS: tuple[str, ...] = (
     "file",
     "sampling_rate_hz",
 )
+#: The values of a ``recordings.csv`` row that :meth:`Study.load_recording` reads, in its order.
+_RECORDING_ROW: tuple[str, ...] = ("file", "sampling_rate_hz", "subject_id", "test", "repetition")
 #: The columns of ``sensors.csv`` that :func:`read_recording` needs.
 _READ_SENSOR_COLUMNS: tuple[str, ...] = (
     "sensor_id",
@@ -516,15 +519,13 @@ class Study:
         cached = self.loaded_recordings.get(key)
         if cached is not None:
             return cached._fresh_copy()
-        position = self._row_of(key)
-        if position is None:
+        row = self._row_of(key)
+        if row is None:
             raise StudyError(
                 f"{self.root / RECORDINGS_FILE}: no recording with subject_id {key[0]!r}, "
                 f"test {key[1]!r}, repetition {repetition!r}"
             )
-        table = self.recordings
-        file, rate, subject, test_name, number = (
-            table[column].iat[position] for column in ("file", "sampling_rate_hz", "subject_id", "test", "repetition"))
+        file, rate, subject, test_name, number = row
         return _read_recording(self.root / file, self._readable_sensors(), float(rate),
                                subject_id=subject, test=test_name, repetition=int(number))
 
@@ -534,14 +535,19 @@ class Study:
             self._cache["sensors"] = _readable_sensors(self.sensors)
         return self._cache["sensors"]
 
-    def _row_of(self, key: tuple) -> int | None:
-        """The first row of ``recordings.csv`` with this key (a dict built once per study), or ``None``."""
+    def _row_of(self, key: tuple) -> tuple | None:
+        """The first row of ``recordings.csv`` with this key, or ``None``.
+
+        The row's ``(file, sampling_rate_hz, subject_id, test, repetition)``, from a dict built
+        once per study (a pandas look-up per value cost more than the checks of a small file).
+        """
         rows = self._cache.get("rows")
         if rows is None:
             table = self.recordings
+            values = zip(*(table[column].tolist() for column in _RECORDING_ROW))
             rows = {}
-            for position, found in enumerate(zip(table["subject_id"], table["test"], table["repetition"])):
-                rows.setdefault(found, position)  # per recording, once per study
+            for found, row in zip(zip(table["subject_id"], table["test"], table["repetition"]), values):
+                rows.setdefault(found, row)  # per recording, once per study
             self._cache["rows"] = rows
         try:
             return rows.get(key)
@@ -780,7 +786,7 @@ def _name_problems(path: Path, names: Sequence[str], *, csv_file: bool) -> list[
     elif empty:
         problems.append(Problem(path, f"column(s) {', '.join(str(p + 1) for p in empty)} of {len(names)} have no "
                                       "name"))
-    duplicated = sorted({name for name in names if name and names.count(name) > 1})
+    duplicated = sorted(name for name, count in Counter(names).items() if name and count > 1)
     if duplicated:
         problems.append(Problem(path, f"duplicate column(s) {', '.join(map(repr, duplicated))}: every column name "
                                       "must appear once", column=duplicated[0]))

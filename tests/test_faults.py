@@ -111,6 +111,20 @@ def test_attitude_turns_gravity_by_v_cross_omega():
     assert (mine.inv() * Rotation.concatenate(sequential)).magnitude().max() < 1e-11
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 64, 65, 300])
+def test_attitude_of_a_stack_is_each_recordings_own(n):
+    # (..., N, 3) stacks are integrated at once: every row is the attitude of its recording alone, bit for bit,
+    # whatever the length (powers of two and not) and the lead shape
+    rng = np.random.default_rng(n)
+    rates = rng.normal(0.0, 2.0, (3, 2, n, 3))
+    stacked = attitude_quaternions(rates, FS)
+    assert stacked.shape == (3, 2, n, 4)
+    for index in np.ndindex(3, 2):
+        np.testing.assert_array_equal(stacked[index], attitude_quaternions(rates[index], FS))
+    assert np.array_equal(stacked[..., 0, :], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (3, 2, 4)))  # C(0) = identity
+    np.testing.assert_allclose(np.linalg.norm(stacked, axis=-1), 1.0, atol=1e-15)
+
+
 def test_attitude_follows_a_simulated_segment(tilted):
     acc, gyr = signals(tilt_and_hold(), acc_noise_m_s2=0.0, gyr_noise_rad_s=0.0)
     attitude = Rotation.from_quat(attitude_quaternions(gyr, FS))
