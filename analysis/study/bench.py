@@ -4,7 +4,8 @@
                                    [--cohort-repetitions R] [--cohort-tests T0,T1,...]
                                    [--peers] [--figures-dir DIR] [--json FILE]
 
-Stages, each timed (best of ``--repeat``) on the same study:
+Stages, each timed (best of ``--repeat`` rounds; a round runs the loading stages side by side, then
+the analysis stages, so a slow spell of the machine falls on both sides of a ratio) on the same study:
 
 * ``io_floor``: reading every recording file with pyarrow, nothing else (the least any loader
   can cost);
@@ -90,13 +91,21 @@ PEER_REQUIREMENTS = (PEER_PACKAGE, "pyarrow")
 PEER_INSTALL_TIMEOUT_S = 1800
 
 
-def _best(function: Callable[[], object], repeat: int) -> tuple[float, object]:
-    best, result = float("inf"), None
+def _interleaved_best(functions: list[Callable[[], object]], repeat: int) -> list[tuple[float, object]]:
+    """Each function's best time of ``repeat`` rounds and its last result; a round runs each once, in order.
+
+    Stages whose ratio is reported (a loader against the I/O floor) are timed side by side: a
+    slow spell of the machine (the floor's first runs on this VM took 0.9-1.0 s, later ones
+    0.56 s) then falls on both sides of a ratio, not on one.
+    """
+    best = [float("inf")] * len(functions)
+    results: list[object] = [None] * len(functions)
     for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
+        for number, function in enumerate(functions):
+            start = time.perf_counter()
+            results[number] = function()
+            best[number] = min(best[number], time.perf_counter() - start)
+    return list(zip(best, results))
 
 
 def _project_tables(study: Study, reduced: ReducedStudy) -> dict[str, pd.DataFrame]:
@@ -165,7 +174,7 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
     study_dir : Path
         The study folder.
     repeat : int
-        Each stage's best of this many runs.
+        Each stage's best of this many rounds (the stages of a ratio run side by side in each).
 
     Returns
     -------
@@ -180,13 +189,22 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
     """
     study = load_study(study_dir, load_recordings=False)
     files = [study.root / f for f in study.recordings["file"]]
-    t_io, n_samples = _best(lambda: sum(pq.read_table(f).num_rows for f in files), repeat)
-    t_load, recordings = _best(lambda: list(study.load_recordings(study.recording_keys)), repeat)
-    t_serial, _ = _best(lambda: list(study.load_recordings(study.recording_keys, read_ahead=0)), repeat)
-    t_reduce, reduced = _best(lambda: _reduce_all(study, recordings), repeat)
-    t_compare, project = _best(lambda: _project_tables(study, reduced), repeat)
-    t_analysis, _ = _best(lambda: _project_tables(study, _reduce_all(study, recordings)), repeat)
-    t_naive, naive = _best(lambda: naive_angle_tables(study, recordings), repeat)
+    (t_io, n_samples), (t_load, recordings), (t_serial, _) = _interleaved_best([
+        lambda: sum(pq.read_table(f).num_rows for f in files),
+        lambda: list(study.load_recordings(study.recording_keys)),
+        lambda: list(study.load_recordings(study.recording_keys, read_ahead=0)),
+    ], repeat)
+    reduced: list = []  # the round's reduction, which that round's compare stage uses
+
+    def reduce() -> None:
+        reduced[:] = [_reduce_all(study, recordings)]
+
+    (t_reduce, _), (t_compare, project), (t_analysis, _), (t_naive, naive) = _interleaved_best([
+        reduce,
+        lambda: _project_tables(study, reduced[0]),
+        lambda: _project_tables(study, _reduce_all(study, recordings)),
+        lambda: naive_angle_tables(study, recordings),
+    ], repeat)
     agreement = compare_angles(naive, project)
     sensor_samples = int(n_samples) * len(study.sensors)
     common = {"subjects": len(study.subjects), "recordings": len(files), "sensor_samples": sensor_samples}
@@ -579,7 +597,8 @@ def write_outputs(frame: pd.DataFrame, info: dict, figures_dir: Path, json_path:
     lines = [
         "# Benchmark (`make bench`, issue 13)\n",
         f"Study `{info['study']}`: {int(frame['recordings'].iloc[0])} recordings, {info['samples']:,} samples x "
-        f"{info['sensors']} sensors; each stage the best of {info['repeat']} run(s), one process.\n",
+        f"{info['sensors']} sensors; each stage the best of {info['repeat']} rounds, one process (a round: the "
+        "three loading stages one after the other, then the four analysis stages).\n",
         "## Stages\n", to_markdown(stages),
         f"\nThe naive baseline ran {info['n_pca']} PCAs; its angles against the project's tables: "
         + "; ".join(f"{kind} {item['matched']} of {item['project_rows']} rows matched, largest difference "

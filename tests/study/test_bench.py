@@ -236,3 +236,24 @@ def test_kept_cohorts_are_reused_until_the_simulator_changes(tmp_path, monkeypat
     bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
     assert generated == [1, 1]  # another simulator: generated again
     assert len(list(kept.glob("cohort1-*"))) == 2
+
+
+def test_interleaved_stages_run_side_by_side_and_keep_their_best(monkeypatch):
+    from analysis.study import bench
+
+    clock = [0.0]  # a fake clock: each stage advances it by its duration of that round
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: clock[0])
+    calls = []
+    durations = iter([3.0, 1.0, 0.5, 2.0])  # first stage: 3 s then 0.5 s; second: 1 s then 2 s
+
+    def stage(name):
+        def run():
+            calls.append(name)
+            clock[0] += next(durations)
+            return len(calls)
+        return run
+
+    (first, first_result), (second, second_result) = bench._interleaved_best([stage("a"), stage("b")], 2)
+    assert calls == ["a", "b", "a", "b"]  # a round runs each stage once, in order
+    assert (first, second) == (0.5, 1.0)  # each stage's best round
+    assert (first_result, second_result) == (3, 4)  # the last round's results
