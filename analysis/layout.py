@@ -515,6 +515,15 @@ class Study:
         StudyError
             If the key is not in ``recordings.csv`` or the file is invalid.
         """
+        return self._load_recording(subject_id, test, repetition, arrow_threads=True)
+
+    def _load_recording(self, subject_id: str, test: str, repetition: int, *, arrow_threads: bool) -> Recording:
+        """:meth:`load_recording`; ``arrow_threads=False`` decodes a Parquet file in this thread only.
+
+        When recordings are read ahead, each in a thread of its own, Arrow's thread pool as well
+        would put more threads than cores to work (``make bench`` on 2 cores: validated loading
+        read ahead 0.85 s with Arrow's threads, 0.73 s without, best of 7 rounds side by side).
+        """
         key = (str(subject_id), str(test), repetition)
         cached = self.loaded_recordings.get(key)
         if cached is not None:
@@ -527,7 +536,8 @@ class Study:
             )
         file, rate, subject, test_name, number = row
         return _read_recording(self.root / file, self._readable_sensors(), float(rate),
-                               subject_id=subject, test=test_name, repetition=int(number))
+                               subject_id=subject, test=test_name, repetition=int(number),
+                               arrow_threads=arrow_threads)
 
     def _readable_sensors(self) -> _Sensors:
         """The sensors table as the file checks use it, built once per study."""
@@ -564,7 +574,8 @@ class Study:
         :meth:`load_recording` of each key; up to ``read_ahead`` of the following recordings are
         read and validated in background threads meanwhile (the Parquet decoding and most of
         numpy's work release the GIL, so on two cores the reading overlaps the caller's work and
-        the checks of the next file).  At most ``read_ahead + 1`` recordings are held at once.  A
+        the checks of the next file; each file is decoded in its own thread only, without Arrow's
+        thread pool).  At most ``read_ahead + 1`` recordings are held at once.  A
         key or file that fails raises its :class:`StudyError` when its turn comes (the recordings
         before it have been yielded); the ones after it are not waited for.
 
@@ -595,7 +606,7 @@ class Study:
         with ThreadPoolExecutor(max_workers=read_ahead, thread_name_prefix="read-ahead") as pool:
             try:
                 for key in keys:
-                    pending.append(pool.submit(self.load_recording, *key))
+                    pending.append(pool.submit(self._load_recording, *key, arrow_threads=False))
                     if len(pending) > read_ahead:
                         yield pending.popleft().result()
                 while pending:
@@ -1225,7 +1236,7 @@ def _pandas_index_columns(schema: pa.Schema) -> frozenset[str]:
         return frozenset()
 
 
-def _parquet_table(path: Path) -> _FileTable:
+def _parquet_table(path: Path, *, use_threads: bool = True) -> _FileTable:
     """A Parquet file read whole, its names checked.
 
     A column the file's pandas metadata declares as its saved index (``df.to_parquet(path)`` of
@@ -1240,7 +1251,7 @@ def _parquet_table(path: Path) -> _FileTable:
         problems = _name_problems(path, names, csv_file=False)  # before reading: Arrow cannot select duplicates
         if problems:
             raise _refusal(problems)
-        table = parquet.read(use_pandas_metadata=False)
+        table = parquet.read(use_pandas_metadata=False, use_threads=use_threads)
     return _FileTable(names, table, _pandas_index_columns(schema) & set(names))
 
 
@@ -1258,11 +1269,14 @@ def _csv_recording(path: Path) -> _FileTable:
     return _FileTable(names, table, frozenset())
 
 
-def _recording_table(path: Path, where: str) -> _FileTable:
-    """Read a recording file, read-only, into an Arrow table; anything unreadable is a StudyError naming it."""
+def _recording_table(path: Path, where: str, *, arrow_threads: bool = True) -> _FileTable:
+    """Read a recording file, read-only, into an Arrow table; anything unreadable is a StudyError naming it.
+
+    ``arrow_threads=False``: a Parquet file decoded in the calling thread only (a CSV file as ever).
+    """
     suffix = path.suffix.lower()
     try:
-        return _csv_recording(path) if suffix == ".csv" else _parquet_table(path)
+        return _csv_recording(path) if suffix == ".csv" else _parquet_table(path, use_threads=arrow_threads)
     except StudyError as error:
         raise _refusal(_problems_of(error, path, where), where) from None
     except _READ_ERRORS as exc:
@@ -1529,8 +1543,11 @@ def _readable_sensors(sensors: pd.DataFrame) -> _Sensors:
 
 
 def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, subject_id: str | None,
-                    test: str | None, repetition: int | None) -> Recording:
-    """:func:`read_recording` with the sensors table validated already (the checks in the same order)."""
+                    test: str | None, repetition: int | None, arrow_threads: bool = True) -> Recording:
+    """:func:`read_recording` with the sensors table validated already (the checks in the same order).
+
+    ``arrow_threads``: as :func:`_recording_table`.
+    """
     path = Path(path)
     where = _where(path, subject_id, test, repetition)
     rate = _declared_rate(sampling_rate_hz, where)
@@ -1545,7 +1562,7 @@ def _read_recording(path: Path, sensors: _Sensors, sampling_rate_hz: object, *, 
     if not path.is_file():
         raise StudyError(f"{where}: recording file does not exist")
 
-    file = _recording_table(path, where)
+    file = _recording_table(path, where, arrow_threads=arrow_threads)
     _check_length(path, file.table.num_rows, rate, where)
     columns, positions = _check_columns(file, sensors.ids, path, where)
     values = _check_numeric(file, path, columns, positions, where, sensors.schema)  # (M, N): a row per column

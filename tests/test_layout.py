@@ -275,20 +275,47 @@ def test_load_recordings_holds_at_most_read_ahead_more(study_dir: Path, monkeypa
 
     lazy = load_study(study_dir, load_recordings=False)
     started, lock = [], threading.Lock()
-    original = Study.load_recording
+    original = Study._load_recording
 
-    def counted(self, *key):
+    def counted(self, *key, **options):
         with lock:
             started.append(key)
-        return original(self, *key)
+        return original(self, *key, **options)
 
-    monkeypatch.setattr(Study, "load_recording", counted)
+    monkeypatch.setattr(Study, "_load_recording", counted)
     recordings = lazy.load_recordings(KEYS * 4, read_ahead=2)
     first = next(recordings)
     assert first.key == KEYS[0] and len(started) <= 3  # the one yielded and two ahead
     recordings.close()  # an early stop: nothing more is started
     count = len(started)
     assert count <= 3 and len(list(recordings)) == 0 and len(started) == count
+
+
+@pytest.mark.parametrize("read_ahead", [0, 2])
+def test_files_read_ahead_are_decoded_without_arrows_own_threads(study_dir: Path, monkeypatch, read_ahead) -> None:
+    # recordings read ahead each in a thread: Arrow's pool would put more threads than cores to work; the same
+    # recordings either way
+    import pyarrow.parquet as pq
+
+    lazy = load_study(study_dir, load_recordings=False)
+    parquet_keys = [tuple(row) for row in lazy.recordings[lazy.recordings["file"].str.endswith(".parquet")]
+                    [["subject_id", "test", "repetition"]].itertuples(index=False)]
+    assert parquet_keys
+    expected = [lazy.load_recording(*key) for key in parquet_keys]
+    calls, original = [], pq.ParquetFile.read
+
+    def read(self, *args, **options):
+        calls.append(options.get("use_threads", True))
+        return original(self, *args, **options)
+
+    monkeypatch.setattr(pq.ParquetFile, "read", read)
+    loaded = list(lazy.load_recordings(parquet_keys, read_ahead=read_ahead))
+    assert calls == [read_ahead == 0] * len(parquet_keys)  # one at a time: Arrow's threads, as load_recording
+    for one, other in zip(loaded, expected):
+        assert one.key == other.key and all(np.array_equal(one.acc[i], other.acc[i]) for i in one.sensor_ids)
+    calls.clear()
+    lazy.load_recording(*parquet_keys[0])
+    assert calls == [True]
 
 
 def test_read_recording_standalone(study: Study) -> None:
