@@ -89,6 +89,9 @@ MEMORY_RATIO_TARGET = 1.3
 PEER_PACKAGE = "gaitmap"
 PEER_REQUIREMENTS = (PEER_PACKAGE, "pyarrow")
 PEER_INSTALL_TIMEOUT_S = 1800
+#: Rounds per stage (its best is reported): on this 2-core VM single runs of the I/O floor ranged from
+#: 0.56 to 1.02 s within one process, and 3 rounds left the ratios noisy by about 30 %.
+REPEAT = 5
 
 
 def _interleaved_best(functions: list[Callable[[], object]], repeat: int) -> list[tuple[float, object]]:
@@ -640,8 +643,8 @@ def main(argv: list[str] | None = None) -> int:
     ----------
     argv : list of str, optional
         Command-line arguments (default ``sys.argv[1:]``): ``--study DIR`` (default
-        :data:`analysis.paths.DEFAULT_STUDY`), ``--repeat N`` (each stage's best of N runs,
-        default 3), ``--cohorts 5,20,100`` (subjects per cohort; ``""`` for none),
+        :data:`analysis.paths.DEFAULT_STUDY`), ``--repeat N`` (each stage's best of N rounds,
+        default :data:`REPEAT`), ``--cohorts 5,20,100`` (subjects per cohort; ``""`` for none),
         ``--cohort-repetitions R`` (default 5), ``--cohort-tests T1,T5`` (default every test),
         ``--peers`` (gaitmap in a throwaway environment), ``--figures-dir DIR`` (default
         ``figures/``), ``--json FILE`` (default ``build/bench.json``), ``--build-dir DIR``
@@ -660,7 +663,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     parser = argparse.ArgumentParser(prog="python -m analysis.study.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--study", type=Path, default=paths.DEFAULT_STUDY)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=REPEAT)
     parser.add_argument("--cohorts", type=_sizes, default=DEFAULT_COHORTS)
     parser.add_argument("--cohort-repetitions", type=int, default=5)
     parser.add_argument("--cohort-tests", default=None, help="comma-separated motion tests (default: all)")
