@@ -1220,11 +1220,15 @@ def min_recording_samples(sampling_rate_hz: float) -> int:
 
 
 class _FileTable(NamedTuple):
-    """A recording file read: its column names, the Arrow table, and the columns that are a saved pandas index."""
+    """A recording file read: its column names, the Arrow table, and the columns that are a saved pandas index.
+
+    ``index()`` reads them from the file's pandas metadata when asked: only a column outside the
+    layout's needs it (parsing the JSON of every file cost more than the look-ups it serves).
+    """
 
     names: list[str]
     table: pa.Table
-    index: frozenset[str]
+    index: Callable[[], frozenset[str]]
 
 
 def _pandas_index_columns(schema: pa.Schema) -> frozenset[str]:
@@ -1252,7 +1256,7 @@ def _parquet_table(path: Path, *, use_threads: bool = True) -> _FileTable:
         if problems:
             raise _refusal(problems)
         table = parquet.read(use_pandas_metadata=False, use_threads=use_threads)
-    return _FileTable(names, table, _pandas_index_columns(schema) & set(names))
+    return _FileTable(names, table, lambda: _pandas_index_columns(schema) & set(names))
 
 
 def _csv_recording(path: Path) -> _FileTable:
@@ -1266,7 +1270,7 @@ def _csv_recording(path: Path) -> _FileTable:
         problems = [_non_numeric_problem(path, name, column, "text") for name, column in zip(names, text.columns)
                     if _first_non_numeric(column) is not None]  # per column
         raise _refusal(problems or [Problem(path, f"values that are not numbers: {_one_line(exc)}")]) from None
-    return _FileTable(names, table, frozenset())
+    return _FileTable(names, table, frozenset)
 
 
 def _recording_table(path: Path, where: str, *, arrow_threads: bool = True) -> _FileTable:
@@ -1302,8 +1306,9 @@ def _check_columns(file: _FileTable, sensor_ids: Sequence[str], path: Path, wher
     """The expected columns in order and their positions in the table; raise on missing or extra columns."""
     expected = _expected_columns(sensor_ids)
     wanted = set(expected)
-    present = {name: position for position, name in enumerate(file.names)
-               if name not in file.index or name in wanted}  # a saved pandas index is data only by its name
+    outside = [name for name in file.names if name not in wanted]
+    index = file.index() if outside else frozenset()  # a saved pandas index is data only by its name
+    present = {name: position for position, name in enumerate(file.names) if name in wanted or name not in index}
     problems = []
     if TIME_COLUMN not in present:
         problems.append(Problem(path, f"missing column {TIME_COLUMN!r}", column=TIME_COLUMN))
