@@ -84,7 +84,7 @@ from scipy.spatial.transform import Rotation
 
 from analysis import checks
 from analysis.checks import runs
-from analysis.frames import STANDARD_GRAVITY_M_S2, attitude_quaternions
+from analysis.frames import STANDARD_GRAVITY_M_S2, interval_quaternions
 
 __all__ = [
     "ACC_MEDIAN_NORM_MAX_G",
@@ -1005,7 +1005,9 @@ def gyr_unit_check(acc: np.ndarray, gyr: np.ndarray, sampling_rate_hz: float, *,
     :data:`UNIT_STILL_NORM_TOLERANCE`) the accelerometer gives the direction of gravity.  Between
     two consecutive still moments whose directions differ by :data:`UNIT_MIN_TILT_DEG` or more
     (and at most :data:`UNIT_MAX_GAP_S` apart), the gyroscope integrated over the motion in between
-    (:func:`analysis.frames.attitude_quaternions`) must turn the first direction into the second.
+    (:func:`analysis.frames.interval_quaternions`, the attitude of
+    :func:`analysis.frames.attitude_quaternions` from one to the other) must turn the first direction
+    into the second.
     The median angle between its prediction and the accelerometer's direction is computed for the
     declared unit and for the two deg/s <-> rad/s mix-ups (57.3 times more, 57.3 times less); a
     scale wins when its error is :data:`UNIT_CLEAR_FACTOR` times smaller than the others'.
@@ -1037,8 +1039,8 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
     """:func:`gyr_unit_check` of S sensors at once: (S, N, 3) gyroscopes, their still moments (:func:`_still_moments`).
 
     The pairs of still moments of every sensor are judged together: one angle computation, one
-    integration of every judged sensor's span (each from its own first sample, so the same
-    attitudes as one sensor at a time), one rotation of every pair under the three scales.
+    integration of every pair's own samples under the three scales (each pair's turn does not
+    depend on the others, so the same figures as one sensor at a time), one rotation of every pair.
     """
     count, n = gyr.shape[:2]
     sensor, centres, directions = moments
@@ -1062,20 +1064,12 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
         return checks_found
     spans, row = np.unique(judged_sensor, return_inverse=True)  # the judged sensors; each pair's row among them
     start, stop = centres[judged], centres[judged + 1]
-    first = np.full(spans.size, n)
-    np.minimum.at(first, row, start)
-    last = np.zeros(spans.size, dtype=np.intp)
-    np.maximum.at(last, row, stop + 1)  # integrate only what each sensor's pairs span
-    samples = np.minimum(first[:, None] + np.arange(int((last - first).max())), n - 1)  # beyond a span: not used
+    samples = np.minimum(start[:, None] + np.arange(int((stop - start).max()) + 1), n - 1)  # beyond a pair: not used
     scales = np.array(list(_UNIT_SCALES.values()))
-    window = gyr[spans[:, None], samples]  # (judged sensors, longest span, 3)
-    attitudes = attitude_quaternions(window * scales[:, None, None, None], sampling_rate_hz)  # all scales at once
-    hypotheses = np.repeat(np.arange(scales.size), judged.size)
-    pair_row, pair_start, pair_stop = (np.tile(a, scales.size) for a in (row, start - first[row], stop - first[row]))
+    window = gyr[judged_sensor[:, None], samples]  # (pairs, longest pair + 1, 3): each pair's own samples
+    turns = interval_quaternions(window * scales[:, None, None, None], stop - start, sampling_rate_hz)  # (3, pairs, 4)
     before, after = directions[judged], directions[judged + 1]
-    rotations = (Rotation.from_quat(attitudes[hypotheses, pair_row, pair_start]).inv()
-                 * Rotation.from_quat(attitudes[hypotheses, pair_row, pair_stop]))
-    predicted = rotations.inv().apply(np.tile(before, (scales.size, 1)))
+    predicted = Rotation.from_quat(turns.reshape(-1, 4)).inv().apply(np.tile(before, (scales.size, 1)))
     error_deg = _angles_deg(predicted, np.tile(after, (scales.size, 1))).reshape(scales.size, -1)
     turned_deg = _angles_deg(np.tile(before, (scales.size, 1)), predicted).reshape(scales.size, -1)
     bounds = np.searchsorted(row, np.arange(spans.size + 1))  # the pairs are ordered by sensor

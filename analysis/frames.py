@@ -128,11 +128,7 @@ def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.n
     steps = np.zeros(shape)
     steps[3] = 1.0
     if n > 1:
-        rotation = 0.5 * (gyr_rad_s[..., :-1, :] + gyr_rad_s[..., 1:, :]) / sampling_rate_hz  # per step
-        angle = np.linalg.norm(rotation, axis=-1)
-        scale = 0.5 * np.sinc(angle / (2.0 * np.pi))  # sin(angle / 2) / angle, finite at 0
-        steps[:3, ..., 1:] = np.moveaxis(rotation * scale[..., None], -1, 0)
-        steps[3, ..., 1:] = np.cos(0.5 * angle)
+        steps[..., 1:] = _step_quaternions(gyr_rad_s, sampling_rate_hz)
     spare = np.empty(shape)
     offset = 1
     while offset < n:  # log2(N) passes: steps[i] becomes the product of steps[i - 2 offset + 1 .. i]
@@ -142,3 +138,61 @@ def attitude_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.n
         offset *= 2
     steps = np.ascontiguousarray(np.moveaxis(steps, 0, -1))  # (..., N, 4), normalised as (x, y, z, w) rows
     return steps / np.linalg.norm(steps, axis=-1)[..., None]
+
+
+def _step_quaternions(gyr_rad_s: np.ndarray, sampling_rate_hz: float) -> np.ndarray:
+    """The rotations from each sample to the next, component first: (..., N, 3) -> (4, ..., N - 1).
+
+    The exact rotation by the mid-point rate over one sample period (:func:`attitude_quaternions`).
+    """
+    rotation = 0.5 * (gyr_rad_s[..., :-1, :] + gyr_rad_s[..., 1:, :]) / sampling_rate_hz  # per step
+    angle = np.linalg.norm(rotation, axis=-1)
+    scale = 0.5 * np.sinc(angle / (2.0 * np.pi))  # sin(angle / 2) / angle, finite at 0
+    steps = np.empty((4,) + angle.shape)
+    steps[:3] = np.moveaxis(rotation * scale[..., None], -1, 0)
+    steps[3] = np.cos(0.5 * angle)
+    return steps
+
+
+def interval_quaternions(gyr_rad_s: np.ndarray, steps: np.ndarray, sampling_rate_hz: float) -> np.ndarray:
+    """The rotation over the first ``steps`` sample periods of each window: ``C(0)^-1 C(steps)``.
+
+    ``C`` is :func:`attitude_quaternions`' attitude of the window (the same steps), so a world-fixed
+    vector seen at the window's first sample is, at sample ``steps``, ``R^-1 v``.  Only the product
+    of the steps inside is formed, as a pairwise tree (log2(M) passes over halving arrays, about
+    twice the steps' count of products instead of log2(M) times it); the samples after
+    ``steps`` are not used, so a window's result does not depend on how far it was padded.
+
+    Parameters
+    ----------
+    gyr_rad_s : numpy.ndarray
+        (..., M, 3) windows of angular velocity, sensor frame, rad/s (finite; not checked).
+    steps : numpy.ndarray
+        (...) integer sample periods per window, ``0 <= steps <= M - 1`` (broadcast against the
+        windows' leading shape).
+    sampling_rate_hz : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 4) unit quaternions ``(x, y, z, w)`` (the identity for ``steps == 0``).
+    """
+    lead = gyr_rad_s.shape[:-2]
+    product = np.zeros((4,) + lead + (1,))
+    product[3] = 1.0
+    if gyr_rad_s.shape[-2] > 1:
+        product = _step_quaternions(gyr_rad_s, sampling_rate_hz)
+        beyond = np.arange(product.shape[-1]) >= np.asarray(steps)[..., None]  # (..., M - 1)
+        product[:3, np.broadcast_to(beyond, lead + beyond.shape[-1:])] = 0.0  # the identity: exact in a product
+        product[3, np.broadcast_to(beyond, lead + beyond.shape[-1:])] = 1.0
+    while product.shape[-1] > 1:  # earlier times later, pairwise, until one is left
+        if product.shape[-1] % 2:
+            identity = np.zeros(product.shape[:-1] + (1,))
+            identity[3] = 1.0
+            product = np.concatenate((product, identity), axis=-1)
+        halved = np.empty(product.shape[:-1] + (product.shape[-1] // 2,))
+        _quaternion_product_into(product[..., 0::2], product[..., 1::2], halved)
+        product = halved
+    product = np.moveaxis(product[..., 0], 0, -1)  # (..., 4)
+    return product / np.linalg.norm(product, axis=-1)[..., None]

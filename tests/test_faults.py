@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 from analysis import faults
 from analysis.errors import StudyError
 from analysis.frames import STANDARD_GRAVITY_M_S2 as G
-from analysis.frames import attitude_quaternions
+from analysis.frames import attitude_quaternions, interval_quaternions
 from analysis.layout import Recording, read_recording, write_recording
 from analysis.simulate.rigid import SegmentMotion, at_rest, hinge_swing, imu_signals
 
@@ -123,6 +123,30 @@ def test_attitude_of_a_stack_is_each_recordings_own(n):
         np.testing.assert_array_equal(stacked[index], attitude_quaternions(rates[index], FS))
     assert np.array_equal(stacked[..., 0, :], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (3, 2, 4)))  # C(0) = identity
     np.testing.assert_allclose(np.linalg.norm(stacked, axis=-1), 1.0, atol=1e-15)
+
+
+def test_interval_rotation_is_the_attitudes_turn_between_its_ends():
+    # C(0)^-1 C(k) of the attitude, formed as a pairwise product of the steps inside only
+    rng = np.random.default_rng(11)
+    rates = rng.normal(0.0, 2.0, (6, 300, 3))
+    steps = np.array([0, 1, 2, 127, 128, 299])
+    turns = interval_quaternions(rates, steps, FS)
+    attitude = attitude_quaternions(rates, FS)
+    for window, k in enumerate(steps):
+        expected = Rotation.from_quat(attitude[window, 0]).inv() * Rotation.from_quat(attitude[window, k])
+        assert (expected.inv() * Rotation.from_quat(turns[window])).magnitude() < 1e-13
+    np.testing.assert_array_equal(turns[0], [0.0, 0.0, 0.0, 1.0])  # no step: the identity
+    # the samples after a window's steps are not used: the same bits however far it is padded
+    padded = np.concatenate([rates, rng.normal(0.0, 5.0, (6, 77, 3))], axis=1)
+    np.testing.assert_array_equal(interval_quaternions(padded, steps, FS), turns)
+    np.testing.assert_array_equal(interval_quaternions(rates[:, :131], np.minimum(steps, 130), FS)[:5], turns[:5])
+    # a leading axis (the unit check's three scales) broadcast against the steps
+    scales = np.array([1.0, 57.3, 1 / 57.3])
+    stacked = interval_quaternions(rates * scales[:, None, None, None], steps, FS)
+    assert stacked.shape == (3, 6, 4)
+    np.testing.assert_array_equal(stacked[0], turns)
+    np.testing.assert_array_equal(interval_quaternions(rates[:, :1], np.zeros(6, dtype=int), FS),
+                                  np.tile([0.0, 0.0, 0.0, 1.0], (6, 1)))  # one sample: nothing to integrate
 
 
 def test_attitude_follows_a_simulated_segment(tilted):

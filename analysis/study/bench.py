@@ -4,11 +4,13 @@
                                    [--cohort-repetitions R] [--cohort-tests T0,T1,...]
                                    [--peers] [--figures-dir DIR] [--json FILE]
 
-Stages, each timed (best of ``--repeat`` rounds; a round runs the loading stages side by side, then
+Stages, each timed (best of ``--repeat`` rounds; a round runs the two plain reads and the two loaders
+side by side, then
 the analysis stages, so a slow spell of the machine falls on both sides of a ratio) on the same study:
 
 * ``io_floor``: reading every recording file with pyarrow, nothing else (the least any loader
-  can cost);
+  can cost): the faster of ``pyarrow.parquet.read_table`` with Arrow's thread pool and without it
+  (on this 2-core VM the pool's best of 5 rounds ranged from 0.55 to 0.88 s between runs);
 * ``load_validate``: :meth:`analysis.layout.Study.load_recordings` of every file, as the pipeline
   reads them (validation, unit conversion, fault flags; :data:`analysis.layout.READ_AHEAD`
   recordings read ahead in threads);
@@ -192,11 +194,13 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
     """
     study = load_study(study_dir, load_recordings=False)
     files = [study.root / f for f in study.recordings["file"]]
-    (t_io, n_samples), (t_load, recordings), (t_serial, _) = _interleaved_best([
+    (t_threads, n_samples), (t_single, _), (t_load, recordings), (t_serial, _) = _interleaved_best([
         lambda: sum(pq.read_table(f).num_rows for f in files),
+        lambda: sum(pq.read_table(f, use_threads=False).num_rows for f in files),
         lambda: list(study.load_recordings(study.recording_keys)),
         lambda: list(study.load_recordings(study.recording_keys, read_ahead=0)),
     ], repeat)
+    t_io = min(t_threads, t_single)  # the least a plain read took, either way
     reduced: list = []  # the round's reduction, which that round's compare stage uses
 
     def reduce() -> None:
@@ -217,7 +221,8 @@ def stage_rows(study_dir: Path, repeat: int) -> tuple[list[dict], dict, list[Rec
     naive_note = (f"{n_pca} PCAs; {rows_compared} angles compared"
                   + ("" if same_rows else "; ROW SETS DIFFER: " + json.dumps(agreement)))
     rows = [
-        _row("stage", "io_floor", seconds=t_io, note="pyarrow.parquet.read_table of every file", **common),
+        _row("stage", "io_floor", seconds=t_io, note=f"pyarrow.parquet.read_table of every file: the faster of Arrow's "
+             f"threads on ({t_threads:.3f} s) and off ({t_single:.3f} s)", **common),
         _row("stage", "load_validate", seconds=t_load, note=f"Study.load_recordings of every file ({READ_AHEAD} read "
              f"ahead in threads; {os.cpu_count()} logical cores)", **common),
         _row("stage", "load_one_at_a_time", seconds=t_serial, note="the same with read_ahead=0: one file after the "
@@ -601,7 +606,7 @@ def write_outputs(frame: pd.DataFrame, info: dict, figures_dir: Path, json_path:
         "# Benchmark (`make bench`, issue 13)\n",
         f"Study `{info['study']}`: {int(frame['recordings'].iloc[0])} recordings, {info['samples']:,} samples x "
         f"{info['sensors']} sensors; each stage the best of {info['repeat']} rounds, one process (a round: the "
-        "three loading stages one after the other, then the four analysis stages).\n",
+        "two plain reads and two loading stages one after the other, then the four analysis stages).\n",
         "## Stages\n", to_markdown(stages),
         f"\nThe naive baseline ran {info['n_pca']} PCAs; its angles against the project's tables: "
         + "; ".join(f"{kind} {item['matched']} of {item['project_rows']} rows matched, largest difference "
