@@ -362,6 +362,26 @@ def test_clipping_needs_a_run_at_a_large_extreme():
     assert faults.clipping(values, "acc").runs == 0
 
 
+def test_held_runs_of_a_stack_are_each_sensors_own():
+    # (S, N, 3) at once: rows 3 * sensor + axis, the runs and extremes of each sensor alone; a repeated
+    # infinite value is no held run (its step is NaN), a repeated finite one is
+    rng = np.random.default_rng(4)
+    stack = rng.normal(0.0, 1.0, (3, 40, 3))
+    stack[0, 5:12, 1] = 4.0 * G  # a run at the channel's maximum: extreme
+    stack[1, 0:6, 2] = 0.25  # a run inside the channel's range: not extreme
+    stack[2, 10:20, 0] = np.inf
+    with np.errstate(invalid="ignore"):  # inf - inf
+        found, extreme = faults._held_runs_stacked(stack, 3, "acc")
+        singles = [faults._held_runs(stack[sensor], 3, "acc") for sensor in range(3)]
+    np.testing.assert_array_equal(found, [[1, 5, 12], [5, 0, 6]])
+    np.testing.assert_array_equal(extreme, [True, False])
+    for sensor, (own, own_extreme) in enumerate(singles):
+        mine = found[:, 0] // 3 == sensor
+        np.testing.assert_array_equal(own[:, 0], found[mine, 0] % 3)
+        np.testing.assert_array_equal(own[:, 1:], found[mine, 1:])
+        np.testing.assert_array_equal(own_extreme, extreme[mine])
+
+
 def test_gyroscope_clipped_at_its_true_range(tmp_path):
     acc, gyr = swinging()
     level = np.deg2rad(400.0)  # a ±400 deg/s device declared ±2000
