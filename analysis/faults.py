@@ -442,6 +442,30 @@ def _clip_level(quantity: str) -> float:
     return CLIP_MIN_LEVEL_ACC_G * STANDARD_GRAVITY_M_S2 if quantity == "acc" else np.deg2rad(CLIP_MIN_LEVEL_GYR_DPS)
 
 
+def _held_runs_of_series(series: np.ndarray, min_length: int, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of at least ``min_length`` samples of one repeated value in any row of a (K, N) array of series.
+
+    Returns ``(runs, extreme)``: (R, 3) integer rows ``series, start, stop`` (ordered by series,
+    then start) and (R,) bool, whether the run holds its series' maximum or minimum with
+    ``|value| >= level``.  All series at once (every channel of a recording: one pass).
+    """
+    width, n = series.shape
+    if n < max(min_length, 2):
+        return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
+    held = np.zeros((width, n), dtype=bool)
+    np.equal(np.diff(series, axis=1), 0, out=held[:, :-1])  # sample k+1 equals sample k; False after the last
+    spans = runs(held.ravel())
+    column = spans[:, 0] // n
+    start = spans[:, 0] - column * n
+    stop = spans[:, 1] - column * n + 1  # n equal steps join n + 1 samples
+    keep = stop - start >= min_length
+    found = np.column_stack((column, start, stop))[keep]
+    value = series[found[:, 0], found[:, 1]]
+    extreme = ((value == series.max(axis=1)[found[:, 0]]) | (value == series.min(axis=1)[found[:, 0]])) & (
+        np.abs(value) >= level)
+    return found, extreme
+
+
 def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.ndarray, np.ndarray]:
     """Runs of at least ``min_length`` samples of one repeated value, over the three axes.
 
@@ -449,35 +473,16 @@ def _held_runs(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.n
     the run holds its channel's maximum or minimum with a magnitude that can be a range limit
     (:data:`CLIP_MIN_LEVEL_ACC_G`, :data:`CLIP_MIN_LEVEL_GYR_DPS`): clipping, not a flat line.
     """
-    return _held_runs_stacked(values[None], min_length, quantity)
+    return _held_runs_of_series(values.T, min_length, _clip_level(quantity))
 
 
 def _held_runs_stacked(values: np.ndarray, min_length: int, quantity: str) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_held_runs` of every sensor of an (S, N, 3) array of one instrument, in one pass.
 
-    The runs' first column is ``3 * sensor + axis`` (rows ordered by it, then by start).  A sample
-    is held when its step from the one before is exactly 0 (``numpy.diff``: an infinite value
-    repeated is not); the steps are taken along the samples as stored, and only the channels with
-    a run are searched for their maximum and minimum.
+    The runs' first column is ``3 * sensor + axis`` (rows ordered by it, then by start).
     """
     count, n = values.shape[:2]
-    if n < max(min_length, 2):
-        return np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=bool)
-    held = np.zeros((count, 3, n), dtype=bool)  # channel by channel: sample k+1 equals sample k; False after the last
-    np.equal(np.diff(values, axis=1), 0, out=held[:, :, :-1].transpose(0, 2, 1))
-    spans = runs(held.ravel())
-    column = spans[:, 0] // n
-    start = spans[:, 0] - column * n
-    stop = spans[:, 1] - column * n + 1  # n equal steps join n + 1 samples
-    keep = stop - start >= min_length
-    found = np.column_stack((column, start, stop))[keep]
-    sensor, axis = np.divmod(found[:, 0], 3)
-    value = values[sensor, found[:, 1], axis]
-    channels, which = np.unique(found[:, 0], return_inverse=True)  # the channels with a run
-    series = values[channels // 3, :, channels % 3]  # (channels, N)
-    extreme = ((value == series.max(axis=1)[which]) | (value == series.min(axis=1)[which])) & (
-        np.abs(value) >= _clip_level(quantity))
-    return found, extreme
+    return _held_runs_of_series(values.transpose(0, 2, 1).reshape(3 * count, n), min_length, _clip_level(quantity))
 
 
 def _constant(held: tuple[np.ndarray, np.ndarray], n: int, count: int) -> np.ndarray:
