@@ -177,13 +177,21 @@ def interval_quaternions(gyr_rad_s: np.ndarray, steps: np.ndarray, sampling_rate
     -------
     numpy.ndarray
         (..., 4) unit quaternions ``(x, y, z, w)`` (the identity for ``steps == 0``).
+
+    Raises
+    ------
+    ValueError
+        For a ``steps`` outside ``[0, M - 1]``.
     """
     lead = gyr_rad_s.shape[:-2]
+    steps = np.asarray(steps)
+    if steps.size and not (steps.min() >= 0 and steps.max() <= gyr_rad_s.shape[-2] - 1):
+        raise ValueError(f"steps must be in [0, M - 1 = {gyr_rad_s.shape[-2] - 1}], got {steps.min()}..{steps.max()}")
     product = np.zeros((4,) + lead + (1,))
     product[3] = 1.0
     if gyr_rad_s.shape[-2] > 1:
         product = _step_quaternions(gyr_rad_s, sampling_rate_hz)
-        beyond = np.arange(product.shape[-1]) >= np.asarray(steps)[..., None]  # (..., M - 1)
+        beyond = np.arange(product.shape[-1]) >= steps[..., None]  # (..., M - 1)
         product[:3, np.broadcast_to(beyond, lead + beyond.shape[-1:])] = 0.0  # the identity: exact in a product
         product[3, np.broadcast_to(beyond, lead + beyond.shape[-1:])] = 1.0
     while product.shape[-1] > 1:  # earlier times later, pairwise, until one is left

@@ -259,8 +259,9 @@ class _Table:
 
 
 #: Recordings :meth:`Study.load_recordings` reads ahead, each in a thread of its own: two keep both cores of a
-#: 2-core machine busy while the caller waits (``make bench``: validated loading 1.6 s one at a time, 1.2 s
-#: read ahead); with a caller that works on each recording, one of them overlaps that work.
+#: 2-core machine busy while the caller waits (``make bench`` of the default study, 2026-12-22: validated loading
+#: 1.1-1.2 s one at a time, 0.72-0.76 s read ahead); with a caller that works on each recording, one of them
+#: overlaps that work.
 READ_AHEAD: int = 2
 
 

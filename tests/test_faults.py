@@ -147,6 +147,9 @@ def test_interval_rotation_is_the_attitudes_turn_between_its_ends():
     np.testing.assert_array_equal(stacked[0], turns)
     np.testing.assert_array_equal(interval_quaternions(rates[:, :1], np.zeros(6, dtype=int), FS),
                                   np.tile([0.0, 0.0, 0.0, 1.0], (6, 1)))  # one sample: nothing to integrate
+    for wrong in ([-1, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 300]):  # before the first sample, beyond the last
+        with pytest.raises(ValueError, match=r"steps must be in \[0, M - 1 = 299\]"):
+            interval_quaternions(rates, np.array(wrong), FS)
 
 
 def test_attitude_follows_a_simulated_segment(tilted):
