@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -49,7 +50,10 @@ def kept_cohort(cohort_dir: Path, options, generate_seconds: float | None = None
     options : SimulationOptions
         The cohort's options (their ``repr`` is part of the stamp).
     generate_seconds : float, optional
-        Record this generation time: the cohort was just generated into ``<folder>/study``.
+        Record this generation time: the cohort was just generated into ``<folder>/study``.  The
+        cohorts kept beside it with the same prefix, size and options but another simulator
+        (stale: never reused again) are then removed, so that the folder does not grow by a
+        cohort per change of the simulator (a 100-subject cohort is about 0.9 GB).
     prefix : str
         The folder name's start (then the number of subjects and a digest of the stamp).
 
@@ -67,6 +71,7 @@ def kept_cohort(cohort_dir: Path, options, generate_seconds: float | None = None
     if generate_seconds is not None:
         record = json.dumps({**stamp, "generate_seconds": generate_seconds})
         atomic_write(stamp_file, lambda tmp: tmp.write_text(record))
+        _remove_stale(folder, stamp, f"{prefix}{options.n_subjects}-")
         return folder, generate_seconds
     try:
         kept = json.loads(stamp_file.read_text())
@@ -75,6 +80,22 @@ def kept_cohort(cohort_dir: Path, options, generate_seconds: float | None = None
     if {key: kept.get(key) for key in stamp} != stamp or not (folder / "study" / "recordings.csv").is_file():
         return folder, None
     return folder, float(kept["generate_seconds"])
+
+
+def _remove_stale(current: Path, stamp: dict, name_start: str) -> None:
+    """Remove the kept cohorts beside ``current`` named ``name_start*`` whose stamp has its options, another simulator.
+
+    A folder without a readable stamp (a generation that was stopped) or with other options is left alone.
+    """
+    for other in current.parent.glob(f"{name_start}*"):
+        if other == current or not other.is_dir():
+            continue
+        try:
+            kept = json.loads((other / STAMP_FILE).read_text())
+        except (OSError, ValueError):
+            continue
+        if kept.get("options") == stamp["options"] and kept.get("simulator") != stamp["simulator"]:
+            shutil.rmtree(other, ignore_errors=True)
 
 
 def generated_cohort(cohort_dir: Path, options, *, prefix: str = "cohort", progress: bool = False) -> Path:

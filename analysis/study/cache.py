@@ -39,6 +39,11 @@ still have the key they had before the reduction (a file changed meanwhile is no
 the old content's key).  Entries are pickles, read only from the project's own build folder:
 do not point :data:`~analysis.paths.REDUCED_CACHE_DIR` at files from elsewhere.
 
+Size.  The key holds the code, so every change of the package adds an entry (16 MB for the default
+study) and the old ones are never hit again: after each write the least recently used entries
+(by modification time; a hit touches its entry) are removed until the folder's entries take at
+most :data:`MAX_CACHE_BYTES`; the entry just written is always kept.
+
 ``IMU_CALIB_CACHE=0`` (also ``false``, ``no``, ``off``) switches the cache off where the caller
 leaves the choice to the environment (:func:`cache_enabled`, the notebooks' default).
 """
@@ -60,8 +65,8 @@ from analysis.layout import RECORDINGS_FILE, SENSORS_FILE, SUBJECTS_FILE, Study
 from analysis.protocol import STATIC_TEST
 from analysis.study.reduce import ReducedStudy, SegmentationSettings, reduce_study
 
-__all__ = ["CACHE_VARIABLE", "CacheWarning", "cache_enabled", "cache_path", "cached_reduce_study", "code_version",
-           "reduction_key"]
+__all__ = ["CACHE_VARIABLE", "MAX_CACHE_BYTES", "CacheWarning", "cache_enabled", "cache_path", "cached_reduce_study",
+           "code_version", "reduction_key"]
 
 #: The environment variable that switches the cache off (``0``, ``false``, ``no``, ``off``).
 CACHE_VARIABLE = "IMU_CALIB_CACHE"
@@ -72,6 +77,8 @@ _DIGEST_SIZE = 32
 _CHUNK = 1 << 20
 #: The libraries whose versions are part of the key (they read and reduce the samples).
 _LIBRARIES = ("numpy", "pandas", "pyarrow", "scipy")
+#: The most the entries of a cache folder may take, bytes (the least recently used are removed first).
+MAX_CACHE_BYTES: int = 1 << 30
 
 
 class CacheWarning(UserWarning):
@@ -230,10 +237,44 @@ def _write_entry(path: Path, reduced: ReducedStudy) -> None:
                       stacklevel=3)
 
 
+def _touch(path: Path) -> None:
+    """Mark an entry as just used (its modification time); a failure only weakens the pruning order."""
+    try:
+        os.utime(path)
+    except OSError:
+        pass
+
+
+def _prune(keep: Path, max_bytes: int) -> None:
+    """Remove the least recently used entries beside ``keep`` until all take at most ``max_bytes``; never ``keep``.
+
+    Only whole entries (``*.pickle``) count and go: another writer's temporary file is left alone,
+    and an entry another process removes or reads meanwhile is at worst recomputed there.
+    """
+    entries = []
+    for entry in keep.parent.glob("*.pickle"):  # per entry
+        try:
+            found = entry.stat()
+        except OSError:
+            continue
+        entries.append((found.st_mtime, entry.name, found.st_size, entry))
+    total = sum(size for _, _, size, _ in entries)
+    for _, _, size, entry in sorted(entries):  # oldest first
+        if total <= max_bytes:
+            break
+        if entry == keep:
+            continue
+        try:
+            entry.unlink()
+        except OSError:
+            continue
+        total -= size
+
+
 def cached_reduce_study(study: Study, *, tests: Iterable[str] | None = None,
                         settings: SegmentationSettings = SegmentationSettings(), static_test: str = STATIC_TEST,
                         progress: bool = False, cache_dir: str | Path | None = None,
-                        reduce=None) -> ReducedStudy:
+                        reduce=None, max_bytes: int = MAX_CACHE_BYTES) -> ReducedStudy:
     """:func:`analysis.study.reduce.reduce_study`, read from the cache when its inputs are unchanged.
 
     Parameters
@@ -249,6 +290,9 @@ def cached_reduce_study(study: Study, *, tests: Iterable[str] | None = None,
         static_test=..., progress=...)``; default :func:`~analysis.study.reduce.reduce_study`
         (e.g. :func:`analysis.study.parallel.reduce_study_parallel` with its scheduler bound).
         It must give the same result as ``reduce_study``: the key does not name it.
+    max_bytes : int
+        After a write, the least recently used entries of the folder are removed until they take at
+        most this (default :data:`MAX_CACHE_BYTES`); the new entry is kept whatever its size.
 
     Returns
     -------
@@ -275,6 +319,7 @@ def cached_reduce_study(study: Study, *, tests: Iterable[str] | None = None,
     path = cache_path(key, cache_dir)
     reduced = _read_entry(path)
     if reduced is not None:
+        _touch(path)
         return reduced
     reduced = reduce(study, progress=progress, **options)
     try:
@@ -283,4 +328,5 @@ def cached_reduce_study(study: Study, *, tests: Iterable[str] | None = None,
         unchanged = False
     if unchanged:
         _write_entry(path, reduced)
+        _prune(path, max_bytes)
     return reduced

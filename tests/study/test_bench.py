@@ -232,10 +232,19 @@ def test_kept_cohorts_are_reused_until_the_simulator_changes(tmp_path, monkeypat
     assert second[0]["generate_seconds"] == first[0]["generate_seconds"]
     assert "kept from an earlier run" in second[0]["note"] and "kept" not in first[0]["note"]
     assert second[0]["recordings"] == first[0]["recordings"] == 2
+    other_options = bench.cohort_rows((1,), repetitions=2, tests=("T1",), build_dir=build, cohort_dir=kept)
+    assert generated == [1, 1] and other_options[0]["recordings"] == 3
+    stopped = kept / "cohort1-stopped"  # a generation stopped before its stamp: left alone
+    (stopped / "study").mkdir(parents=True)
+    stale = sorted(kept.glob("cohort1-*"))
     monkeypatch.setattr("analysis.simulate.kept.simulator_version", lambda: "changed")
     bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
-    assert generated == [1, 1]  # another simulator: generated again
-    assert len(list(kept.glob("cohort1-*"))) == 2
+    assert generated == [1, 1, 1]  # another simulator: generated again
+    left = sorted(kept.glob("cohort1-*"))
+    # the stale cohort of these options is removed; the other options' and the unstamped folder stay
+    assert len(left) == 3 and stopped in left and len(set(stale) & set(left)) == 2
+    bench.cohort_rows((1,), repetitions=1, tests=("T1",), build_dir=build, cohort_dir=kept)
+    assert generated == [1, 1, 1]  # the new one is reused
 
 
 def test_interleaved_stages_run_side_by_side_and_keep_their_best(monkeypatch):

@@ -301,3 +301,27 @@ def test_the_notebook_setup_caches_unless_switched_off(study_dir, tmp_path, monk
         for option, value in saved.items():
             pd.set_option(option, value)
     capsys.readouterr()
+
+
+def test_the_least_recently_used_entries_go_beyond_the_size_bound(study_dir, tmp_path):
+    # three keys (three closing settings); sizes learnt in a scratch folder (the same key, the same bytes)
+    first, second, third = (SegmentationSettings(closing_s=value) for value in (0.1, 0.2, 0.3))
+    scratch = tmp_path / "scratch"
+    _cached(study_dir, scratch, settings=first)
+    _cached(study_dir, scratch, settings=third)
+    size = {path.name: path.stat().st_size for path in _entries(scratch)}
+    cache_dir = tmp_path / "cache"
+    _cached(study_dir, cache_dir, settings=first)
+    (entry_first,) = _entries(cache_dir)
+    os.utime(entry_first, (1000, 1000))
+    _cached(study_dir, cache_dir, settings=second)
+    (entry_second,) = set(_entries(cache_dir)) - {entry_first}
+    os.utime(entry_second, (2000, 2000))  # used after the first ...
+    assert _cached(study_dir, cache_dir, settings=first)[1] == 0  # ... but the first is hit now: the newer
+    bound = sum(size.values())  # room for the first and the third only
+    _cached(study_dir, cache_dir, settings=third, max_bytes=bound)
+    left = _entries(cache_dir)
+    assert entry_second not in left and entry_first in left and len(left) == 2  # the least recently used went
+    assert sum(path.stat().st_size for path in left) <= bound
+    assert _cached(study_dir, cache_dir, settings=second, max_bytes=1)[1] == 1  # gone: reduced again ...
+    assert _entries(cache_dir) == [entry_second]  # ... and kept, whatever the bound; the others went
