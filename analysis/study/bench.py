@@ -4,9 +4,9 @@
                                    [--cohort-repetitions R] [--cohort-tests T0,T1,...]
                                    [--peers] [--figures-dir DIR] [--json FILE]
 
-Stages, each timed (best of ``--repeat`` rounds; a round runs the two plain reads and the two loaders
-side by side, then
-the analysis stages, so a slow spell of the machine falls on both sides of a ratio) on the same study:
+Stages, each timed on the same study (best of ``--repeat`` rounds; a round runs the two plain reads
+and the two loaders one after the other, then the analysis stages, so that a slow spell of the
+machine falls on both sides of a ratio):
 
 * ``io_floor``: reading every recording file with pyarrow, nothing else (the least any loader
   can cost): the faster of ``pyarrow.parquet.read_table`` with Arrow's thread pool and without it
