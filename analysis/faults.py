@@ -1063,11 +1063,8 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
     if not judged.size:
         return checks_found
     spans, row = np.unique(judged_sensor, return_inverse=True)  # the judged sensors; each pair's row among them
-    start, stop = centres[judged], centres[judged + 1]
-    samples = np.minimum(start[:, None] + np.arange(int((stop - start).max()) + 1), n - 1)  # beyond a pair: not used
     scales = np.array(list(_UNIT_SCALES.values()))
-    window = gyr[judged_sensor[:, None], samples]  # (pairs, longest pair + 1, 3): each pair's own samples
-    turns = interval_quaternions(window * scales[:, None, None, None], stop - start, sampling_rate_hz)  # (3, pairs, 4)
+    turns = _pair_turns(gyr, judged_sensor, centres[judged], centres[judged + 1], scales, sampling_rate_hz)
     before, after = directions[judged], directions[judged + 1]
     predicted = Rotation.from_quat(turns.reshape(-1, 4)).inv().apply(np.tile(before, (scales.size, 1)))
     error_deg = _angles_deg(predicted, np.tile(after, (scales.size, 1))).reshape(scales.size, -1)
@@ -1079,6 +1076,36 @@ def _gyr_unit_checks(gyr: np.ndarray, sampling_rate_hz: float, moments: tuple) -
         ratio = float(np.sum(turned_deg[0, low:high])) / float(np.sum(tilt[judged[low:high]]))
         checks_found[index] = _unit_verdict(errors, ratio, high - low)
     return checks_found
+
+
+#: Most samples (pairs times the longest pair among them) integrated at once by :func:`_pair_turns`: the
+#: pairs are taken shortest first in chunks of at most this padded size (about 25 MB of quaternions under
+#: the three scales), so that many short pairs beside a long one of a long recording are not all padded to it.
+UNIT_CHUNK_SAMPLES: int = 1 << 18
+
+
+def _pair_turns(gyr: np.ndarray, sensor: np.ndarray, start: np.ndarray, stop: np.ndarray, scales: np.ndarray,
+                sampling_rate_hz: float) -> np.ndarray:
+    """The turn of each pair's own samples (``gyr[sensor[p], start[p]:stop[p] + 1]``) under each scale: (scales, P, 4).
+
+    :func:`analysis.frames.interval_quaternions` of the pairs in chunks of at most
+    :data:`UNIT_CHUNK_SAMPLES` padded samples, shortest first; a pair's turn does not depend on its
+    chunk's padding, so the chunks give the turns of one call to the bit.
+    """
+    n = gyr.shape[1]
+    steps = stop - start
+    order = np.argsort(steps, kind="stable")
+    turns = np.empty((scales.size, steps.size, 4))
+    first = 0
+    while first < steps.size:  # per chunk of pairs
+        padded = np.arange(1, steps.size - first + 1) * (steps[order[first:]] + 1)  # pairs x their longest + 1
+        last = first + max(1, int(np.searchsorted(padded, UNIT_CHUNK_SAMPLES, side="right")))
+        chunk = order[first:last]
+        samples = np.minimum(start[chunk, None] + np.arange(int(steps[chunk].max()) + 1), n - 1)  # beyond: not used
+        window = gyr[sensor[chunk, None], samples]  # (pairs, longest + 1, 3): each pair's own samples
+        turns[:, chunk] = interval_quaternions(window * scales[:, None, None, None], steps[chunk], sampling_rate_hz)
+        first = last
+    return turns
 
 
 def _largest_tilts(tilt: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, sensors: np.ndarray) -> np.ndarray:

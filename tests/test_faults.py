@@ -152,6 +152,22 @@ def test_interval_rotation_is_the_attitudes_turn_between_its_ends():
             interval_quaternions(rates, np.array(wrong), FS)
 
 
+def test_pair_turns_in_chunks_are_one_calls_to_the_bit(monkeypatch):
+    # the unit check integrates its pairs shortest first in chunks of bounded padded size (a long recording's
+    # many short pairs beside a long one): the same turns as one call over all pairs
+    rng = np.random.default_rng(21)
+    gyr = rng.normal(0.0, 2.0, (3, 2000, 3))
+    sensor = rng.integers(0, 3, 40)
+    start = rng.integers(0, 1000, 40)
+    stop = start + rng.choice([1, 5, 50, 999], 40)
+    scales = np.array([1.0, 57.3, 1 / 57.3])
+    samples = np.minimum(start[:, None] + np.arange(int((stop - start).max()) + 1), 1999)
+    whole = interval_quaternions(gyr[sensor[:, None], samples] * scales[:, None, None, None], stop - start, FS)
+    for chunk_samples in (1, 100, 5000, 1 << 30):  # one pair per chunk ... all in one
+        monkeypatch.setattr(faults, "UNIT_CHUNK_SAMPLES", chunk_samples)
+        np.testing.assert_array_equal(faults._pair_turns(gyr, sensor, start, stop, scales, FS), whole)
+
+
 def test_attitude_follows_a_simulated_segment(tilted):
     acc, gyr = signals(tilt_and_hold(), acc_noise_m_s2=0.0, gyr_noise_rad_s=0.0)
     attitude = Rotation.from_quat(attitude_quaternions(gyr, FS))
