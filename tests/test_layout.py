@@ -615,3 +615,28 @@ def test_a_study_restricted_to_some_subjects():
     assert one.sensors is study.sensors and one.root == study.root
     assert len(study.recordings) > len(one.recordings) or len(subjects) == 1  # the original is unchanged
     assert study.of_subjects(["nobody"]).recordings.empty
+
+
+def test_a_large_tables_arrow_memory_is_released_after_conversion(study_dir: Path, monkeypatch) -> None:
+    # a table at least RELEASE_ARROW_MEMORY_BYTES large has Arrow's freed pages returned; the recording is the same
+    import pyarrow as pa
+
+    from analysis import layout
+
+    lazy = load_study(study_dir, load_recordings=False)
+    key = lazy.recording_keys[1]
+    expected = lazy.load_recording(*key)
+    released = []
+
+    class Pool:
+        def release_unused(self):
+            released.append(True)
+
+    monkeypatch.setattr(pa, "default_memory_pool", lambda: Pool())
+    lazy.load_recording(*key)
+    assert released == []  # a small table: Arrow keeps its pages for the next one
+    monkeypatch.setattr(layout, "RELEASE_ARROW_MEMORY_BYTES", 0)
+    again = lazy.load_recording(*key)
+    assert released == [True]
+    assert all(np.array_equal(again.acc[i], expected.acc[i]) and np.array_equal(again.gyr[i], expected.gyr[i])
+               for i in expected.sensor_ids)
