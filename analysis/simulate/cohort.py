@@ -21,7 +21,6 @@ a previous study intact.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from analysis.atomic import staged_folder
 from analysis.errors import InputError
 from analysis.frames import STANDARD_GRAVITY_M_S2
 from analysis.layout import write_metadata_table, write_recording
+from analysis.machine import usable_cores
 from analysis.paper.published import table1
 from analysis.protocol import MOTION_TESTS, STATIC_TEST
 from analysis.simulate.body import Anthropometry, CoordinateTrajectories, forward_kinematics
@@ -439,7 +439,7 @@ def generate_study(out_dir: str | Path, options: SimulationOptions = SimulationO
     """
     out_dir = Path(out_dir)
     if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        workers = usable_cores()
     workers = checks.non_negative_int(workers, "workers")
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")

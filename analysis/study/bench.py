@@ -65,6 +65,7 @@ from analysis import paths
 from analysis.atomic import atomic_write
 from analysis.errors import InputError
 from analysis.layout import READ_AHEAD, Recording, Study, load_study
+from analysis.machine import usable_cores
 from analysis.protocol import STATIC_TEST
 from analysis.simulate.kept import kept_cohort
 from analysis.study.naive import naive_angle_tables
@@ -477,8 +478,7 @@ def machine() -> dict:
                 break
     except OSError:
         pass
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return {"cpu": cpu, "cores": f"{os.cpu_count()} logical ({usable} usable by this process)",
+    return {"cpu": cpu, "cores": f"{os.cpu_count()} logical ({usable_cores()} usable by this process)",
             "ram_gb": round(ram_gb, 1), "python": platform.python_version(), "numpy": np.__version__,
             "pandas": pd.__version__, "pyarrow": pyarrow.__version__, "platform": platform.platform()}
 
