@@ -533,7 +533,10 @@ class Study:
         cached = self.loaded_recordings.get(key)
         if cached is not None:
             return cached._fresh_copy()
-        row = self._row_of(key)
+        try:
+            row = self._rows().get(key)
+        except TypeError:  # an unhashable repetition matches no row
+            row = None
         if row is None:
             raise StudyError(
                 f"{self.root / RECORDINGS_FILE}: no recording with subject_id {key[0]!r}, "
@@ -550,11 +553,10 @@ class Study:
             self._cache["sensors"] = _readable_sensors(self.sensors)
         return self._cache["sensors"]
 
-    def _row_of(self, key: tuple) -> tuple | None:
-        """The first row of ``recordings.csv`` with this key, or ``None``.
+    def _rows(self) -> dict[tuple, tuple]:
+        """Each key of ``recordings.csv`` -> its first row's ``(file, sampling_rate_hz, subject_id, test, repetition)``.
 
-        The row's ``(file, sampling_rate_hz, subject_id, test, repetition)``, from a dict built
-        once per study (a pandas look-up per value cost more than the checks of a small file).
+        A dict built once per study (a pandas look-up per value cost more than the checks of a small file).
         """
         rows = self._cache.get("rows")
         if rows is None:
@@ -564,10 +566,7 @@ class Study:
             for found, row in zip(zip(table["subject_id"], table["test"], table["repetition"]), values):
                 rows.setdefault(found, row)  # per recording, once per study
             self._cache["rows"] = rows
-        try:
-            return rows.get(key)
-        except TypeError:  # an unhashable repetition matches no row
-            return None
+        return rows
 
     def iter_recordings(self) -> Iterator[Recording]:
         """Yield every recording, in ``recordings.csv`` order (see :meth:`load_recording`)."""
@@ -606,7 +605,7 @@ class Study:
         from concurrent.futures import ThreadPoolExecutor
 
         self._readable_sensors()  # built once here, not by two threads at once
-        self._row_of((None, None, None))  # the key -> row dict, likewise
+        self._rows()  # the key -> row dict, likewise
         pending: deque = deque()
         with ThreadPoolExecutor(max_workers=read_ahead, thread_name_prefix="read-ahead") as pool:
             try:
@@ -1311,7 +1310,7 @@ def _check_columns(file: _FileTable, sensor_ids: Sequence[str], path: Path, wher
     """The expected columns in order and their positions in the table; raise on missing or extra columns."""
     expected = _expected_columns(sensor_ids)
     wanted = set(expected)
-    outside = [name for name in file.names if name not in wanted]
+    outside = any(name not in wanted for name in file.names)
     index = file.index() if outside else frozenset()  # a saved pandas index is data only by its name
     present = {name: position for position, name in enumerate(file.names) if name in wanted or name not in index}
     problems = []

@@ -195,7 +195,7 @@ def estimate_vertical(
         Too few samples, NaNs, or a static reading whose norm is not that of gravity.
     """
     samples = checks.vectors(static_acc, "static_acc", min_samples=min_samples, error=CalibrationError)
-    return _verticals(samples[None], estimator, "static_acc")[0]
+    return _verticals(samples[None], estimator)[0]
 
 
 def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: int = MIN_STATIC_SAMPLES) -> np.ndarray:
@@ -219,11 +219,11 @@ def estimate_verticals(static_acc, *, estimator: str = "median", min_samples: in
         As :func:`estimate_vertical`, for the first sensor it refuses (named ``static_acc[s]``).
     """
     samples = checks.vector_stacks(static_acc, "static_acc", min_samples=min_samples, error=CalibrationError)
-    return _verticals(samples, estimator, "static_acc")
+    return _verticals(samples, estimator)
 
 
-def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:
-    """Eq. 2 on checked (S, N, 3) samples: each centre negated and normalised, the norm band checked."""
+def _verticals(samples: np.ndarray, estimator: str) -> np.ndarray:
+    """Eq. 2 on checked (S, N, 3) ``static_acc``: each centre negated and normalised, the norm band checked."""
     if estimator == "median":
         centres = np.median(samples, axis=1)  # exact: each sensor's own middle values
     elif estimator == "mean":
@@ -237,7 +237,7 @@ def _verticals(samples: np.ndarray, estimator: str, name: str) -> np.ndarray:
     outside = np.flatnonzero(~((norms >= low) & (norms <= high)))
     if outside.size:
         number = int(outside[0])
-        where = name if samples.shape[0] == 1 else f"{name}[{number}]"
+        where = "static_acc" if samples.shape[0] == 1 else f"static_acc[{number}]"
         raise CalibrationError(
             f"{where}: the {estimator} specific force has norm {norms[number]:.3g} m/s^2, outside "
             f"[{low:.3g}, {high:.3g}]; not quiet stance in m/s^2 (wrong unit or moving?)"
